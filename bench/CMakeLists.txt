@@ -1,0 +1,10 @@
+# Benchmarks (Google Benchmark). Performance targets live here, never in unit tests.
+# Run the release preset for figures: build/release/bin/driveline_bench
+file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp")
+if(NOT bench_sources)
+  return()
+endif()
+add_executable(driveline_bench ${bench_sources})
+set_target_properties(driveline_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+target_link_libraries(driveline_bench PRIVATE driveline benchmark::benchmark benchmark::benchmark_main driveline_warnings)
+target_compile_definitions(driveline_bench PRIVATE DRIVELINE_SHARED_DIR="${DRIVELINE_SHARED_DIR}" DRIVELINE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -1,0 +1,9 @@
+# Project-wide warning set; applied to our own targets only (never to system headers).
+add_library(driveline_warnings INTERFACE)
+target_compile_options(driveline_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion -Wnon-virtual-dtor
+  -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wdouble-promotion
+  -Wformat=2 -Wimplicit-fallthrough)
+if(DRIVELINE_WERROR)
+  target_compile_options(driveline_warnings INTERFACE -Werror)
+endif()

@@ -1,0 +1,124 @@
+// candump.hpp — reading and writing `candump -l` log files.
+//
+// Design note. The format is can-utils' (lib.c, candump -l / canplayer), one frame a line:
+//
+//   (1700000000.123456) can0 123#DEADBEEF        classic, 11-bit id, 4 bytes
+//   (1700000000.123456) can0 12345678#00         classic, 29-bit id (always 8 hex digits)
+//   (1700000000.123456) can0 123#R               remote frame, no length
+//   (1700000000.123456) can0 123#R5              remote frame requesting 5 bytes
+//   (1700000000.123456) can0 123#1122334455667788_E   classic 8 bytes with raw DLC 14
+//   (1700000000.123456) can0 123##1DEADBEEF      CAN FD, flags nibble 1 = BRS (2 = ESI)
+//   (1700000000.123456) can0 20000080#0000000000000000   error frame (CAN_ERR_FLAG set in id)
+//
+// Timestamps: the reader takes 1..9 fraction digits; the writer prints seconds unpadded and six
+// fraction digits (canplayer reads the fraction as microseconds), which equals candump's own
+// `%010lu.%06lu` for every epoch time. An optional direction suffix ` R` / ` T` (candump -x) is
+// accepted and not kept.
+//
+// The reader streams through a fixed buffer, so memory stays constant on multi-GB files. A
+// malformed line never stops it: the line is skipped, counted, and reported with file:line and
+// what was wrong; the frames around it still read. The writer prints exactly what candump -l
+// prints, so write(read(x)) == x for any log candump made.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "can/can_frame.hpp"
+
+namespace dl::can {
+
+// Longest line we accept: timestamp, interface, 8-digit id, "##F" and 128 hex digits, plus slack.
+inline constexpr std::size_t max_candump_line = 512;
+// Interfaces we track per file; frames on more distinct interfaces are errors.
+inline constexpr std::size_t max_interfaces = 255;
+
+struct CandumpLine {
+  CanFrame frame;
+  std::string_view iface;  // points into the parsed line
+};
+
+// Parses one line (no trailing newline; a trailing '\r' is accepted). Returns nullptr on success,
+// else a static message naming what was wrong. No allocation.
+[[nodiscard]] const char* parse_candump_line(std::string_view line, CandumpLine& out) noexcept;
+
+// Formats one frame as candump -l does, without the newline, into `buf` (>= max_candump_line).
+// Returns the number of characters written.
+std::size_t format_candump_line(const CanFrame& frame, std::string_view iface, char* buf) noexcept;
+[[nodiscard]] std::string format_candump_line(const CanFrame& frame, std::string_view iface);
+
+struct LogDiagnostic {
+  std::string file;
+  std::uint64_t line = 0;
+  std::string message;
+  [[nodiscard]] std::string to_string() const;  // "file:line: message"
+};
+
+class CandumpReader {
+ public:
+  // Opens `path` ("-" reads standard input). Throws std::runtime_error naming the file and the
+  // errno text when it cannot be opened.
+  explicit CandumpReader(const std::string& path);
+  ~CandumpReader();
+  CandumpReader(const CandumpReader&) = delete;
+  CandumpReader& operator=(const CandumpReader&) = delete;
+
+  // Reads the next frame; false at end of file. Malformed lines are skipped and counted; each
+  // one is passed to the diagnostic handler (default: keep the first 100 in diagnostics()).
+  bool next(CanFrame& out);
+
+  void on_diagnostic(std::function<void(const LogDiagnostic&)> handler) { handler_ = std::move(handler); }
+  [[nodiscard]] const std::vector<LogDiagnostic>& diagnostics() const noexcept { return diagnostics_; }
+  [[nodiscard]] std::uint64_t error_count() const noexcept { return error_count_; }
+  [[nodiscard]] std::uint64_t frame_count() const noexcept { return frame_count_; }
+  [[nodiscard]] std::uint64_t line_number() const noexcept { return line_; }
+  [[nodiscard]] const std::string& path() const noexcept { return path_; }
+  // Interface names in order of first appearance; CanFrame::channel indexes this.
+  [[nodiscard]] const std::vector<std::string>& interfaces() const noexcept { return interfaces_; }
+
+ private:
+  bool read_line(std::string_view& line);
+  void report(std::string message);
+  std::uint8_t channel_of(std::string_view iface, bool& ok);
+
+  std::string path_;
+  std::FILE* file_ = nullptr;
+  bool owns_file_ = false;
+  std::vector<char> buffer_;
+  std::size_t begin_ = 0;
+  std::size_t end_ = 0;
+  bool eof_ = false;
+  std::uint64_t line_ = 0;
+  std::uint64_t error_count_ = 0;
+  std::uint64_t frame_count_ = 0;
+  std::vector<std::string> interfaces_;
+  std::vector<LogDiagnostic> diagnostics_;
+  std::function<void(const LogDiagnostic&)> handler_;
+};
+
+class CandumpWriter {
+ public:
+  // Opens `path` for writing ("-" writes standard output). Throws std::runtime_error on failure.
+  explicit CandumpWriter(const std::string& path);
+  ~CandumpWriter();
+  CandumpWriter(const CandumpWriter&) = delete;
+  CandumpWriter& operator=(const CandumpWriter&) = delete;
+
+  void write(const CanFrame& frame, std::string_view iface);
+  // Flushes and closes; throws std::runtime_error naming the file if a write failed.
+  void close();
+  [[nodiscard]] std::uint64_t frame_count() const noexcept { return frame_count_; }
+
+ private:
+  std::string path_;
+  std::FILE* file_ = nullptr;
+  bool owns_file_ = false;
+  std::uint64_t frame_count_ = 0;
+};
+
+}  // namespace dl::can

@@ -1,0 +1,35 @@
+# Unit and integration tests: one Catch2 (v2) executable per folder, each test case a CTest test.
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+add_library(driveline_catch_main OBJECT catch_main.cpp)
+target_link_libraries(driveline_catch_main PUBLIC Catch2::Catch2)
+
+# driveline_test(NAME folder): builds tests/<folder>/*.cpp into test_<folder>.
+function(driveline_test folder)
+  file(GLOB test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp")
+  if(NOT test_sources)
+    return()
+  endif()
+  add_executable(test_${folder} ${test_sources} $<TARGET_OBJECTS:driveline_catch_main>)
+  target_link_libraries(test_${folder} PRIVATE driveline Catch2::Catch2 driveline_warnings ${ARGN})
+  target_compile_definitions(test_${folder} PRIVATE
+    DRIVELINE_SHARED_DIR="${DRIVELINE_SHARED_DIR}"
+    DRIVELINE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    DRIVELINE_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+  set_target_properties(test_${folder} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests")
+  catch_discover_tests(test_${folder} TEST_PREFIX "${folder}: " WORKING_DIRECTORY "${CMAKE_SOURCE_DIR}")
+endfunction()
+
+driveline_test(can)
+driveline_test(rt)
+driveline_test(dsp)
+driveline_test(detect)
+driveline_test(estimate)
+driveline_test(twin)
+driveline_test(cli)
+
+# Tests that boot a Debian kernel under qemu for a real SocketCAN stack (see tests/vm/README.md).
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/vm/CMakeLists.txt")
+  add_subdirectory(vm)
+endif()

@@ -1,0 +1,16 @@
+// commands.hpp — the `driveline` tool's sub-command groups. Each cmd_*.cpp defines one
+// register_* function that adds its sub-commands (and their callbacks) to the app.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace dl::cli {
+
+void register_log_commands(CLI::App& app);     // cmd_log.cpp: log check / log convert
+
+// Exit codes shared by all sub-commands.
+inline constexpr int exit_ok = 0;
+inline constexpr int exit_failed = 1;  // the input was read but did not pass (parse errors, ...)
+inline constexpr int exit_usage = 2;   // bad arguments or unreadable files
+
+}  // namespace dl::cli

@@ -1,0 +1,21 @@
+// driveline — the command-line front end of the drivelined library.
+#include <cstdio>
+#include <exception>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"driveline: CAN, DBC, digital-twin and shuffle/clunk analysis tools"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "driveline 0.1.0");
+  dl::cli::register_log_commands(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "driveline: error: %s\n", e.what());
+    return dl::cli::exit_usage;
+  }
+  return dl::cli::exit_ok;
+}

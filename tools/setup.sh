@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package drivelined needs to build, test, fuzz and run its VM tests.
+# Idempotent: a second run installs nothing new. Needs root (or sudo).
+set -euo pipefail
+
+packages=(
+  # toolchain and build
+  build-essential cmake ninja-build pkg-config git clang libclang-rt-14-dev
+  # libraries (see README "Dependencies")
+  catch2 libspdlog-dev libfmt-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
+  libboost-dev libeigen3-dev libsystemd-dev libfftw3-dev libbenchmark-dev
+  # independent numerical references and plotting
+  python3 python3-numpy python3-scipy python3-yaml python3-matplotlib
+  # CAN interoperability and the SocketCAN VM harness
+  can-utils qemu-system-x86 linux-image-amd64 busybox-static kmod cpio
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+echo "setup: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
