@@ -1,0 +1,283 @@
+// test_candump.cpp — the candump -l reader and writer: exact forms, errors, round trips, can-utils.
+#include <catch2/catch.hpp>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "can/candump.hpp"
+
+namespace fs = std::filesystem;
+using dl::can::CandumpLine;
+using dl::can::CandumpReader;
+using dl::can::CandumpWriter;
+using dl::can::CanFrame;
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fs::path temp_file(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / "driveline-tests";
+  fs::create_directories(dir);
+  return dir / name;
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary);
+  out << text;
+}
+
+std::vector<CanFrame> read_all(CandumpReader& reader) {
+  std::vector<CanFrame> frames;
+  CanFrame f;
+  while (reader.next(f)) frames.push_back(f);
+  return frames;
+}
+
+int run(const std::string& cmd) { return std::system(cmd.c_str()); }
+
+}  // namespace
+
+TEST_CASE("every candump line form parses to the right fields and formats back identically") {
+  struct Case {
+    const char* line;
+    std::uint32_t id;
+    std::uint8_t flags;
+    std::uint8_t len;
+    std::uint8_t len8_dlc;
+    std::vector<std::uint8_t> data;
+  };
+  using namespace dl::can;
+  const std::vector<Case> cases = {
+      {"(1700000000.123456) can0 123#DEADBEEF", 0x123, 0, 4, 0, {0xDE, 0xAD, 0xBE, 0xEF}},
+      {"(1700000000.123456) can0 7FF#", 0x7FF, 0, 0, 0, {}},
+      {"(1700000000.123456) can0 12345678#00", 0x12345678, flag_extended, 1, 0, {0x00}},
+      {"(1700000000.123456) can0 00000001#0102", 0x1, flag_extended, 2, 0, {0x01, 0x02}},
+      {"(1700000000.123456) can0 123#R", 0x123, flag_remote, 0, 0, {}},
+      {"(1700000000.123456) can0 123#R5", 0x123, flag_remote, 5, 0, {}},
+      {"(1700000000.123456) can0 123#R8_C", 0x123, flag_remote, 8, 12, {}},
+      {"(1700000000.123456) can0 123#1122334455667788_E", 0x123, 0, 8, 14, {0x11, 0x22, 0x33, 0x44, 0x55, 0x66, 0x77, 0x88}},
+      {"(1700000000.123456) can0 123##1DEADBEEF", 0x123, flag_fd | flag_brs, 4, 0, {0xDE, 0xAD, 0xBE, 0xEF}},
+      {"(1700000000.123456) can0 123##3", 0x123, flag_fd | flag_brs | flag_esi, 0, 0, {}},
+      {"(1700000000.123456) can0 123##4AA", 0x123, flag_fd | flag_fdf, 1, 0, {0xAA}},
+      {"(1700000000.123456) can0 1ABCDEF0##0000102030405060708090A0B", 0x1ABCDEF0, flag_extended | flag_fd, 12, 0,
+       {0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x08, 0x09, 0x0A, 0x0B}},
+      {"(1700000000.123456) can0 20000080#0000000000000000", 0x80, flag_error, 8, 0, {0, 0, 0, 0, 0, 0, 0, 0}},
+      {"(0.000001) vcan12 001#FF", 0x001, 0, 1, 0, {0xFF}},
+  };
+  for (const auto& c : cases) {
+    INFO(c.line);
+    CandumpLine parsed;
+    REQUIRE(parse_candump_line(c.line, parsed) == nullptr);
+    CHECK(parsed.frame.timestamp_ns == (std::string(c.line).rfind("(0.", 0) == 0 ? 1000 : 1'700'000'000'123'456'000));
+    CHECK(parsed.frame.id == c.id);
+    CHECK(static_cast<int>(parsed.frame.flags) == static_cast<int>(c.flags));
+    CHECK(static_cast<int>(parsed.frame.len) == static_cast<int>(c.len));
+    CHECK(static_cast<int>(parsed.frame.len8_dlc) == static_cast<int>(c.len8_dlc));
+    if (!parsed.frame.is_remote()) {
+      REQUIRE(parsed.frame.len == c.data.size());
+      CHECK(std::equal(c.data.begin(), c.data.end(), parsed.frame.data.begin()));
+    }
+    CHECK(format_candump_line(parsed.frame, parsed.iface) == c.line);
+  }
+}
+
+TEST_CASE("lower-case hex, '.' separators, CRLF and direction suffixes are accepted") {
+  CandumpLine p;
+  REQUIRE(dl::can::parse_candump_line("(1.5) can0 1ab#de.ad.be.ef\r", p) == nullptr);
+  CHECK(p.frame.id == 0x1AB);
+  CHECK(p.frame.len == 4);
+  CHECK(p.frame.timestamp_ns == 1'500'000'000);
+  REQUIRE(dl::can::parse_candump_line("(1.000000) can0 123#11 R", p) == nullptr);
+  CHECK(p.frame.len == 1);
+  REQUIRE(dl::can::parse_candump_line("(1.000000) can0 123#11 T", p) == nullptr);
+  CHECK(dl::can::parse_candump_line("(1.000000) can0 123#11 X", p) != nullptr);
+}
+
+TEST_CASE("malformed lines are rejected with a message naming the problem") {
+  const std::vector<std::pair<const char*, const char*>> cases = {
+      {"", "expected '('"},
+      {"1700000000.1 can0 123#00", "expected '('"},
+      {"(1700000000) can0 123#00", "expected '.'"},
+      {"(1700000000.) can0 123#00", "fraction"},
+      {"(1700000000.1234567890) can0 123#00", "more than 9 fraction digits"},
+      {"(1700000000.1 can0 123#00", "expected ')'"},
+      {"(1700000000.1)can0 123#00", "expected a space"},
+      {"(1700000000.1) can0", "expected a space and a frame"},
+      {"(1700000000.1) can0 123", "expected '#'"},
+      {"(1700000000.1) can0 12#00", "3 (11-bit) or 8 (29-bit)"},
+      {"(1700000000.1) can0 123456789#00", "longer than 8 hex digits"},
+      {"(1700000000.1) can0 800#00", "above 7FF"},
+      {"(1700000000.1) can0 G23#00", "hex digit in the CAN id"},
+      {"(1700000000.1) can0 40000000#00", "flag bits above bit 28"},
+      {"(1700000000.1) can0 123#0", "odd number of hex digits"},
+      {"(1700000000.1) can0 123#0G", "hex digit in the data"},
+      {"(1700000000.1) can0 123#001122334455667788", "longer than 8 bytes"},
+      {"(1700000000.1) can0 123#00_9", "only allowed on 8-byte frames"},
+      {"(1700000000.1) can0 123#0011223344556677_8", "must be 9..F"},
+      {"(1700000000.1) can0 123#R9", "0..8"},
+      {"(1700000000.1) can0 123##", "flags hex digit"},
+      {"(1700000000.1) can0 123##8", "unknown CAN FD flag bits"},
+      {"(1700000000.1) can0 123##0001122334455667788", "not a valid FD length"},
+      {"(1700000000.1) can0 20000004##000", "cannot be CAN FD"},
+      {"(1700000000.1) can0 123#00 trailing", "unexpected text"},
+      {"(1700000000.1) averyveryveryverylonginterfacename0 123#00", "longer than 31"},
+  };
+  for (const auto& [line, expected] : cases) {
+    INFO(line);
+    CandumpLine p;
+    const char* error = dl::can::parse_candump_line(line, p);
+    REQUIRE(error != nullptr);
+    CHECK_THAT(error, Catch::Contains(expected));
+  }
+}
+
+TEST_CASE("the reader reports file:line for every bad line and still reads the rest") {
+  const auto path = temp_file("mixed.log");
+  std::string overlong = "(1.000000) can0 123#" + std::string(600, 'A');
+  write_text(path, "(1.000000) can0 123#01\n"
+                   "garbage\n"
+                   "\n"
+                   "(2.000000) can0 124#02\r\n" +
+                       overlong +
+                       "\n"
+                       "(3.000000) can0 12#03\n"
+                       "(4.000000) can1 125#04");  // last line without a newline
+  CandumpReader reader(path.string());
+  const auto frames = read_all(reader);
+  REQUIRE(frames.size() == 3);
+  CHECK(frames[0].id == 0x123);
+  CHECK(frames[1].id == 0x124);
+  CHECK(frames[2].id == 0x125);
+  CHECK(frames[2].channel == 1);
+  CHECK(reader.interfaces() == std::vector<std::string>{"can0", "can1"});
+  CHECK(reader.error_count() == 3);
+  CHECK(reader.line_number() == 7);
+  REQUIRE(reader.diagnostics().size() == 3);
+  CHECK(reader.diagnostics()[0].to_string() == path.string() + ":2: expected '(' opening the timestamp");
+  CHECK(reader.diagnostics()[1].line == 5);
+  CHECK_THAT(reader.diagnostics()[1].message, Catch::Contains("longer than"));
+  CHECK(reader.diagnostics()[2].line == 6);
+}
+
+TEST_CASE("a missing file is an error naming the file") {
+  CHECK_THROWS_WITH(CandumpReader("/nonexistent/x.log"), Catch::Contains("/nonexistent/x.log") && Catch::Contains("No such file"));
+  CHECK_THROWS_WITH(CandumpWriter("/nonexistent/dir/x.log"), Catch::Contains("/nonexistent/dir/x.log"));
+}
+
+TEST_CASE("write(read(x)) == x on the corpus candump log") {
+  const fs::path corpus = fs::path(DRIVELINE_SHARED_DIR) / "dbc-corpus/logs/candump.log";
+  REQUIRE(fs::exists(corpus));
+  CandumpReader reader(corpus.string());
+  const auto out = temp_file("roundtrip.log");
+  {
+    CandumpWriter writer(out.string());
+    CanFrame f;
+    while (reader.next(f)) writer.write(f, reader.interfaces()[f.channel]);
+    writer.close();
+  }
+  CHECK(reader.error_count() == 0);
+  CHECK(reader.frame_count() == 12974);
+  CHECK(slurp(out) == slurp(corpus));
+}
+
+TEST_CASE("random frames survive format -> parse exactly (property)") {
+  std::mt19937_64 rng(20261214);
+  for (int i = 0; i < 20000; ++i) {
+    CanFrame f;
+    f.timestamp_ns = static_cast<std::int64_t>(rng() % 4'000'000'000'000'000) * 1000;  // whole microseconds
+    const auto kind = rng() % 5;
+    if (kind == 0) {
+      f.flags = dl::can::flag_extended;
+      f.id = static_cast<std::uint32_t>(rng()) & dl::can::max_extended_id;
+    } else {
+      f.id = static_cast<std::uint32_t>(rng()) & dl::can::max_standard_id;
+    }
+    if (kind == 1) {
+      f.flags |= dl::can::flag_fd;
+      f.flags |= static_cast<std::uint8_t>((rng() % 8) << 4);  // BRS, ESI, FDF
+      f.len = dl::can::fd_dlc_to_len(static_cast<std::uint8_t>(rng() % 16));
+    } else if (kind == 2) {
+      f.flags |= dl::can::flag_remote;
+      f.len = static_cast<std::uint8_t>(rng() % 9);
+      if (f.len == 8) f.len8_dlc = static_cast<std::uint8_t>(rng() % 2 ? 9 + rng() % 7 : 0);
+    } else {
+      f.len = static_cast<std::uint8_t>(rng() % 9);
+      if (f.len == 8 && rng() % 4 == 0) f.len8_dlc = static_cast<std::uint8_t>(9 + rng() % 7);
+    }
+    if (!f.is_remote()) {
+      for (std::size_t b = 0; b < f.len; ++b) f.data[b] = static_cast<std::uint8_t>(rng());
+    }
+    const std::string line = dl::can::format_candump_line(f, "can0");
+    CandumpLine p;
+    INFO(line);
+    REQUIRE(dl::can::parse_candump_line(line, p) == nullptr);
+    REQUIRE(p.frame == f);
+  }
+}
+
+TEST_CASE("can-utils log2asc and asc2log accept what we write") {
+  REQUIRE(run("command -v log2asc >/dev/null && command -v asc2log >/dev/null") == 0);  // package can-utils
+  const auto log = temp_file("interop.log");
+  std::vector<CanFrame> written;
+  {
+    CandumpWriter writer(log.string());
+    std::mt19937_64 rng(7);
+    for (int i = 0; i < 500; ++i) {
+      CanFrame f;
+      f.timestamp_ns = 1'700'000'000'000'000'000 + static_cast<std::int64_t>(i) * 1'000'000;
+      f.id = static_cast<std::uint32_t>(rng()) & dl::can::max_standard_id;
+      if (i % 7 == 0) {
+        f.flags = dl::can::flag_extended;
+        f.id = static_cast<std::uint32_t>(rng()) & dl::can::max_extended_id;
+      }
+      if (i % 11 == 0) {
+        f.flags |= dl::can::flag_fd | dl::can::flag_brs;
+        f.len = 16;
+      } else {
+        f.len = static_cast<std::uint8_t>(rng() % 9);
+      }
+      for (std::size_t b = 0; b < f.len; ++b) f.data[b] = static_cast<std::uint8_t>(rng());
+      writer.write(f, "can0");
+      written.push_back(f);
+    }
+    writer.close();
+  }
+  const auto asc = temp_file("interop.asc");
+  const auto back = temp_file("interop-back.log");
+  REQUIRE(run("log2asc -I " + log.string() + " -O " + asc.string() + " can0") == 0);
+  REQUIRE(run("asc2log -I " + asc.string() + " -O " + back.string() + " 2>/dev/null") == 0);
+
+  // The ASC file has one event line per frame with our id (hex) and data.
+  std::ifstream asc_in(asc);
+  std::string line;
+  std::size_t events = 0;
+  while (std::getline(asc_in, line)) events += (line.find(" Rx ") != std::string::npos) ? 1U : 0U;
+  CHECK(events == written.size());
+
+  // And asc2log gives back every frame: same ids, flags, data and spacing in time.
+  CandumpReader reader(back.string());
+  const auto frames = read_all(reader);
+  CHECK(reader.error_count() == 0);
+  REQUIRE(frames.size() == written.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    INFO("frame " << i);
+    CHECK(frames[i].id == written[i].id);
+    CHECK(frames[i].is_extended() == written[i].is_extended());
+    CHECK(frames[i].is_fd() == written[i].is_fd());
+    CHECK(frames[i].len == written[i].len);
+    CHECK(std::equal(frames[i].data.begin(), frames[i].data.begin() + frames[i].len, written[i].data.begin()));
+    CHECK(frames[i].timestamp_ns - frames[0].timestamp_ns == written[i].timestamp_ns - written[0].timestamp_ns);
+  }
+}
