@@ -31,9 +31,11 @@ const char* parse_timestamp(std::string_view line, std::size_t& pos, std::int64_
   pos = 1;
   std::int64_t seconds = 0;
   std::size_t digits = 0;
+  // The ns count must fit an int64_t: seconds up to 9223372035 (year 2262).
+  constexpr std::int64_t max_seconds = 9'223'372'035;
   while (pos < line.size() && line[pos] >= '0' && line[pos] <= '9') {
-    if (++digits > 11) return "timestamp seconds out of range";
     seconds = seconds * 10 + (line[pos++] - '0');
+    if (++digits > 10 || seconds > max_seconds) return "timestamp seconds out of range";
   }
   if (digits == 0) return "expected digits of the timestamp seconds";
   if (pos >= line.size() || line[pos] != '.') return "expected '.' in the timestamp";

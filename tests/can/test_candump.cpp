@@ -113,6 +113,8 @@ TEST_CASE("malformed lines are rejected with a message naming the problem") {
       {"(1700000000.) can0 123#00", "fraction"},
       {"(1700000000.1234567890) can0 123#00", "more than 9 fraction digits"},
       {"(1700000000.1 can0 123#00", "expected ')'"},
+      {"(9223372036.000000) can0 123#00", "seconds out of range"},
+      {"(00000000001.000000) can0 123#00", "seconds out of range"},
       {"(1700000000.1)can0 123#00", "expected a space"},
       {"(1700000000.1) can0", "expected a space and a frame"},
       {"(1700000000.1) can0 123", "expected '#'"},
