@@ -7,6 +7,8 @@
 namespace dl::cli {
 
 void register_log_commands(CLI::App& app);     // cmd_log.cpp: log check / log convert
+void register_dbc_commands(CLI::App& app);     // cmd_dbc.cpp: dbc check
+void register_decode_commands(CLI::App& app);  // cmd_decode.cpp: decode
 
 // Exit codes shared by all sub-commands.
 inline constexpr int exit_ok = 0;

@@ -9,6 +9,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "driveline 0.1.0");
   dl::cli::register_log_commands(app);
+  dl::cli::register_dbc_commands(app);
+  dl::cli::register_decode_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,590 @@
+// codec.cpp — compiling messages into decoders, the decode loops, and encoding.
+#include "can/codec.hpp"
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+namespace dl::can {
+namespace {
+
+static_assert(std::endian::native == std::endian::little, "the window loads assume a little-endian host");
+
+constexpr std::size_t frame_bytes = max_fd_len;
+constexpr std::size_t max_window_offset = frame_bytes - 8;
+
+inline std::uint64_t load_le(const std::uint8_t* p) noexcept {
+  std::uint64_t w = 0;
+  std::memcpy(&w, p, sizeof w);
+  return w;
+}
+inline std::uint64_t load_be(const std::uint8_t* p) noexcept { return __builtin_bswap64(load_le(p)); }
+inline void store_le(std::uint8_t* p, std::uint64_t w) noexcept { std::memcpy(p, &w, sizeof w); }
+inline void store_be(std::uint8_t* p, std::uint64_t w) noexcept { store_le(p, __builtin_bswap64(w)); }
+
+constexpr std::uint64_t low_mask(std::uint32_t bits) noexcept {
+  return bits >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << bits) - 1;
+}
+
+inline std::uint64_t sign_extend(std::uint64_t field, std::uint32_t bits) noexcept {
+  const std::uint32_t unused = 64 - bits;
+  return static_cast<std::uint64_t>(static_cast<std::int64_t>(field << unused) >> unused);
+}
+
+// Motorola start bits count the MSB in sawtooth order; the field's bits run through increasing
+// "linear" positions where position 0 is the MSB of byte 0.
+constexpr std::uint32_t motorola_linear(std::uint32_t start_bit) noexcept {
+  return (start_bit / 8) * 8 + (7 - start_bit % 8);
+}
+
+SignalLayout layout_of(const Signal& s) {
+  SignalLayout l;
+  l.byte_order = s.byte_order;
+  l.value_type = s.value_type;
+  l.is_signed = s.is_signed;
+  l.length = static_cast<std::uint8_t>(s.length);
+  l.rshift = static_cast<std::uint8_t>(64 - s.length);
+  l.start_bit = s.start_bit;
+  l.factor = s.factor;
+  l.offset = s.offset;
+  l.minimum = s.minimum;
+  l.maximum = s.maximum;
+  l.has_range = s.has_range();
+  const bool intel = s.byte_order == ByteOrder::little_endian;
+  const std::uint64_t first = intel ? s.start_bit : motorola_linear(s.start_bit);  // lowest bit position
+  const std::uint64_t last = first + s.length - 1;
+  const std::uint64_t need = last / 8 + 1;
+  if (need > frame_bytes) {
+    l.kind = SignalLayout::Kind::outside;
+    l.need_len = 0xFF;
+    return l;
+  }
+  l.need_len = static_cast<std::uint8_t>(need);
+  const std::uint64_t offset = std::min<std::uint64_t>(first / 8, max_window_offset);
+  const std::uint64_t in_window = first - offset * 8;  // Intel: LSB index; Motorola: MSB index from the top
+  if (in_window + s.length > 64) {
+    l.kind = SignalLayout::Kind::wide;
+    l.byte_offset = static_cast<std::uint8_t>(first / 8);
+    return l;
+  }
+  l.kind = intel ? SignalLayout::Kind::intel : SignalLayout::Kind::motorola;
+  l.byte_offset = static_cast<std::uint8_t>(offset);
+  l.lshift = static_cast<std::uint8_t>(intel ? 64 - in_window - s.length : in_window);
+  return l;
+}
+
+// A field that spans nine bytes (a long signal not aligned to a byte).
+std::uint64_t extract_wide(const std::uint8_t* d, const SignalLayout& l) noexcept {
+  const std::uint32_t b = l.byte_offset;
+  const std::uint64_t extra = d[b + 8];
+  if (l.byte_order == ByteOrder::little_endian) {
+    const std::uint32_t sh = l.start_bit - b * 8;  // 1..7
+    return ((load_le(d + b) >> sh) | (extra << (64 - sh))) & low_mask(l.length);
+  }
+  const std::uint32_t r = 72 - (motorola_linear(l.start_bit) - b * 8) - l.length;  // 0..7
+  return ((load_be(d + b) << (8 - r)) | (extra >> r)) & low_mask(l.length);
+}
+
+void put_wide(std::uint8_t* d, const SignalLayout& l, std::uint64_t v) noexcept {
+  const bool intel = l.byte_order == ByteOrder::little_endian;
+  const std::uint32_t first = intel ? l.start_bit : motorola_linear(l.start_bit);
+  for (std::uint32_t i = 0; i < l.length; ++i) {
+    // Intel bit i of the value sits at position first + i; Motorola's MSB sits at `first`.
+    const std::uint32_t pos = first + i;
+    const std::uint32_t value_bit = intel ? i : l.length - 1 - i;
+    const std::uint32_t byte = pos / 8;
+    const std::uint32_t bit = intel ? pos % 8 : 7 - pos % 8;
+    const auto mask = static_cast<std::uint8_t>(1U << bit);
+    if (((v >> value_bit) & 1U) != 0) {
+      d[byte] = static_cast<std::uint8_t>(d[byte] | mask);
+    } else {
+      d[byte] = static_cast<std::uint8_t>(d[byte] & ~mask);
+    }
+  }
+}
+
+template <bool big_endian, bool is_signed, class Field>
+inline void run_fields(const std::vector<Field>& fields, const std::uint8_t* d, std::size_t len,
+                       SignalValue* out) noexcept {
+  for (const Field& f : fields) {
+    const std::uint64_t w = big_endian ? load_be(d + f.byte_offset) : load_le(d + f.byte_offset);
+    const std::uint64_t x = w << f.lshift;
+    // Unsigned fields here are at most 63 bits, so the int64 conversion is exact either way.
+    const std::int64_t v =
+        is_signed ? static_cast<std::int64_t>(x) >> f.rshift : static_cast<std::int64_t>(x >> f.rshift);
+    const bool present = len >= f.need_len;
+    SignalValue& o = out[f.index];
+    o.raw = present ? static_cast<std::uint64_t>(v) : 0;
+    o.value = present ? static_cast<double>(v) * f.factor + f.offset : 0.0;
+    o.status = present ? SignalStatus::ok : SignalStatus::absent;
+  }
+}
+
+std::string format_number(double v) {
+  std::array<char, 64> buf{};
+  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  return std::string(buf.data(), r.ptr);
+}
+
+std::string hex_id(std::uint32_t id) {
+  std::array<char, 16> buf{};
+  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), id, 16);
+  return "0x" + std::string(buf.data(), r.ptr);
+}
+
+}  // namespace
+
+MessageCodec::MessageCodec(const Message& message)
+    : name_(message.name),
+      id_(message.id),
+      extended_(message.extended),
+      is_fd_(message.is_fd),
+      length_(std::min<std::uint32_t>(message.length, frame_bytes)) {
+  layouts_.reserve(message.signals.size());
+  for (const auto& s : message.signals) {
+    layouts_.push_back(layout_of(s));
+    names_.push_back(s.name);
+    short_names_.push_back(s.short_name);
+    ValueLabels labels = s.value_labels;
+    std::sort(labels.begin(), labels.end(), [](const ValueLabel& a, const ValueLabel& b) { return a.value < b.value; });
+    labels_.push_back(std::move(labels));
+  }
+  compile_fields();
+  compile_mux(message);
+}
+
+void MessageCodec::compile_fields() {
+  for (std::size_t i = 0; i < layouts_.size(); ++i) {
+    const SignalLayout& l = layouts_[i];
+    const bool simple = (l.kind == SignalLayout::Kind::intel || l.kind == SignalLayout::Kind::motorola) &&
+                        l.value_type == ValueType::integer && (l.is_signed || l.length < 64);
+    if (!simple) {
+      other_.push_back(static_cast<std::uint32_t>(i));
+      continue;
+    }
+    const Field f{l.byte_offset, l.lshift, l.rshift, l.need_len, static_cast<std::uint32_t>(i), l.factor, l.offset};
+    const bool intel = l.kind == SignalLayout::Kind::intel;
+    (intel ? (l.is_signed ? intel_signed_ : intel_unsigned_) : (l.is_signed ? motorola_signed_ : motorola_unsigned_))
+        .push_back(f);
+  }
+}
+
+void MessageCodec::compile_mux(const Message& message) {
+  const std::size_t n = message.signals.size();
+  mux_of_.assign(n, -1);
+  // Depth in the multiplexor tree; the parser has already broken any loop.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> order;  // (depth, signal)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!message.signals[i].is_multiplexed) continue;
+    std::uint32_t depth = 0;
+    for (std::int32_t at = message.signals[i].multiplexor; at != no_signal && depth <= n;
+         at = message.signals[static_cast<std::size_t>(at)].multiplexor) {
+      ++depth;
+    }
+    order.emplace_back(depth, static_cast<std::uint32_t>(i));
+  }
+  std::stable_sort(order.begin(), order.end());
+  for (const auto& [depth, i] : order) {
+    const Signal& s = message.signals[i];
+    const auto mux = static_cast<std::uint32_t>(s.multiplexor);
+    MuxCheck check{i, mux, low_mask(message.signals[mux].length), static_cast<std::uint32_t>(ranges_.size()),
+                   static_cast<std::uint32_t>(s.mux_ranges.size())};
+    ranges_.insert(ranges_.end(), s.mux_ranges.begin(), s.mux_ranges.end());
+    mux_of_[i] = static_cast<std::int32_t>(mux_checks_.size());
+    mux_checks_.push_back(check);
+  }
+}
+
+bool MessageCodec::selected(const MuxCheck& check, std::uint64_t mux_raw) const noexcept {
+  const std::uint64_t v = mux_raw & check.mux_mask;  // multiplexor values are unsigned bit fields
+  for (std::uint32_t r = check.first_range; r < check.first_range + check.range_count; ++r) {
+    if (v >= ranges_[r].low && v <= ranges_[r].high) return true;
+  }
+  return false;
+}
+
+void MessageCodec::apply_mux(std::span<SignalValue> out) const noexcept {
+  for (const MuxCheck& c : mux_checks_) {
+    SignalValue& s = out[c.index];
+    const SignalValue& m = out[c.mux];
+    if (s.status != SignalStatus::ok) continue;
+    if (m.status != SignalStatus::ok) {
+      s.status = m.status;
+    } else if (!selected(c, m.raw)) {
+      s.status = SignalStatus::inactive;
+    }
+  }
+}
+
+SignalValue MessageCodec::extract(const std::uint8_t* d, std::size_t len, std::size_t i) const noexcept {
+  const SignalLayout& l = layouts_[i];
+  SignalValue v;
+  if (l.kind == SignalLayout::Kind::outside || len < l.need_len) return v;  // absent
+  std::uint64_t field = 0;
+  switch (l.kind) {
+    case SignalLayout::Kind::intel:
+      field = (load_le(d + l.byte_offset) << l.lshift) >> l.rshift;
+      break;
+    case SignalLayout::Kind::motorola:
+      field = (load_be(d + l.byte_offset) << l.lshift) >> l.rshift;
+      break;
+    default:
+      field = extract_wide(d, l);
+      break;
+  }
+  v.raw = l.is_signed && l.value_type == ValueType::integer ? sign_extend(field, l.length) : field;
+  v.value = to_physical(i, v.raw);
+  v.status = SignalStatus::ok;
+  return v;
+}
+
+double MessageCodec::to_physical(std::size_t i, std::uint64_t raw) const noexcept {
+  const SignalLayout& l = layouts_[i];
+  switch (l.value_type) {
+    case ValueType::float32:
+      return static_cast<double>(std::bit_cast<float>(static_cast<std::uint32_t>(raw))) * l.factor + l.offset;
+    case ValueType::float64:
+      return std::bit_cast<double>(raw) * l.factor + l.offset;
+    default:
+      break;
+  }
+  const double x = l.is_signed ? static_cast<double>(static_cast<std::int64_t>(raw)) : static_cast<double>(raw);
+  return x * l.factor + l.offset;
+}
+
+void MessageCodec::decode(const CanFrame& frame, std::span<SignalValue> out) const noexcept {
+  if (out.size() < layouts_.size()) return;  // misuse: never write past the caller's buffer
+  const std::uint8_t* d = frame.data.data();
+  const std::size_t len = std::min<std::size_t>(frame.len, frame_bytes);
+  SignalValue* o = out.data();
+  run_fields<false, false>(intel_unsigned_, d, len, o);
+  run_fields<false, true>(intel_signed_, d, len, o);
+  run_fields<true, false>(motorola_unsigned_, d, len, o);
+  run_fields<true, true>(motorola_signed_, d, len, o);
+  for (const std::uint32_t i : other_) o[i] = extract(d, len, i);
+  if (!mux_checks_.empty()) apply_mux(out);
+}
+
+void MessageCodec::decode(std::span<const std::uint8_t> payload, std::span<SignalValue> out) const noexcept {
+  CanFrame frame;
+  frame.len = static_cast<std::uint8_t>(std::min(payload.size(), frame_bytes));
+  std::memcpy(frame.data.data(), payload.data(), frame.len);
+  decode(frame, out);
+}
+
+SignalValue MessageCodec::decode_signal(const CanFrame& frame, std::size_t signal) const noexcept {
+  const std::size_t len = std::min<std::size_t>(frame.len, frame_bytes);
+  SignalValue v = extract(frame.data.data(), len, signal);
+  for (std::int32_t c = mux_of_[signal]; c >= 0 && v.ok();) {
+    const MuxCheck& check = mux_checks_[static_cast<std::size_t>(c)];
+    const SignalValue m = extract(frame.data.data(), len, check.mux);
+    if (!m.ok()) {
+      v.status = m.status;
+    } else if (!selected(check, m.raw)) {
+      v.status = SignalStatus::inactive;
+    }
+    c = mux_of_[check.mux];
+  }
+  return v;
+}
+
+void MessageCodec::init_frame(CanFrame& frame) const noexcept {
+  frame = CanFrame{};
+  frame.id = id_;
+  if (extended_) frame.flags = static_cast<std::uint8_t>(frame.flags | flag_extended);
+  if (is_fd_) frame.flags = static_cast<std::uint8_t>(frame.flags | flag_fd);
+  frame.len = is_fd_ ? fd_dlc_to_len(len_to_fd_dlc(length_)) : static_cast<std::uint8_t>(std::min<std::uint32_t>(length_, 8));
+}
+
+EncodeStatus MessageCodec::to_raw(std::size_t i, double physical, std::uint64_t& raw) const noexcept {
+  const auto index = static_cast<std::uint32_t>(i);
+  if (i >= layouts_.size()) return {EncodeErrc::bad_signal, index, physical};
+  const SignalLayout& l = layouts_[i];
+  if (!std::isfinite(physical)) return {EncodeErrc::not_finite, index, physical};
+  if (l.kind == SignalLayout::Kind::outside || l.factor == 0) return {EncodeErrc::not_encodable, index, physical};
+  if (l.has_range) {
+    // Values computed as raw * factor + offset may miss a bound by rounding noise.
+    const double tol = std::fabs(l.factor) * 1e-6 + 1e-12 * std::max(std::fabs(l.minimum), std::fabs(l.maximum));
+    if (physical < l.minimum - tol) return {EncodeErrc::below_minimum, index, physical};
+    if (physical > l.maximum + tol) return {EncodeErrc::above_maximum, index, physical};
+  }
+  const double scaled = (physical - l.offset) / l.factor;
+  if (l.value_type == ValueType::float32) {
+    const auto f = static_cast<float>(scaled);
+    if (!std::isfinite(f)) return {EncodeErrc::raw_out_of_range, index, physical};
+    raw = std::bit_cast<std::uint32_t>(f);
+    return {};
+  }
+  if (l.value_type == ValueType::float64) {
+    raw = std::bit_cast<std::uint64_t>(scaled);
+    return {};
+  }
+  const double r = std::round(scaled);
+  const double lo = l.is_signed ? -std::ldexp(1.0, l.length - 1) : 0.0;
+  const double hi_excl = std::ldexp(1.0, l.is_signed ? l.length - 1 : l.length);
+  if (!(r >= lo && r < hi_excl)) return {EncodeErrc::raw_out_of_range, index, physical};
+  raw = l.is_signed ? static_cast<std::uint64_t>(static_cast<std::int64_t>(r)) : static_cast<std::uint64_t>(r);
+  return {};
+}
+
+void MessageCodec::put(std::uint8_t* d, std::size_t i, std::uint64_t raw) const noexcept {
+  const SignalLayout& l = layouts_[i];
+  const std::uint64_t v = raw & low_mask(l.length);
+  const std::uint32_t sh = 64U - l.lshift - l.length;  // the field's LSB within the window
+  const std::uint64_t mask = low_mask(l.length) << sh;
+  switch (l.kind) {
+    case SignalLayout::Kind::intel:
+      store_le(d + l.byte_offset, (load_le(d + l.byte_offset) & ~mask) | (v << sh));
+      break;
+    case SignalLayout::Kind::motorola:
+      store_be(d + l.byte_offset, (load_be(d + l.byte_offset) & ~mask) | (v << sh));
+      break;
+    case SignalLayout::Kind::wide:
+      put_wide(d, l, v);
+      break;
+    case SignalLayout::Kind::outside:
+      break;
+  }
+}
+
+EncodeStatus MessageCodec::set_raw(CanFrame& frame, std::size_t i, std::uint64_t raw) const noexcept {
+  const auto index = static_cast<std::uint32_t>(i);
+  if (i >= layouts_.size()) return {EncodeErrc::bad_signal, index, static_cast<double>(raw)};
+  const SignalLayout& l = layouts_[i];
+  if (l.kind == SignalLayout::Kind::outside) return {EncodeErrc::not_encodable, index, static_cast<double>(raw)};
+  const bool signed_int = l.is_signed && l.value_type == ValueType::integer;
+  const bool fits = signed_int ? sign_extend(raw & low_mask(l.length), l.length) == raw : (raw & ~low_mask(l.length)) == 0;
+  if (!fits) {
+    const double shown = signed_int ? static_cast<double>(static_cast<std::int64_t>(raw)) : static_cast<double>(raw);
+    return {EncodeErrc::raw_out_of_range, index, shown};
+  }
+  put(frame.data.data(), i, raw);
+  return {};
+}
+
+EncodeStatus MessageCodec::set_physical(CanFrame& frame, std::size_t i, double physical) const noexcept {
+  std::uint64_t raw = 0;
+  const EncodeStatus status = to_raw(i, physical, raw);
+  if (!status) return status;
+  put(frame.data.data(), i, raw);
+  return {};
+}
+
+template <class RawOf>
+bool MessageCodec::active_for_encode(std::size_t signal, RawOf raw_of) const noexcept {
+  for (std::int32_t c = mux_of_[signal]; c >= 0;) {
+    const MuxCheck& check = mux_checks_[static_cast<std::size_t>(c)];
+    std::uint64_t mux_raw = 0;
+    if (!raw_of(check.mux, mux_raw) || !selected(check, mux_raw)) return false;
+    c = mux_of_[check.mux];
+  }
+  return true;
+}
+
+EncodeStatus MessageCodec::encode(std::span<const double> physical, CanFrame& frame) const noexcept {
+  init_frame(frame);
+  if (physical.size() < layouts_.size()) {
+    return {EncodeErrc::bad_signal, static_cast<std::uint32_t>(physical.size()), 0.0};
+  }
+  const auto raw_of = [&](std::size_t j, std::uint64_t& r) { return to_raw(j, physical[j], r).ok(); };
+  for (std::size_t i = 0; i < layouts_.size(); ++i) {
+    if (mux_of_[i] >= 0 && !active_for_encode(i, raw_of)) continue;
+    const EncodeStatus status = set_physical(frame, i, physical[i]);
+    if (!status) return status;
+  }
+  return {};
+}
+
+EncodeStatus MessageCodec::encode_raw(std::span<const std::uint64_t> raw, CanFrame& frame) const noexcept {
+  init_frame(frame);
+  if (raw.size() < layouts_.size()) return {EncodeErrc::bad_signal, static_cast<std::uint32_t>(raw.size()), 0.0};
+  const auto raw_of = [&](std::size_t j, std::uint64_t& r) {
+    r = raw[j];
+    return true;
+  };
+  for (std::size_t i = 0; i < layouts_.size(); ++i) {
+    if (mux_of_[i] >= 0 && !active_for_encode(i, raw_of)) continue;
+    const EncodeStatus status = set_raw(frame, i, raw[i]);
+    if (!status) return status;
+  }
+  return {};
+}
+
+std::string MessageCodec::describe(const EncodeStatus& status) const {
+  if (status.ok()) return "ok";
+  std::string where = "message '" + name_ + "' (" + hex_id(id_) + (extended_ ? ", extended)" : ")");
+  if (status.signal >= layouts_.size()) {
+    return where + ": signal index " + std::to_string(status.signal) + " out of range (message has " +
+           std::to_string(layouts_.size()) + " signals)";
+  }
+  const SignalLayout& l = layouts_[status.signal];
+  where += " signal '" + names_[status.signal] + "': ";
+  const std::string value = format_number(status.value);
+  switch (status.code) {
+    case EncodeErrc::not_finite:
+      return where + "value " + value + " is not finite";
+    case EncodeErrc::below_minimum:
+      return where + "value " + value + " is below the minimum " + format_number(l.minimum);
+    case EncodeErrc::above_maximum:
+      return where + "value " + value + " is above the maximum " + format_number(l.maximum);
+    case EncodeErrc::raw_out_of_range:
+      return where + "value " + value + " does not fit in " + std::to_string(l.length) + " bits" +
+             (l.is_signed ? " (signed)" : " (unsigned)");
+    case EncodeErrc::not_encodable:
+      return where + "cannot be encoded (factor 0 or outside the frame)";
+    default:
+      return where + "bad signal";
+  }
+}
+
+std::int32_t MessageCodec::signal_index(std::string_view name) const noexcept {
+  for (std::size_t i = 0; i < names_.size(); ++i) {
+    if (names_[i] == name) return static_cast<std::int32_t>(i);
+  }
+  for (std::size_t i = 0; i < short_names_.size(); ++i) {
+    if (short_names_[i] == name) return static_cast<std::int32_t>(i);
+  }
+  return no_signal;
+}
+
+const std::string* MessageCodec::label(std::size_t signal, std::uint64_t raw) const noexcept {
+  const ValueLabels& labels = labels_[signal];
+  const auto key = static_cast<std::int64_t>(raw);
+  const auto it = std::lower_bound(labels.begin(), labels.end(), key,
+                                   [](const ValueLabel& a, std::int64_t k) { return a.value < k; });
+  return it != labels.end() && it->value == key ? &it->label : nullptr;
+}
+
+bool MessageCodec::is_identity(std::size_t signal) const noexcept {
+  const SignalLayout& l = layouts_[signal];
+  return l.value_type == ValueType::integer && l.factor == 1 && l.offset == 0;
+}
+
+// ---- Codec ------------------------------------------------------------------------------------
+
+Codec::Codec(const Database& db) : standard_(max_standard_id + 1, 0) {
+  std::size_t extended_count = 0;
+  for (const auto& m : db.messages) {
+    if (m.is_pseudo) continue;
+    messages_.emplace_back(m);
+    max_signals_ = std::max(max_signals_, m.signals.size());
+    extended_count += m.extended ? 1U : 0U;
+  }
+  std::size_t capacity = 16;
+  while (capacity < 2 * extended_count) capacity *= 2;
+  extended_keys_.assign(capacity, 0);
+  extended_values_.assign(capacity, 0);
+  std::uint32_t index = 0;
+  for (const auto& m : db.messages) {
+    if (m.is_pseudo) continue;
+    if (!m.invalid_id) index_message(m.id, m.extended, index);
+    ++index;
+  }
+}
+
+namespace {
+// J1939 and GMLAN ids differ mostly in their middle bits; mix them all into the low ones.
+inline std::size_t slot_of(std::uint32_t id, std::size_t capacity) noexcept {
+  std::uint32_t h = id;
+  h ^= h >> 16U;
+  h *= 0x45D9F3BU;
+  h ^= h >> 16U;
+  return static_cast<std::size_t>(h) & (capacity - 1);
+}
+}  // namespace
+
+void Codec::index_message(std::uint32_t id, bool extended, std::uint32_t index) {
+  if (!extended) {
+    if (standard_[id] == 0) standard_[id] = index + 1;  // the first definition wins
+    return;
+  }
+  const std::size_t capacity = extended_keys_.size();
+  for (std::size_t s = slot_of(id, capacity);; s = (s + 1) & (capacity - 1)) {
+    if (extended_keys_[s] == id + 1) return;
+    if (extended_keys_[s] == 0) {
+      extended_keys_[s] = id + 1;
+      extended_values_[s] = index;
+      return;
+    }
+  }
+}
+
+std::int32_t Codec::find_index(std::uint32_t id, bool extended) const noexcept {
+  if (!extended) {
+    if (id > max_standard_id || standard_.empty()) return -1;
+    return static_cast<std::int32_t>(standard_[id]) - 1;
+  }
+  const std::size_t capacity = extended_keys_.size();
+  if (capacity == 0 || id > max_extended_id) return -1;
+  for (std::size_t s = slot_of(id, capacity);; s = (s + 1) & (capacity - 1)) {
+    if (extended_keys_[s] == id + 1) return static_cast<std::int32_t>(extended_values_[s]);
+    if (extended_keys_[s] == 0) return -1;
+  }
+}
+
+const MessageCodec* Codec::find(std::uint32_t id, bool extended) const noexcept {
+  const std::int32_t i = find_index(id, extended);
+  return i < 0 ? nullptr : &messages_[static_cast<std::size_t>(i)];
+}
+
+const MessageCodec* Codec::find(const CanFrame& frame) const noexcept {
+  if (frame.is_error() || frame.is_remote()) return nullptr;
+  return find(frame.id, frame.is_extended());
+}
+
+const MessageCodec* Codec::find(std::string_view message_name) const noexcept {
+  for (const auto& m : messages_) {
+    if (m.name() == message_name) return &m;
+  }
+  return nullptr;
+}
+
+// ---- SignalSelection ----------------------------------------------------------------------------
+
+SignalSelection::SignalSelection(const Codec& codec, std::span<const SignalRef> refs)
+    : codec_(&codec), slot_count_(refs.size()) {
+  std::vector<std::pair<std::uint32_t, Binding>> found;  // (message index, binding)
+  for (std::size_t slot = 0; slot < refs.size(); ++slot) {
+    const MessageCodec* m = codec.find(refs[slot].message);
+    if (m == nullptr) throw std::invalid_argument("no message '" + refs[slot].message + "' in the DBC");
+    const std::int32_t s = m->signal_index(refs[slot].signal);
+    if (s == no_signal) {
+      throw std::invalid_argument("message '" + refs[slot].message + "' has no signal '" + refs[slot].signal + "'");
+    }
+    const auto index = static_cast<std::uint32_t>(m - codec.messages().data());
+    found.emplace_back(index, Binding{static_cast<std::uint32_t>(slot), static_cast<std::uint32_t>(s)});
+  }
+  std::stable_sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  first_.assign(codec.messages().size() + 1, 0);
+  for (const auto& [index, binding] : found) ++first_[index + 1];
+  for (std::size_t i = 1; i < first_.size(); ++i) first_[i] += first_[i - 1];
+  for (const auto& entry : found) bindings_.push_back(entry.second);
+  for (std::size_t i = 0; i + 1 < first_.size(); ++i) {
+    if (first_[i + 1] > first_[i]) ids_.emplace_back(codec.messages()[i].id(), codec.messages()[i].extended());
+  }
+}
+
+std::size_t SignalSelection::decode(const CanFrame& frame, std::span<double> values,
+                                    std::span<std::int64_t> stamp_ns) const noexcept {
+  if (frame.is_error() || frame.is_remote()) return 0;
+  const std::int32_t index = codec_->find_index(frame.id, frame.is_extended());
+  if (index < 0) return 0;
+  const MessageCodec& m = codec_->messages()[static_cast<std::size_t>(index)];
+  std::size_t written = 0;
+  for (std::uint32_t b = first_[static_cast<std::size_t>(index)]; b < first_[static_cast<std::size_t>(index) + 1]; ++b) {
+    const Binding& binding = bindings_[b];
+    if (binding.slot >= values.size()) continue;
+    const SignalValue v = m.decode_signal(frame, binding.signal);
+    if (!v.ok()) continue;
+    values[binding.slot] = v.value;
+    if (binding.slot < stamp_ns.size()) stamp_ns[binding.slot] = frame.timestamp_ns;
+    ++written;
+  }
+  return written;
+}
+
+}  // namespace dl::can
