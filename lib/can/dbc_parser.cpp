@@ -198,7 +198,7 @@ class Parser {
     expect_char(':', "after the signal name (or its multiplexer indicator)");
     signal.start_bit = read_u32("the start bit");
     expect_char('|', "between start bit and length");
-    const SourcePos length_pos = here();
+    const SourcePos length_pos = next_pos();
     signal.length = read_u32("the signal length (bits)");
     if (signal.length < 1 || signal.length > 64) {
       fail(length_pos, "signal '" + signal.name + "' has length " + std::to_string(signal.length) +
@@ -316,15 +316,16 @@ class Parser {
     if (peek() == '"') {
       target = &db_.comment;
     } else {
+      const SourcePos object_pos = here();
       const std::string_view object = read_identifier("BU_, BO_, SG_, EV_ or a string after CM_");
-      target = comment_target(object, pos);
+      target = comment_target(object, pos, object_pos);
     }
     std::string text = read_string("the comment string");
     expect_char(';', "at the end of CM_");
     if (target != nullptr) *target = std::move(text);
   }
 
-  std::string* comment_target(std::string_view object, SourcePos pos) {
+  std::string* comment_target(std::string_view object, SourcePos pos, SourcePos object_pos) {
     if (object == "BU_") {
       const std::string_view name = read_identifier("the node name after CM_ BU_");
       Node* node = find_node(name);
@@ -345,7 +346,7 @@ class Parser {
       if (ev == nullptr) warn(pos, "CM_ names unknown environment variable '" + std::string(name) + "'");
       return ev == nullptr ? nullptr : &ev->comment;
     }
-    fail(pos, "expected BU_, BO_, SG_ or EV_ after CM_, found '" + std::string(object) + "'");
+    fail(object_pos, "expected BU_, BO_, SG_ or EV_ after CM_, found '" + std::string(object) + "'");
   }
 
   // BA_DEF_ [BU_|BO_|SG_|EV_] "name" type ;   BA_DEF_REL_ [BU_SG_REL_|...] "name" type ;
@@ -369,7 +370,7 @@ class Parser {
   }
 
   AttributeObject read_object_kind(bool relation) {
-    const SourcePos pos = here();
+    const SourcePos pos = next_pos();
     const std::string_view kind = read_identifier(relation ? "BU_SG_REL_, BU_EV_REL_ or BU_BO_REL_"
                                                            : "BU_, BO_, SG_, EV_ or the attribute name");
     if (!relation) {
@@ -387,7 +388,7 @@ class Parser {
 
   // INT min max | HEX min max | FLOAT min max | STRING | ENUM "a", "b", ...
   void parse_attribute_type(AttributeDefinition& def) {
-    const SourcePos pos = here();
+    const SourcePos pos = next_pos();
     const std::string_view type = read_identifier("the attribute type (INT, HEX, FLOAT, STRING, ENUM)");
     if (type == "INT" || type == "HEX" || type == "FLOAT") {
       def.type = type == "INT" ? AttributeType::integer : type == "HEX" ? AttributeType::hex : AttributeType::floating;
@@ -433,7 +434,8 @@ class Parser {
     skip_space();
     std::vector<Attribute>* target = &db_.attributes;
     if (peek() != '"' && !is_number_start(peek())) {
-      target = attribute_target(read_identifier("BU_, BO_, SG_, EV_ or a value"), pos);
+      const SourcePos object_pos = here();
+      target = attribute_target(read_identifier("BU_, BO_, SG_, EV_ or a value"), pos, object_pos);
     }
     attribute.value = read_attribute_value(attribute.name);
     expect_char(';', "at the end of BA_");
@@ -443,7 +445,7 @@ class Parser {
     if (target != nullptr) target->push_back(std::move(attribute));
   }
 
-  std::vector<Attribute>* attribute_target(std::string_view object, SourcePos pos) {
+  std::vector<Attribute>* attribute_target(std::string_view object, SourcePos pos, SourcePos object_pos) {
     if (object == "BU_") {
       const std::string_view name = read_identifier("the node name after BU_");
       Node* node = find_node(name);
@@ -464,7 +466,7 @@ class Parser {
       if (ev == nullptr) warn(pos, "BA_ names unknown environment variable '" + std::string(name) + "'");
       return ev == nullptr ? nullptr : &ev->attributes;
     }
-    fail(pos, "expected BU_, BO_, SG_ or EV_ after the attribute name, found '" + std::string(object) + "'");
+    fail(object_pos, "expected BU_, BO_, SG_ or EV_ after the attribute name, found '" + std::string(object) + "'");
   }
 
   // BA_REL_ "name" BU_SG_REL_ node SG_ id signal value ;  (or BU_EV_REL_ node env / BU_BO_REL_ node id)
@@ -512,7 +514,7 @@ class Parser {
     const SourcePos pos = read_keyword("SIG_VALTYPE_");
     Signal* signal = read_signal_reference(pos, "SIG_VALTYPE_");
     try_char(':');
-    const SourcePos type_pos = here();
+    const SourcePos type_pos = next_pos();
     const std::uint32_t type = read_u32("the value type (0 integer, 1 float, 2 double)");
     expect_char(';', "at the end of SIG_VALTYPE_");
     if (type > 2) fail(type_pos, "expected value type 0, 1 or 2 in SIG_VALTYPE_, found " + std::to_string(type));
@@ -629,7 +631,7 @@ class Parser {
 
   // Keys are raw values; an unsigned 64-bit key above INT64_MAX keeps its bit pattern.
   std::int64_t read_label_key(std::string_view where) {
-    const SourcePos pos = here();
+    const SourcePos pos = next_pos();
     const Number n = read_number("a value (integer) or ';' in " + std::string(where));
     if (!n.integral || !n.fits) {
       if (std::floor(n.value) == n.value && std::fabs(n.value) < 9.2e18) return static_cast<std::int64_t>(n.value);
@@ -744,6 +746,11 @@ class Parser {
 
   // C identifiers, plus names that start with digits (opendbc's psa file has "0_COUNTER"); a
   // run of digits alone is a number, not a name.
+  SourcePos next_pos() {
+    skip_space();
+    return here();
+  }
+
   std::string_view peek_identifier() const {
     std::size_t end = pos_;
     bool has_non_digit = false;
@@ -884,7 +891,7 @@ class Parser {
   }
 
   std::uint32_t read_u32(const std::string& what) {
-    const SourcePos pos = (skip_space(), here());
+    const SourcePos pos = next_pos();
     const std::uint64_t value = read_u64(what);
     if (value > std::numeric_limits<std::uint32_t>::max()) fail(pos, what + " is too large (" + std::to_string(value) + ")");
     return static_cast<std::uint32_t>(value);
