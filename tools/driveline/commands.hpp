@@ -9,6 +9,7 @@ namespace dl::cli {
 void register_log_commands(CLI::App& app);     // cmd_log.cpp: log check / log convert
 void register_dbc_commands(CLI::App& app);     // cmd_dbc.cpp: dbc check
 void register_decode_commands(CLI::App& app);  // cmd_decode.cpp: decode
+void register_twin_commands(CLI::App& app);    // cmd_twin.cpp: modes / calibrate (digital twin)
 
 // Exit codes shared by all sub-commands.
 inline constexpr int exit_ok = 0;

@@ -1,0 +1,696 @@
+// params.cpp — the parameter registry (the one place every twin parameter is declared), the
+// YAML loader that validates against it, and the writer that emits it back.
+#include "twin/params.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace dl::twin {
+
+double Curve::operator()(double at) const noexcept {
+  if (n == 0) return 0.0;
+  if (at <= x[0]) return y[0];
+  if (at >= x[n - 1]) return y[n - 1];
+  std::size_t i = 1;
+  while (i < n - 1 && x[i] < at) ++i;
+  const double w = (at - x[i - 1]) / (x[i] - x[i - 1]);
+  return y[i - 1] + w * (y[i] - y[i - 1]);
+}
+
+ConfigError::ConfigError(std::vector<std::string> problems)
+    : std::runtime_error([&] {
+        std::string s;
+        for (const auto& p : problems) s += (s.empty() ? "" : "\n") + p;
+        return s;
+      }()),
+      problems_(std::move(problems)) {}
+
+namespace {
+
+enum class Kind { scalar, gears, curve, flag, text };
+
+struct Spec {
+  Kind kind = Kind::scalar;
+  std::string_view key;
+  std::string_view unit;
+  std::string_view doc;
+  double def = 0.0;  // scalar default (flag: 0/1)
+  double min = 0.0;  // scalar / per-gear element / curve y range
+  double max = 0.0;
+  double& (*scalar_ref)(VehicleParams&) = nullptr;
+  GearArray& (*gears_ref)(VehicleParams&) = nullptr;
+  Curve& (*curve_ref)(VehicleParams&) = nullptr;
+  bool& (*flag_ref)(VehicleParams&) = nullptr;
+  std::string& (*text_ref)(VehicleParams&) = nullptr;
+  GearArray gear_def{};
+  std::vector<double> curve_x, curve_y;
+  std::string_view x_name, y_name, x_unit;
+  double x_min = 0.0, x_max = 0.0;
+  std::string_view text_def;
+  bool integer = false;
+};
+
+// The declarations. The macro turns a member path into both the YAML key and an accessor, so a
+// key can never drift from the field it sets.
+#define DL_SCALAR(path, def_, min_, max_, unit_, doc_)                                    \
+  [] {                                                                                     \
+    Spec spec_;                                                                                \
+    spec_.kind = Kind::scalar;                                                                 \
+    spec_.key = #path;                                                                         \
+    spec_.def = def_;                                                                          \
+    spec_.min = min_;                                                                          \
+    spec_.max = max_;                                                                          \
+    spec_.unit = unit_;                                                                        \
+    spec_.doc = doc_;                                                                          \
+    spec_.scalar_ref = [](VehicleParams& p) -> double& { return p.path; };                     \
+    return spec_;                                                                              \
+  }()
+#define DL_GEARS(path, min_, max_, unit_, doc_, ...)                                       \
+  [] {                                                                                     \
+    Spec spec_;                                                                                \
+    spec_.kind = Kind::gears;                                                                  \
+    spec_.key = #path;                                                                         \
+    spec_.min = min_;                                                                          \
+    spec_.max = max_;                                                                          \
+    spec_.unit = unit_;                                                                        \
+    spec_.doc = doc_;                                                                          \
+    spec_.gear_def = GearArray{__VA_ARGS__};                                                   \
+    spec_.gears_ref = [](VehicleParams& p) -> GearArray& { return p.path; };                   \
+    return spec_;                                                                              \
+  }()
+#define DL_FLAG(path, def_, doc_)                                                          \
+  [] {                                                                                     \
+    Spec spec_;                                                                                \
+    spec_.kind = Kind::flag;                                                                   \
+    spec_.key = #path;                                                                         \
+    spec_.def = (def_) ? 1.0 : 0.0;                                                            \
+    spec_.min = 0.0;                                                                           \
+    spec_.max = 1.0;                                                                           \
+    spec_.doc = doc_;                                                                          \
+    spec_.flag_ref = [](VehicleParams& p) -> bool& { return p.path; };                         \
+    return spec_;                                                                              \
+  }()
+
+Spec curve_spec(std::string_view key, Curve& (*ref)(VehicleParams&), std::string_view x_name,
+                std::string_view x_unit, double x_min, double x_max, std::string_view y_name,
+                std::string_view y_unit, double y_min, double y_max, std::vector<double> x,
+                std::vector<double> y, std::string_view doc) {
+  Spec s;
+  s.kind = Kind::curve;
+  s.key = key;
+  s.curve_ref = ref;
+  s.x_name = x_name;
+  s.x_unit = x_unit;
+  s.x_min = x_min;
+  s.x_max = x_max;
+  s.y_name = y_name;
+  s.unit = y_unit;
+  s.min = y_min;
+  s.max = y_max;
+  s.curve_x = std::move(x);
+  s.curve_y = std::move(y);
+  s.doc = doc;
+  return s;
+}
+
+std::vector<Spec> make_registry() {
+  std::vector<Spec> r;
+  {
+    Spec s;
+    s.kind = Kind::text;
+    s.key = "vehicle.name";
+    s.doc = "label copied into truth files";
+    s.text_def = "light-duty RWD pickup, 10-speed automatic (twin default)";
+    s.text_ref = [](VehicleParams& p) -> std::string& { return p.vehicle.name; };
+    r.push_back(s);
+  }
+  r.push_back(DL_SCALAR(vehicle.mass_kg, 2500, 1500, 4500, "kg", "curb mass including the body, excluding payload"));
+  r.push_back(DL_SCALAR(vehicle.road_load_f0_n, 178, 0, 1500, "N", "road load F0 (Eq. 1), full-size pickup coast-down"));
+  r.push_back(DL_SCALAR(vehicle.road_load_f1_n_per_mps, 4.0, 0, 60, "N/(m/s)", "road load F1 (Eq. 1)"));
+  r.push_back(DL_SCALAR(vehicle.road_load_f2_n_per_mps2, 0.78, 0, 3, "N/(m/s)^2", "road load F2 (Eq. 1)"));
+
+  r.push_back(DL_SCALAR(engine.inertia_kgm2, 0.36, 0.25, 0.40, "kg m^2", "engine + flexplate + converter cover and pump"));
+  r.push_back(curve_spec("engine.max_torque", [](VehicleParams& p) -> Curve& { return p.engine.max_torque; }, "rpm",
+                         "rpm", 0, 9000, "nm", "Nm", 0, 2000,
+                         {700, 1000, 1500, 2000, 2500, 3000, 3500, 4000, 4500, 5000, 5500, 6000},
+                         {250, 350, 520, 590, 610, 620, 630, 620, 600, 570, 530, 470},
+                         "full-pedal torque map vs engine speed"));
+  r.push_back(curve_spec("engine.drag_torque", [](VehicleParams& p) -> Curve& { return p.engine.drag_torque; }, "rpm",
+                         "rpm", 0, 9000, "nm", "Nm", -500, 0, {700, 1500, 2500, 3500, 4500, 6000},
+                         {-20, -30, -40, -50, -62, -80}, "closed-pedal (fuel cut) torque vs engine speed"));
+  r.push_back(DL_SCALAR(engine.torque_lag_s, 0.02, 0, 0.3, "s", "first-order build-up of delivered torque (torque_delay)"));
+  r.push_back(DL_SCALAR(engine.torque_delay_s, 0.03, 0, 0.3, "s", "transport delay request->delivered, whole ECU ticks (torque_delay)"));
+  r.push_back(DL_SCALAR(engine.can_torque_gain, 1.04, 0.8, 1.25, "1", "CAN-reported torque = gain * delivered + offset"));
+  r.push_back(DL_SCALAR(engine.can_torque_offset_nm, 6, -60, 60, "Nm", "offset of the CAN-reported torque estimate"));
+  r.push_back(DL_SCALAR(engine.can_torque_delay_s, 0.02, 0, 0.3, "s", "age of the CAN-reported torque estimate"));
+  r.push_back(DL_SCALAR(engine.can_torque_lag_s, 0.04, 0, 0.5, "s", "smoothing of the CAN-reported torque estimate"));
+  r.push_back(DL_SCALAR(ecu.period_s, 0.01, 0.002, 0.05, "s", "torque-management task period"));
+
+  r.push_back(DL_SCALAR(calibration.normal.lash_band_low_nm, -15, -200, 0, "Nm", "lower edge of the slow lash-ramp band"));
+  r.push_back(DL_SCALAR(calibration.normal.lash_band_high_nm, 45, 0, 300, "Nm", "upper edge of the slow lash-ramp band"));
+  r.push_back(DL_SCALAR(calibration.normal.lash_rate_nm_per_s, 500, 20, 5000, "Nm/s", "ramp rate through the lash band"));
+  r.push_back(DL_SCALAR(calibration.normal.rise_rate_nm_per_s, 1800, 50, 20000, "Nm/s", "rising ramp rate after lash"));
+  r.push_back(DL_SCALAR(calibration.normal.fall_rate_nm_per_s, 1200, 50, 20000, "Nm/s", "falling ramp rate outside the band"));
+  r.push_back(DL_SCALAR(calibration.normal.hold_torque_nm, 330, 0, 1000, "Nm", "rising ramp pauses here (Fig. 60 A)"));
+  r.push_back(DL_SCALAR(calibration.normal.hold_time_s, 0.35, 0, 3, "s", "length of that pause, 0 = none"));
+  r.push_back(DL_SCALAR(calibration.normal.lockup_apply_time_s, 0.45, 0.01, 5, "s", "lock-up capacity build-up time constant"));
+  r.push_back(DL_SCALAR(calibration.sport.lash_band_low_nm, -15, -200, 0, "Nm", "lower edge of the slow lash-ramp band"));
+  r.push_back(DL_SCALAR(calibration.sport.lash_band_high_nm, 45, 0, 300, "Nm", "upper edge of the slow lash-ramp band"));
+  r.push_back(DL_SCALAR(calibration.sport.lash_rate_nm_per_s, 1100, 20, 5000, "Nm/s", "ramp rate through the lash band"));
+  r.push_back(DL_SCALAR(calibration.sport.rise_rate_nm_per_s, 4000, 50, 20000, "Nm/s", "rising ramp rate after lash"));
+  r.push_back(DL_SCALAR(calibration.sport.fall_rate_nm_per_s, 2500, 50, 20000, "Nm/s", "falling ramp rate outside the band"));
+  r.push_back(DL_SCALAR(calibration.sport.hold_torque_nm, 330, 0, 1000, "Nm", "rising ramp pauses here"));
+  r.push_back(DL_SCALAR(calibration.sport.hold_time_s, 0, 0, 3, "s", "length of that pause, 0 = none (Sport drives through)"));
+  r.push_back(DL_SCALAR(calibration.sport.lockup_apply_time_s, 0.15, 0.01, 5, "s", "lock-up capacity build-up time constant"));
+
+  r.push_back(DL_SCALAR(torque_converter.piston_inertia_kgm2, 0.02, 0.005, 0.1, "kg m^2", "lock-up piston + damper input plates"));
+  r.push_back(DL_SCALAR(torque_converter.turbine_inertia_kgm2, 0.10, 0.03, 0.25, "kg m^2", "turbine, input shaft and input-side gearbox parts (TIS plane)"));
+  r.push_back(curve_spec("torque_converter.k_factor", [](VehicleParams& p) -> Curve& { return p.torque_converter.k_factor; },
+                         "speed_ratio", "1", 0, 0.999, "rpm_per_sqrt_nm", "rpm/sqrt(Nm)", 20, 5000,
+                         {0, 0.3, 0.6, 0.8, 0.9, 0.95, 0.98}, {110, 112, 120, 140, 180, 260, 450},
+                         "capacity (K-factor) vs turbine/pump speed ratio; capacity 1/K^2 reaches 0 at ratio 1"));
+  r.push_back(curve_spec("torque_converter.torque_ratio", [](VehicleParams& p) -> Curve& { return p.torque_converter.torque_ratio; },
+                         "speed_ratio", "1", 0, 1, "ratio", "1", 0.5, 4, {0, 0.4, 0.85, 1.0}, {2.0, 1.6, 1.0, 1.0},
+                         "turbine/pump torque ratio vs speed ratio"));
+  r.push_back(DL_SCALAR(torque_converter.overrun_capacity_ratio, 0.6, 0.1, 2, "1", "capacity when the turbine drives the pump, relative"));
+  r.push_back(DL_SCALAR(torque_converter.damper.stage1_stiffness_nm_per_deg, 42.7, 12.7, 62.7, "Nm/deg", "lock-up damper first stage (Table 13 range)"));
+  r.push_back(DL_SCALAR(torque_converter.damper.stage1_angle_deg, 8, 1, 30, "deg", "damper deflection where stage 2 begins"));
+  r.push_back(DL_SCALAR(torque_converter.damper.stage2_stiffness_nm_per_deg, 90, 12.7, 300, "Nm/deg", "lock-up damper second stage (Fig. 92)"));
+  r.push_back(DL_SCALAR(torque_converter.damper.coast_stiffness_ratio, 1.0, 0.5, 1.0, "1", "coast-side / drive-side damper stiffness (stiffness_asymmetry)"));
+  r.push_back(DL_SCALAR(torque_converter.damper.damping_beta_s, 0.003, 0, 0.05, "s", "viscous damping = beta * stiffness"));
+  r.push_back(DL_SCALAR(torque_converter.damper.hysteresis_torque_nm, 12, 0, 150, "Nm", "half-height of the friction hysteresis loop (Fig. 92)"));
+  r.push_back(DL_SCALAR(torque_converter.damper.hysteresis_stiffness_nm_per_deg, 60, 1, 1000, "Nm/deg", "initial slope of the hysteresis friction (Dahl)"));
+  r.push_back(DL_SCALAR(torque_converter.lockup.capacity_max_nm, 1100, 100, 3000, "Nm", "largest lock-up clutch capacity"));
+  r.push_back(DL_SCALAR(torque_converter.lockup.capacity_margin, 1.2, 1, 3, "1", "commanded capacity / |requested torque| when locked"));
+  r.push_back(DL_SCALAR(torque_converter.lockup.capacity_min_nm, 40, 0, 500, "Nm", "capacity floor while lock-up is scheduled"));
+  r.push_back(DL_SCALAR(torque_converter.lockup.kinetic_ratio, 0.9, 0.5, 1, "1", "slipping / static friction capacity"));
+  {
+    Spec s = DL_SCALAR(torque_converter.lockup.min_gear, 2, 1, 10, "gear", "lock-up scheduled from this gear up");
+    s.integer = true;
+    r.push_back(s);
+  }
+  r.push_back(DL_SCALAR(torque_converter.lockup.min_speed_kph, 25, 0, 150, "km/h", "lock-up scheduled above this vehicle speed"));
+
+  r.push_back(DL_GEARS(transmission.ratios, 0.3, 8, "1", "gear ratios 1..10", 4.696, 2.985, 2.146, 1.769, 1.520, 1.275, 1.000, 0.854, 0.689, 0.636));
+  r.push_back(DL_GEARS(transmission.stiffness_nm_per_deg, 5, 3000, "Nm/deg", "equivalent torsional stiffness per gear, TIS plane",
+                       150, 150, 150, 150, 150, 150, 150, 150, 150, 150));
+  r.push_back(DL_GEARS(transmission.lash_deg, 0, 30, "deg", "gear-train lash per gear, TIS plane", 7.0, 4.6, 3.3, 2.7, 2.3,
+                       1.95, 1.5, 1.3, 1.05, 0.95));
+  r.push_back(DL_SCALAR(transmission.damping_beta_s, 0.002, 0, 0.05, "s", "contact damping = beta * stiffness"));
+  r.push_back(DL_SCALAR(transmission.output_inertia_kgm2, 0.04, 0.02, 0.08, "kg m^2", "output shaft and output-side parts (TOS plane)"));
+  r.push_back(DL_SCALAR(transmission.input_drag_nms_per_rad, 0.02, 0, 0.5, "Nm s/rad", "spin loss on the input side"));
+  r.push_back(DL_SCALAR(transmission.output_drag_nms_per_rad, 0.01, 0, 0.5, "Nm s/rad", "spin loss on the output side"));
+
+  r.push_back(DL_SCALAR(prop_shaft.inertia_kgm2, 0.035, 0.02, 0.05, "kg m^2", "propeller shaft with pinion"));
+  r.push_back(DL_SCALAR(prop_shaft.stiffness_nm_per_rad, 25000, 5000, 100000, "Nm/rad", "torsional stiffness of the shaft"));
+  r.push_back(DL_SCALAR(prop_shaft.spline_lash_deg, 1.5, 0, 10, "deg", "slip-yoke spline lash"));
+  r.push_back(DL_SCALAR(prop_shaft.damping_beta_s, 0.002, 0, 0.05, "s", "damping = beta * stiffness"));
+  r.push_back(DL_SCALAR(prop_shaft.drag_nms_per_rad, 0.005, 0, 0.5, "Nm s/rad", "bearing and seal drag"));
+
+  r.push_back(DL_SCALAR(differential.ratio, 3.55, 2.5, 5.0, "1", "final drive ratio"));
+  r.push_back(DL_SCALAR(differential.ring_inertia_kgm2, 0.15, 0.05, 0.5, "kg m^2", "ring gear, carrier, side gears (axle plane)"));
+  r.push_back(DL_SCALAR(differential.stiffness_nm_per_rad, 125000, 20000, 1000000, "Nm/rad", "hypoid mesh + pinion drive-side stiffness, ring plane"));
+  r.push_back(DL_SCALAR(differential.coast_stiffness_ratio, 0.95, 0.7, 1.0, "1", "coast-side / drive-side hypoid stiffness (stiffness_asymmetry)"));
+  r.push_back(DL_SCALAR(differential.lash_deg, 1.0, 0, 5, "deg", "ring-pinion and side-gear lash, ring plane"));
+  r.push_back(DL_SCALAR(differential.damping_beta_s, 0.002, 0, 0.05, "s", "contact damping = beta * stiffness"));
+
+  r.push_back(DL_SCALAR(half_shaft.stiffness_nm_per_rad, 12000, 6000, 25000, "Nm/rad", "each rear half shaft"));
+  r.push_back(DL_SCALAR(half_shaft.damping_beta_s, 0.002, 0, 0.05, "s", "damping = beta * stiffness"));
+  r.push_back(DL_SCALAR(wheel.inertia_kgm2, 1.6, 1.2, 2.0, "kg m^2", "each wheel + tire + hub + rotor"));
+  r.push_back(DL_SCALAR(tire.rolling_radius_m, 0.40, 0.30, 0.50, "m", "effective rolling radius"));
+  r.push_back(DL_SCALAR(tire.slip_stiffness_n, 160000, 30000, 500000, "N", "longitudinal slip stiffness per tire (force per unit slip)"));
+  r.push_back(DL_SCALAR(tire.carcass_stiffness_n_per_m, 400000, 50000, 2000000, "N/m", "longitudinal carcass stiffness per tire"));
+  r.push_back(DL_SCALAR(tire.carcass_damping_ns_per_m, 300, 0, 10000, "N s/m", "carcass damping per tire"));
+  r.push_back(DL_SCALAR(tire.min_speed_mps, 1.0, 0.1, 5, "m/s", "speed floor of the slip-damping law"));
+
+  r.push_back(DL_SCALAR(body.mass_kg, 900, 200, 2000, "kg", "cab and bed on the body mounts (part of vehicle.mass_kg)"));
+  r.push_back(DL_SCALAR(body.mount_stiffness_n_per_m, 27500, 1000, 1000000, "N/m", "longitudinal body-on-frame stiffness (~1.1 Hz mode)"));
+  r.push_back(DL_SCALAR(body.mount_damping_ns_per_m, 800, 0, 50000, "N s/m", "longitudinal body-on-frame damping"));
+  r.push_back(DL_SCALAR(axle.pitch_inertia_kgm2, 6, 1, 40, "kg m^2", "rear axle housing about the axle (differential pitch)"));
+  r.push_back(DL_SCALAR(axle.windup_stiffness_nm_per_rad, 400000, 10000, 5000000, "Nm/rad", "leaf-spring wind-up (~41 Hz mode)"));
+  r.push_back(DL_SCALAR(axle.windup_damping_nms_per_rad, 300, 0, 20000, "Nm s/rad", "wind-up damping"));
+  r.push_back(DL_SCALAR(axle.lever_arm_m, 0.30, 0.05, 1, "m", "pitch centre to suspension plane (Eq. 12)"));
+  r.push_back(DL_SCALAR(powerplant.pitch_inertia_kgm2, 30, 5, 100, "kg m^2", "engine + transmission about the pitch axis"));
+  r.push_back(DL_SCALAR(powerplant.mount_stiffness_nm_per_rad, 143000, 1000, 2000000, "Nm/rad", "mount pitch stiffness (~11 Hz mode)"));
+  r.push_back(DL_SCALAR(powerplant.mount_damping_nms_per_rad, 400, 0, 20000, "Nm s/rad", "mount pitch damping"));
+  r.push_back(DL_SCALAR(powerplant.lever_arm_m, 0.35, 0.05, 1.5, "m", "output spline to upper mount (Eq. 13 l_Trns)"));
+  r.push_back(DL_SCALAR(powerplant.nose_lever_ratio, 0.5, 0, 5, "1", "l_Tnose / l_Dnose of Eq. 13"));
+  r.push_back(DL_SCALAR(payload.mass_kg, 225, 0, 1500, "kg", "bed payload (payload_mass)"));
+
+  r.push_back(DL_SCALAR(awd.chain_lash_deg, 0.8, 0, 5, "deg", "transfer-case chain and front spline lash, front prop plane"));
+  r.push_back(DL_SCALAR(awd.chain_stiffness_nm_per_rad, 20000, 2000, 200000, "Nm/rad", "chain + front prop shaft, front prop plane"));
+  r.push_back(DL_SCALAR(awd.front_prop_inertia_kgm2, 0.02, 0.005, 0.1, "kg m^2", "front prop shaft and pinion"));
+  r.push_back(DL_SCALAR(awd.front_diff_ratio, 3.55, 2.5, 5.0, "1", "front final drive ratio"));
+  r.push_back(DL_SCALAR(awd.front_ring_inertia_kgm2, 0.08, 0.02, 0.5, "kg m^2", "front ring gear and carrier"));
+  r.push_back(DL_SCALAR(awd.front_diff_stiffness_nm_per_rad, 100000, 20000, 1000000, "Nm/rad", "front hypoid drive-side stiffness, ring plane"));
+  r.push_back(DL_SCALAR(awd.front_diff_lash_deg, 1.0, 0, 5, "deg", "front differential lash, ring plane"));
+  r.push_back(DL_SCALAR(awd.front_half_shaft_stiffness_nm_per_rad, 9000, 4000, 25000, "Nm/rad", "each front CV half shaft"));
+  r.push_back(DL_SCALAR(awd.front_wheel_inertia_kgm2, 1.6, 1.2, 2.0, "kg m^2", "each front wheel + tire"));
+
+  r.push_back(DL_SCALAR(linearisation.speed_kph, 72, 10, 200, "km/h", "vehicle speed of the modal linearisation"));
+  r.push_back(DL_SCALAR(linearisation.drive_torque_nm, 150, 5, 800, "Nm", "engine torque of the drive-contact (TI) point"));
+  r.push_back(DL_SCALAR(linearisation.coast_torque_nm, -40, -300, -1, "Nm", "engine torque of the coast-contact (TO) point"));
+  r.push_back(DL_SCALAR(integration.step_s, 5e-4, 1e-5, 2e-3, "s", "fixed RK4 step"));
+
+  r.push_back(DL_FLAG(effects.stiffness_asymmetry, true, "drive/coast contact stiffness differ"));
+  r.push_back(DL_FLAG(effects.lash, true, "backlash gaps"));
+  r.push_back(DL_FLAG(effects.tc_slip, true, "lock-up clutch may slip or open"));
+  r.push_back(DL_FLAG(effects.damper_hysteresis, true, "lock-up damper friction hysteresis"));
+  r.push_back(DL_FLAG(effects.body_coupling, true, "body-on-frame mode and pitch reactions"));
+  r.push_back(DL_FLAG(effects.road_grade, true, "scenario grade profile"));
+  r.push_back(DL_FLAG(effects.torque_delay, true, "engine torque delay and lag"));
+  r.push_back(DL_FLAG(effects.payload_mass, false, "payload in the bed"));
+  r.push_back(DL_FLAG(effects.awd_split, false, "4WD engaged"));
+  r.push_back(DL_FLAG(effects.tire_slip, true, "tire longitudinal slip"));
+  return r;
+}
+
+#undef DL_SCALAR
+#undef DL_GEARS
+#undef DL_FLAG
+
+const std::vector<Spec>& registry() {
+  static const std::vector<Spec> r = make_registry();
+  return r;
+}
+
+const Spec* find_spec(std::string_view key) {
+  for (const auto& s : registry()) {
+    if (s.key == key) return &s;
+  }
+  return nullptr;
+}
+
+bool is_section(std::string_view path) {
+  for (const auto& s : registry()) {
+    if (s.key.size() > path.size() && s.key.substr(0, path.size()) == path && s.key[path.size()] == '.') return true;
+  }
+  return false;
+}
+
+std::string fmt_number(double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return {buf, res.ptr};
+}
+
+std::string where(const std::string& origin, const YAML::Node& node) {
+  return origin + ":" + std::to_string(node.Mark().line + 1);
+}
+
+bool parse_number(const YAML::Node& node, double& out) {
+  if (!node.IsScalar()) return false;
+  const std::string& text = node.Scalar();
+  const char* first = text.data();
+  const char* last = first + text.size();
+  if (first != last && *first == '+') ++first;
+  const auto res = std::from_chars(first, last, out);
+  return res.ec == std::errc{} && res.ptr == last && std::isfinite(out);
+}
+
+void load_scalar(const Spec& s, VehicleParams& p, const YAML::Node& node, const std::string& at,
+                 std::vector<std::string>& problems) {
+  double v = 0.0;
+  if (!parse_number(node, v)) {
+    problems.push_back(at + ": " + std::string(s.key) + ": expected a number (" + std::string(s.unit) + ")");
+    return;
+  }
+  if (v < s.min || v > s.max) {
+    problems.push_back(at + ": " + std::string(s.key) + ": " + fmt_number(v) + " outside [" + fmt_number(s.min) + ", " +
+                       fmt_number(s.max) + "] " + std::string(s.unit));
+    return;
+  }
+  if (s.integer && v != std::floor(v)) {
+    problems.push_back(at + ": " + std::string(s.key) + ": expected a whole number");
+    return;
+  }
+  s.scalar_ref(p) = v;
+}
+
+void load_gears(const Spec& s, VehicleParams& p, const YAML::Node& node, const std::string& at,
+                const std::string& origin, std::vector<std::string>& problems) {
+  const std::string key(s.key);
+  if (!node.IsSequence() || node.size() != gear_count) {
+    problems.push_back(at + ": " + key + ": expected a list of " + std::to_string(gear_count) + " numbers (gears 1..10)");
+    return;
+  }
+  GearArray values{};
+  bool ok = true;
+  for (std::size_t i = 0; i < gear_count; ++i) {
+    double v = 0.0;
+    const std::string elem = key + "[" + std::to_string(i + 1) + "]";
+    if (!parse_number(node[i], v)) {
+      problems.push_back(where(origin, node[i]) + ": " + elem + ": expected a number");
+      ok = false;
+    } else if (v < s.min || v > s.max) {
+      problems.push_back(where(origin, node[i]) + ": " + elem + ": " + fmt_number(v) + " outside [" +
+                         fmt_number(s.min) + ", " + fmt_number(s.max) + "] " + std::string(s.unit));
+      ok = false;
+    }
+    values[i] = v;
+  }
+  if (ok) s.gears_ref(p) = values;
+}
+
+bool load_axis(const YAML::Node& seq, const std::string& name, const std::string& at, double lo, double hi,
+               std::vector<double>& out, std::vector<std::string>& problems) {
+  if (!seq.IsSequence() || seq.size() < 2 || seq.size() > Curve::capacity) {
+    problems.push_back(at + ": " + name + ": expected a list of 2.." + std::to_string(Curve::capacity) + " numbers");
+    return false;
+  }
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    double v = 0.0;
+    if (!parse_number(seq[i], v) || v < lo || v > hi) {
+      problems.push_back(at + ": " + name + "[" + std::to_string(i) + "]: expected a number in [" + fmt_number(lo) + ", " +
+                         fmt_number(hi) + "]");
+      return false;
+    }
+    out.push_back(v);
+  }
+  return true;
+}
+
+void load_curve(const Spec& s, VehicleParams& p, const YAML::Node& node, const std::string& at,
+                std::vector<std::string>& problems) {
+  const std::string key(s.key);
+  if (!node.IsMap()) {
+    problems.push_back(at + ": " + key + ": expected a mapping with '" + std::string(s.x_name) + "' and '" +
+                       std::string(s.y_name) + "' lists");
+    return;
+  }
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    const std::string k = it->first.as<std::string>();
+    if (k != s.x_name && k != s.y_name) {
+      problems.push_back(at + ": " + key + "." + k + ": unknown key (expected '" + std::string(s.x_name) + "' and '" +
+                         std::string(s.y_name) + "')");
+    }
+  }
+  const YAML::Node xs = node[std::string(s.x_name)];
+  const YAML::Node ys = node[std::string(s.y_name)];
+  std::vector<double> x, y;
+  if (!xs || !ys) {
+    problems.push_back(at + ": " + key + ": needs both '" + std::string(s.x_name) + "' and '" + std::string(s.y_name) + "'");
+    return;
+  }
+  const bool ok_x = load_axis(xs, key + "." + std::string(s.x_name), at, s.x_min, s.x_max, x, problems);
+  const bool ok_y = load_axis(ys, key + "." + std::string(s.y_name), at, s.min, s.max, y, problems);
+  if (!ok_x || !ok_y) return;
+  if (x.size() != y.size()) {
+    problems.push_back(at + ": " + key + ": '" + std::string(s.x_name) + "' and '" + std::string(s.y_name) +
+                       "' differ in length");
+    return;
+  }
+  for (std::size_t i = 1; i < x.size(); ++i) {
+    if (!(x[i] > x[i - 1])) {
+      problems.push_back(at + ": " + key + "." + std::string(s.x_name) + ": must be strictly increasing");
+      return;
+    }
+  }
+  Curve c;
+  c.n = x.size();
+  std::copy(x.begin(), x.end(), c.x.begin());
+  std::copy(y.begin(), y.end(), c.y.begin());
+  s.curve_ref(p) = c;
+}
+
+void load_flag(const Spec& s, VehicleParams& p, const YAML::Node& node, const std::string& at,
+               std::vector<std::string>& problems) {
+  if (node.IsScalar() && (node.Scalar() == "true" || node.Scalar() == "false")) {
+    s.flag_ref(p) = node.Scalar() == "true";
+    return;
+  }
+  problems.push_back(at + ": " + std::string(s.key) + ": expected true or false");
+}
+
+void load_leaf(const Spec& s, VehicleParams& p, const YAML::Node& node, const std::string& at,
+               const std::string& origin, std::vector<std::string>& problems) {
+  switch (s.kind) {
+    case Kind::scalar: load_scalar(s, p, node, at, problems); break;
+    case Kind::gears: load_gears(s, p, node, at, origin, problems); break;
+    case Kind::curve: load_curve(s, p, node, at, problems); break;
+    case Kind::flag: load_flag(s, p, node, at, problems); break;
+    case Kind::text:
+      if (node.IsScalar()) {
+        s.text_ref(p) = node.Scalar();
+      } else {
+        problems.push_back(at + ": " + std::string(s.key) + ": expected text");
+      }
+      break;
+  }
+}
+
+void apply_mapping(VehicleParams& p, const YAML::Node& node, const std::string& prefix, const std::string& origin,
+                   std::vector<std::string>& problems) {
+  std::set<std::string> seen;
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    const std::string at = where(origin, it->first);
+    if (!it->first.IsScalar()) {
+      problems.push_back(at + ": " + (prefix.empty() ? "<top>" : prefix) + ": keys must be plain names");
+      continue;
+    }
+    const std::string name = it->first.Scalar();
+    const std::string full = prefix.empty() ? name : prefix + "." + name;
+    if (!seen.insert(name).second) {
+      problems.push_back(at + ": " + full + ": duplicate key");
+      continue;
+    }
+    if (const Spec* s = find_spec(full)) {
+      load_leaf(*s, p, it->second, at, origin, problems);
+    } else if (is_section(full)) {
+      if (it->second.IsMap()) {
+        apply_mapping(p, it->second, full, origin, problems);
+      } else if (!it->second.IsNull()) {
+        problems.push_back(at + ": " + full + ": expected a mapping (a section of parameters)");
+      }
+    } else {
+      problems.push_back(at + ": " + full + ": unknown key");
+    }
+  }
+}
+
+VehicleParams load_document(const YAML::Node& root, const std::string& origin) {
+  VehicleParams p = default_params();
+  std::vector<std::string> problems;
+  if (!root.IsNull()) {
+    if (!root.IsMap()) {
+      problems.push_back(where(origin, root) + ": the vehicle file must be a mapping of sections");
+    } else {
+      apply_mapping(p, root, "", origin, problems);
+    }
+  }
+  if (problems.empty()) {
+    for (auto& msg : validate(p)) problems.push_back(origin + ": " + msg);
+  }
+  if (!problems.empty()) throw ConfigError(std::move(problems));
+  return p;
+}
+
+struct GearKey {
+  const Spec* spec = nullptr;
+  std::size_t index = 0;  // 0-based gear index, gears only
+};
+
+GearKey resolve(std::string_view key) {
+  const auto open = key.find('[');
+  if (open == std::string_view::npos) {
+    const Spec* s = find_spec(key);
+    if (s == nullptr || (s->kind != Kind::scalar && s->kind != Kind::flag)) {
+      throw ConfigError({std::string(key) + ": unknown or non-numeric parameter"});
+    }
+    return {s, 0};
+  }
+  const Spec* s = find_spec(key.substr(0, open));
+  unsigned gear = 0;
+  const auto close = key.find(']', open);
+  const auto res = std::from_chars(key.data() + open + 1, key.data() + (close == std::string_view::npos ? key.size() : close), gear);
+  if (s == nullptr || s->kind != Kind::gears || close != key.size() - 1 || res.ec != std::errc{} || gear < 1 ||
+      gear > gear_count) {
+    throw ConfigError({std::string(key) + ": unknown parameter (per-gear keys are name[gear], gear 1..10)"});
+  }
+  return {s, gear - 1};
+}
+
+}  // namespace
+
+VehicleParams default_params() {
+  VehicleParams p{};
+  for (const auto& s : registry()) {
+    switch (s.kind) {
+      case Kind::scalar: s.scalar_ref(p) = s.def; break;
+      case Kind::gears: s.gears_ref(p) = s.gear_def; break;
+      case Kind::flag: s.flag_ref(p) = s.def != 0.0; break;
+      case Kind::text: s.text_ref(p) = std::string(s.text_def); break;
+      case Kind::curve: {
+        Curve c;
+        c.n = s.curve_x.size();
+        std::copy(s.curve_x.begin(), s.curve_x.end(), c.x.begin());
+        std::copy(s.curve_y.begin(), s.curve_y.end(), c.y.begin());
+        s.curve_ref(p) = c;
+        break;
+      }
+    }
+  }
+  return p;
+}
+
+VehicleParams load_vehicle_yaml_text(std::string_view text, const std::string& origin) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(std::string(text));
+  } catch (const YAML::Exception& e) {
+    throw ConfigError({origin + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax: " + e.msg});
+  }
+  return load_document(root, origin);
+}
+
+VehicleParams load_vehicle_yaml(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError({path + ": cannot open the vehicle file"});
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return load_vehicle_yaml_text(ss.str(), path);
+}
+
+void apply_yaml(VehicleParams& params, const YAML::Node& node, const std::string& origin,
+                std::vector<std::string>& problems) {
+  if (!node.IsMap()) {
+    problems.push_back(where(origin, node) + ": overrides must be a mapping of vehicle sections");
+    return;
+  }
+  apply_mapping(params, node, "", origin, problems);
+}
+
+std::vector<std::string> validate(const VehicleParams& p) {
+  std::vector<std::string> problems;
+  if (p.body.mass_kg > p.vehicle.mass_kg - 500) {
+    problems.push_back("body.mass_kg: must leave at least 500 kg of vehicle.mass_kg for frame, axles and powertrain");
+  }
+  if (p.calibration.normal.lash_band_low_nm >= p.calibration.normal.lash_band_high_nm ||
+      p.calibration.sport.lash_band_low_nm >= p.calibration.sport.lash_band_high_nm) {
+    problems.push_back("calibration.*.lash_band_low_nm: must be below lash_band_high_nm");
+  }
+  const auto& k = p.torque_converter.k_factor;
+  for (std::size_t i = 1; i < k.n; ++i) {
+    if (k.y[i] < k.y[i - 1]) {
+      problems.push_back("torque_converter.k_factor.rpm_per_sqrt_nm: must not decrease with speed ratio");
+      break;
+    }
+  }
+  if (p.engine.drag_torque.n == 0 || p.engine.max_torque.n == 0) problems.push_back("engine: torque curves missing");
+  return problems;
+}
+
+std::string to_yaml(const VehicleParams& params, std::string_view header_comment) {
+  VehicleParams p = params;  // accessors need a mutable object
+  std::string out;
+  if (!header_comment.empty()) {
+    std::istringstream lines{std::string(header_comment)};
+    for (std::string line; std::getline(lines, line);) out += "# " + line + "\n";
+  }
+  std::vector<std::string> open;  // current section path
+  for (const auto& s : registry()) {
+    std::vector<std::string> path;
+    std::string_view rest = s.key;
+    for (auto dot = rest.find('.'); dot != std::string_view::npos; dot = rest.find('.')) {
+      path.emplace_back(rest.substr(0, dot));
+      rest.remove_prefix(dot + 1);
+    }
+    std::size_t common = 0;
+    while (common < open.size() && common < path.size() && open[common] == path[common]) ++common;
+    open.resize(common);
+    for (std::size_t i = common; i < path.size(); ++i) {
+      if (i == 0) out += "\n";
+      out += std::string(2 * i, ' ') + path[i] + ":\n";
+      open.push_back(path[i]);
+    }
+    const std::string indent(2 * path.size(), ' ');
+    const std::string leaf(rest);
+    std::string comment = "  # ";
+    if (!s.unit.empty()) comment += std::string(s.unit) + ", ";
+    switch (s.kind) {
+      case Kind::scalar:
+        out += indent + leaf + ": " + fmt_number(s.scalar_ref(p)) + comment + "[" + fmt_number(s.min) + ", " +
+               fmt_number(s.max) + "] " + std::string(s.doc) + "\n";
+        break;
+      case Kind::flag:
+        out += indent + leaf + ": " + (s.flag_ref(p) ? "true" : "false") + "  # " + std::string(s.doc) + "\n";
+        break;
+      case Kind::text: out += indent + leaf + ": \"" + s.text_ref(p) + "\"  # " + std::string(s.doc) + "\n"; break;
+      case Kind::gears: {
+        out += indent + leaf + ": [";
+        const auto& g = s.gears_ref(p);
+        for (std::size_t i = 0; i < gear_count; ++i) out += (i ? ", " : "") + fmt_number(g[i]);
+        out += "]" + comment + "each in [" + fmt_number(s.min) + ", " + fmt_number(s.max) + "] " + std::string(s.doc) + "\n";
+        break;
+      }
+      case Kind::curve: {
+        const Curve& c = s.curve_ref(p);
+        out += indent + leaf + ":  # " + std::string(s.doc) + "\n";
+        std::string xs, ys;
+        for (std::size_t i = 0; i < c.n; ++i) {
+          xs += (i ? ", " : "") + fmt_number(c.x[i]);
+          ys += (i ? ", " : "") + fmt_number(c.y[i]);
+        }
+        out += indent + "  " + std::string(s.x_name) + ": [" + xs + "]  # " + std::string(s.x_unit) + "\n";
+        out += indent + "  " + std::string(s.y_name) + ": [" + ys + "]  # " + std::string(s.unit) + "\n";
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+double get_param(const VehicleParams& params, std::string_view key) {
+  VehicleParams& p = const_cast<VehicleParams&>(params);  // accessors are shared with set_param
+  const GearKey g = resolve(key);
+  if (g.spec->kind == Kind::gears) return g.spec->gears_ref(p)[g.index];
+  if (g.spec->kind == Kind::flag) return g.spec->flag_ref(p) ? 1.0 : 0.0;
+  return g.spec->scalar_ref(p);
+}
+
+void set_param(VehicleParams& params, std::string_view key, double value) {
+  const GearKey g = resolve(key);
+  if (g.spec->kind == Kind::gears) {
+    g.spec->gears_ref(params)[g.index] = value;
+  } else if (g.spec->kind == Kind::flag) {
+    g.spec->flag_ref(params) = value != 0.0;
+  } else {
+    g.spec->scalar_ref(params) = value;
+  }
+}
+
+ParamRange param_range(std::string_view key) {
+  const GearKey g = resolve(key);
+  return {g.spec->min, g.spec->max, std::string(g.spec->unit)};
+}
+
+const std::array<std::string_view, 10>& effect_names() {
+  static const std::array<std::string_view, 10> names{"stiffness_asymmetry", "lash",          "tc_slip",
+                                                       "damper_hysteresis",   "body_coupling", "road_grade",
+                                                       "torque_delay",        "payload_mass",  "awd_split",
+                                                       "tire_slip"};
+  return names;
+}
+
+bool& effect_ref(Effects& e, std::string_view name) {
+  if (name == "stiffness_asymmetry") return e.stiffness_asymmetry;
+  if (name == "lash") return e.lash;
+  if (name == "tc_slip") return e.tc_slip;
+  if (name == "damper_hysteresis") return e.damper_hysteresis;
+  if (name == "body_coupling") return e.body_coupling;
+  if (name == "road_grade") return e.road_grade;
+  if (name == "torque_delay") return e.torque_delay;
+  if (name == "payload_mass") return e.payload_mass;
+  if (name == "awd_split") return e.awd_split;
+  if (name == "tire_slip") return e.tire_slip;
+  throw ConfigError({"effects." + std::string(name) + ": unknown effect"});
+}
+
+}  // namespace dl::twin
