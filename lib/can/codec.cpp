@@ -388,7 +388,7 @@ bool MessageCodec::active_for_encode(std::size_t signal, RawOf raw_of) const noe
 EncodeStatus MessageCodec::encode(std::span<const double> physical, CanFrame& frame) const noexcept {
   init_frame(frame);
   if (physical.size() < layouts_.size()) {
-    return {EncodeErrc::bad_signal, static_cast<std::uint32_t>(physical.size()), 0.0};
+    return {EncodeErrc::too_few_values, static_cast<std::uint32_t>(physical.size()), 0.0};
   }
   const auto raw_of = [&](std::size_t j, std::uint64_t& r) { return to_raw(j, physical[j], r).ok(); };
   for (std::size_t i = 0; i < layouts_.size(); ++i) {
@@ -401,7 +401,7 @@ EncodeStatus MessageCodec::encode(std::span<const double> physical, CanFrame& fr
 
 EncodeStatus MessageCodec::encode_raw(std::span<const std::uint64_t> raw, CanFrame& frame) const noexcept {
   init_frame(frame);
-  if (raw.size() < layouts_.size()) return {EncodeErrc::bad_signal, static_cast<std::uint32_t>(raw.size()), 0.0};
+  if (raw.size() < layouts_.size()) return {EncodeErrc::too_few_values, static_cast<std::uint32_t>(raw.size()), 0.0};
   const auto raw_of = [&](std::size_t j, std::uint64_t& r) {
     r = raw[j];
     return true;
@@ -417,6 +417,10 @@ EncodeStatus MessageCodec::encode_raw(std::span<const std::uint64_t> raw, CanFra
 std::string MessageCodec::describe(const EncodeStatus& status) const {
   if (status.ok()) return "ok";
   std::string where = "message '" + name_ + "' (" + hex_id(id_) + (extended_ ? ", extended)" : ")");
+  if (status.code == EncodeErrc::too_few_values) {
+    return where + ": " + std::to_string(status.signal) + " values given for " + std::to_string(layouts_.size()) +
+           " signals";
+  }
   if (status.signal >= layouts_.size()) {
     return where + ": signal index " + std::to_string(status.signal) + " out of range (message has " +
            std::to_string(layouts_.size()) + " signals)";

@@ -57,12 +57,13 @@ enum class EncodeErrc : std::uint8_t {
   above_maximum,       // over the DBC maximum
   raw_out_of_range,    // the raw value does not fit the signal's bits
   bad_signal,          // signal index out of range
+  too_few_values,      // encode()/encode_raw() given fewer values than the message has signals
   not_encodable,       // factor 0, or the signal lies outside the 64-byte frame
 };
 
 struct EncodeStatus {
   EncodeErrc code = EncodeErrc::ok;
-  std::uint32_t signal = 0;  // index of the offending signal
+  std::uint32_t signal = 0;  // index of the offending signal (too_few_values: the count given)
   double value = 0;          // the value that was refused (physical, or raw for encode_raw)
   [[nodiscard]] bool ok() const noexcept { return code == EncodeErrc::ok; }
   explicit operator bool() const noexcept { return ok(); }
