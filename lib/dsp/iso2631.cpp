@@ -28,7 +28,15 @@ constexpr int fit_points = 400;  // per grid (log-spaced and linear), 800 in all
 struct SPoly {
   double c2 = 0.0, c1 = 0.0, c0 = 1.0;
   [[nodiscard]] cplx at(cplx s) const noexcept { return (c2 * s + c1) * s + c0; }
+  [[nodiscard]] cplx slope(cplx s) const noexcept { return 2.0 * c2 * s + c1; }
 };
+
+// -d(arg P(j W))/dW = -Re(P'(jW) / P(jW)).
+double phase_slope(const SPoly& p, double w) noexcept {
+  const cplx s(0.0, w);
+  const cplx v = p.at(s);
+  return std::abs(v) == 0.0 ? 0.0 : -(p.slope(s) / v).real();
+}
 
 struct AnalogSection {
   SPoly num, den;
@@ -120,6 +128,22 @@ std::optional<Biquad> matched_section(const AnalogSection& s, double fs) {
   return Biquad{b0, b1, b2, a1, a2};
 }
 
+// Appends `samples` of delay: whole samples as z^-1 / z^-2 sections and the rest (up to 1.5
+// samples) as a first-order Thiran all-pass (d + z^-1) / (1 + d z^-1), d = (1 - D) / (1 + D),
+// whose magnitude is exactly 1 and whose delay is D at DC, flat to within a few percent of a
+// sample over the weightings' band.
+bool append_delay(SosCoefficients& sos, double samples) {
+  if (!(samples > 0.05)) return true;
+  auto whole = std::max(0L, static_cast<long>(std::floor(samples - 0.5)));
+  const double frac = samples - static_cast<double>(whole);
+  for (; whole >= 2; whole -= 2) {
+    if (!sos.push(Biquad{0.0, 0.0, 1.0, 0.0, 0.0})) return false;
+  }
+  if (whole == 1 && !sos.push(Biquad{0.0, 1.0, 0.0, 0.0, 0.0})) return false;
+  const double d = (1.0 - frac) / (1.0 + frac);
+  return sos.push(Biquad{d, 1.0, 0.0, d, 0.0});
+}
+
 }  // namespace
 
 std::string_view to_string(IsoWeighting w) noexcept {
@@ -170,6 +194,16 @@ cplx iso2631_analog_response(const IsoWeightingParams& p, double f_hz) noexcept 
   return h;
 }
 
+double iso2631_analog_group_delay_s(const IsoWeightingParams& p, double f_hz) noexcept {
+  if (!params_valid(p)) return 0.0;
+  const double w = two_pi * f_hz;
+  double tau = 0.0;
+  for (const AnalogSection& sec : analog_sections(p)) tau += phase_slope(sec.num, w) - phase_slope(sec.den, w);
+  return tau;
+}
+
+double iso2631_reference_hz(const IsoWeightingParams& p) noexcept { return std::sqrt(p.f1_hz * p.f2_hz); }
+
 IsoDesign design_iso2631(const IsoWeightingParams& p, double sample_rate_hz) {
   IsoDesign out;
   if (!params_valid(p) || !std::isfinite(sample_rate_hz) || sample_rate_hz <= 0.0) return out;
@@ -181,6 +215,14 @@ IsoDesign design_iso2631(const IsoWeightingParams& p, double sample_rate_hz) {
   first.b0 *= p.gain;
   first.b1 *= p.gain;
   first.b2 *= p.gain;
+  // The matched sections' minimum-phase numerators lead the analogue phase by about half a sample
+  // each (phase the analogue response accumulates beyond Nyquist has no digital counterpart).
+  // Delay sections cancel the measured lead, so the weighted waveform, not only its spectrum,
+  // follows the analogue filter: a VDV is a fourth power and not phase-blind.
+  const double f_ref = iso2631_reference_hz(p);
+  const double lead = iso2631_analog_group_delay_s(p, f_ref) * sample_rate_hz -
+                      sos_group_delay_samples(out.sos, f_ref, sample_rate_hz);
+  if (!append_delay(out.sos, lead)) return IsoDesign{};
   out.ok = sos_is_stable(out.sos);
   if (!out.ok) out.sos = SosCoefficients{};
   return out;

@@ -20,8 +20,13 @@
 //    in relative terms, of the analogue magnitude over 0..min(85 Hz, 0.34 fs); the fitted squared
 //    magnitude is factored into a minimum-phase biquad (Vicanek's "matched second order digital
 //    filters" construction).
-// The result matches the analogue magnitude within 0.06 dB up to 80 Hz at 250 Hz sampling and
-// within 0.005 dB at 500 Hz and above (tests/dsp/test_iso2631.cpp).
+// Those minimum-phase numerators lead the analogue phase by about half a sample per section (the
+// phase the analogue response gathers beyond Nyquist has no digital counterpart), so a delay is
+// appended — whole samples plus a first-order Thiran all-pass for the fraction — cancelling the
+// lead measured at sqrt(f1 f2). The weighted waveform then follows the analogue filter's, which
+// matters for a fourth-power dose. Measured (tests/dsp/test_iso2631.cpp), up to 80 Hz: magnitude
+// within 0.061 dB at 250 Hz sampling, 0.003 dB at 500 Hz, 0.0004 dB at 1000 Hz; group delay
+// within 0.08, 0.03 and 0.01 samples (0.5-40 Hz; 0.05-2 Hz for Wf).
 //
 // Design runs at configure time (it allocates); filtering is an ordinary SosFilter.
 #pragma once
@@ -55,6 +60,11 @@ struct IsoWeightingParams {
 
 // Exact analogue response H(j 2 pi f) of the Annex A product.
 [[nodiscard]] std::complex<double> iso2631_analog_response(const IsoWeightingParams& p, double f_hz) noexcept;
+
+// Group delay -d(phase)/d(omega) of the analogue product, in seconds.
+[[nodiscard]] double iso2631_analog_group_delay_s(const IsoWeightingParams& p, double f_hz) noexcept;
+// Where the design measures the digital phase lead: sqrt(f1 f2), the middle of the band limits.
+[[nodiscard]] double iso2631_reference_hz(const IsoWeightingParams& p) noexcept;
 
 struct IsoDesign {
   SosCoefficients sos{};

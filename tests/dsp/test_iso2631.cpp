@@ -98,6 +98,28 @@ TEST_CASE("the digital weightings match the analogue form within 0.1 dB up to 80
   }
 }
 
+TEST_CASE("the digital weightings follow the analogue phase to within 0.1 sample") {
+  for (double fs : {250.0, 500.0, 1000.0}) {
+    double worst = 0.0;
+    for (IsoWeighting w : all_weightings) {
+      const IsoWeightingParams p = iso2631_params(w);
+      const IsoDesign d = design_iso2631(p, fs);
+      REQUIRE(d.ok);
+      // The band where each weighting matters: 0.5..40 Hz, 0.05..2 Hz for the motion-sickness Wf.
+      const double lo = w == IsoWeighting::wf ? 0.05 : 0.5;
+      const double hi = w == IsoWeighting::wf ? 2.0 : 40.0;
+      for (int i = 0; i < 100; ++i) {
+        const double f = lo * std::pow(hi / lo, i / 99.0);
+        const double err = sos_group_delay_samples(d.sos, f, fs) - iso2631_analog_group_delay_s(p, f) * fs;
+        INFO(to_string(w) << " fs " << fs << " f " << f);
+        REQUIRE(std::abs(err) <= 0.1);
+        worst = std::max(worst, std::abs(err));
+      }
+    }
+    std::printf("digital vs analogue weighting group delay at %.0f Hz: max %.3f samples\n", fs, worst);
+  }
+}
+
 TEST_CASE("a constant gives zero out of every weighting; sines come out with the analogue gain") {
   for (double fs : {250.0, 500.0, 1000.0}) {
     for (IsoWeighting w : all_weightings) {

@@ -15,9 +15,9 @@ It rewrites, next to itself:
                  a synthetic seat acceleration (g), propeller-shaft torque (Nm) and output speed
                  (rpm) at 500 Hz, and per 1.5 s window (75 % overlap) the VDV (Eq. 20), the
                  torque dose, TWVDV in both forms (Eq. 22 product, code's geometric mean) and the
-                 VDV of the TOSSd estimate (Eq. 21), computed with an independent weighting: each
-                 Annex A section discretised exactly for piecewise-linear input
-                 (scipy.signal.cont2discrete, method='foh'), not the C++ per-section design.
+                 VDV of the TOSSd estimate (Eq. 21), computed with an independent weighting: the
+                 exact Annex A analogue response applied by FFT (weight_exact), not the C++
+                 per-section digital design.
 The ISO 2631-1 Table 3/4 values (iso_table.csv) are transcribed, not computed: see that file.
 """
 import json
@@ -175,15 +175,20 @@ WINDOW_S, OVERLAP = 1.5, 0.75
 
 
 def weight_exact(x, w, fs):
-    """Each Annex A section discretised exactly for piecewise-linear input (FOH), cascaded, each
-    started in its steady state for the first sample (like the C++ filter's priming)."""
-    y = np.asarray(x, dtype=float)
-    for num, den in iso_sections(w):
-        b, a, _ = ss.cont2discrete((num, den), 1.0 / fs, method="foh")
-        b = np.atleast_1d(np.squeeze(b))
-        zi = ss.lfilter_zi(b, a) * y[0]
-        y, _ = ss.lfilter(b, a, y, zi=zi)
-    return y
+    """The exact Annex A response applied in the frequency domain: the samples are read as a
+    band-limited signal (the Shannon interpretation a digital weighting has to honour), padded with
+    a minute of their first and last values so the filter starts in steady state (like the C++
+    filter's priming) and the circular wrap-around dies out before it reaches the signal.
+    (A first-order-hold discretisation, cont2discrete method='foh', was tried and rejected as the
+    reference: it is exact for a piecewise-linear input, whose linear interpolation droops by
+    sinc^2(f/fs), 1-2 % at 20-40 Hz, which a differenced torque shows.)"""
+    x = np.asarray(x, dtype=float)
+    pad = int(60 * fs)
+    ext = np.concatenate([np.full(pad, x[0]), x, np.full(pad, x[-1])])
+    nfft = 1 << int(np.ceil(np.log2(len(ext))))
+    f = np.fft.rfftfreq(nfft, 1.0 / fs)
+    y = np.fft.irfft(np.fft.rfft(ext, nfft) * iso_analog(w, f), nfft)
+    return y[pad:pad + len(x)]
 
 
 def vdv_windows(aw, fs):
@@ -212,7 +217,7 @@ def make_vdv():
     # Band-limit every signal to 40 Hz as the sensors and the 100 Hz CAN cycles do (zero-phase, so
     # nothing shifts): the ISO weightings are specified, and the digital form verified, up to 80 Hz
     # only, and a VDV comparison must not depend on content the standard leaves open.
-    band = ss.butter(4, 40.0, fs=fs, output="sos")
+    band = ss.butter(8, 40.0, fs=fs, output="sos")
     accel, torque, toss = (g(ss.sosfiltfilt(band, v)) for v in (accel, torque, toss))
 
     w = ISO["Wk"]
