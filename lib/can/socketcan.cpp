@@ -174,14 +174,18 @@ void SocketCan::configure() {
   }
 
   const std::vector<can_filter> filters = build_filters(options_.ids);
-  if (!filters.empty() && filters.size() <= CAN_RAW_FILTER_MAX) {
+  if (!options_.receive) {
+    // An empty filter list makes the kernel deliver no data frames to this socket at all.
+    setopt(SOL_CAN_RAW, CAN_RAW_FILTER, nullptr, 0, "CAN_RAW_FILTER (none)");
+    filter_active_ = true;
+  } else if (!filters.empty() && filters.size() <= CAN_RAW_FILTER_MAX) {
     setopt(SOL_CAN_RAW, CAN_RAW_FILTER, filters.data(), filters.size() * sizeof(can_filter), "CAN_RAW_FILTER");
     filter_active_ = true;
   }
   // More ids than the kernel takes (CAN_RAW_FILTER_MAX): receive everything (kernel_filter_active()
   // says so) rather than fail — the decoder ignores unknown ids anyway.
 
-  const can_err_mask_t err_mask = options_.error_mask & CAN_ERR_MASK;
+  const can_err_mask_t err_mask = options_.receive ? options_.error_mask & CAN_ERR_MASK : 0;
   setopt(SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask, "CAN_RAW_ERR_FILTER");
   const int loopback = options_.loopback ? 1 : 0;
   setopt(SOL_CAN_RAW, CAN_RAW_LOOPBACK, &loopback, sizeof loopback, "CAN_RAW_LOOPBACK");
@@ -238,6 +242,18 @@ bool SocketCan::link_up() const noexcept {
   ifreq ifr = make_ifreq(options_.interface);
   if (::ioctl(fd_, SIOCGIFFLAGS, &ifr) != 0) return false;
   return (ifr.ifr_flags & IFF_UP) != 0;
+}
+
+bool SocketCan::still_bound() const noexcept {
+  ifreq ifr = make_ifreq(options_.interface);
+  return ::ioctl(fd_, SIOCGIFINDEX, &ifr) == 0 && ifr.ifr_ifindex == ifindex_;
+}
+
+int SocketCan::take_pending_error() noexcept {
+  int error = 0;
+  socklen_t len = sizeof error;
+  if (::getsockopt(fd_, SOL_SOCKET, SO_ERROR, &error, &len) != 0) return errno;
+  return error;
 }
 
 IoResult SocketCan::receive(std::span<CanFrame> out, int timeout_ms) noexcept {
@@ -360,7 +376,11 @@ SocketCanCounters CanLink::counters() const noexcept {
 LinkEvent CanLink::lose(const IoResult& cause) noexcept {
   ++link_.downs;
   link_.last_errno = cause.error;
-  state_ = State::draining;
+  // ENETDOWN leaves the socket bound (the kernel keeps the binding of a downed interface), so
+  // we keep it: frames flow again the moment the link is up, with no re-open gap. ENODEV means
+  // the interface was unregistered and the binding is gone: only a new socket helps.
+  unbound_ = cause.status != IoStatus::link_down;
+  state_ = State::waiting;
   delay_ns_ = 0;
   next_attempt_ns_ = 0;
   try {
@@ -374,22 +394,44 @@ LinkEvent CanLink::lose(const IoResult& cause) noexcept {
 void CanLink::close_socket() noexcept {
   if (socket_) closed_counters_ += socket_->counters();
   socket_.reset();
+  state_ = State::closed;
 }
 
-bool CanLink::try_reopen() noexcept {
+void CanLink::schedule_next(std::int64_t now_ns) noexcept {
+  delay_ns_ = delay_ns_ == 0 ? backoff_.initial_ns : std::min(delay_ns_ * 2, backoff_.max_ns);
+  next_attempt_ns_ = now_ns + delay_ns_;
+}
+
+LinkEvent CanLink::mark_up() noexcept {
+  state_ = State::up;
+  ++link_.reconnects;
+  return LinkEvent::up;
+}
+
+LinkEvent CanLink::try_recover(std::int64_t now_ns) noexcept {
+  if (state_ == State::waiting) {
+    // The name may now belong to a new interface (deleted and re-created while we waited,
+    // which the kept socket may not have been told yet): then only a new socket helps.
+    if (unbound_ || !socket_->still_bound()) {
+      close_socket();
+    } else {
+      // Clear the loss's error first, then look: a loss after this sets a fresh error.
+      socket_->take_pending_error();
+      if (socket_->link_up()) return mark_up();
+      schedule_next(now_ns);
+      return LinkEvent::none;
+    }
+  }
   ++link_.reopen_attempts;
   try {
-    auto fresh = std::make_unique<SocketCan>(options_);
-    if (!fresh->link_up()) {
-      ++link_.reopen_failures;
-      link_.last_errno = ENETDOWN;
-      last_error_ = "socketcan " + options_.interface + ": re-open: interface is down";
-      return false;
-    }
-    socket_ = std::move(fresh);
-    ++link_.reconnects;
-    state_ = State::up;
-    return true;
+    socket_ = std::make_unique<SocketCan>(options_);
+    unbound_ = false;
+    if (socket_->link_up()) return mark_up();
+    state_ = State::waiting;  // bound to an interface that is down: wait for it, bound
+    link_.last_errno = ENETDOWN;
+    last_error_ = "socketcan " + options_.interface + ": re-opened, interface is down";
+    schedule_next(now_ns);
+    return LinkEvent::none;
   } catch (const SocketCanError& e) {
     link_.last_errno = e.error_code();
     last_error_ = e.what();
@@ -397,22 +439,8 @@ bool CanLink::try_reopen() noexcept {
     link_.last_errno = ENOMEM;
   }
   ++link_.reopen_failures;
-  return false;
-}
-
-LinkResult CanLink::wait_and_reopen(int timeout_ms) noexcept {
-  std::int64_t now = monotonic_ns();
-  if (now < next_attempt_ns_) {
-    std::int64_t wait_ns = next_attempt_ns_ - now;
-    if (timeout_ms >= 0) wait_ns = std::min<std::int64_t>(wait_ns, std::int64_t{timeout_ms} * 1'000'000);
-    std::this_thread::sleep_for(std::chrono::nanoseconds(wait_ns));
-    now = monotonic_ns();
-    if (now < next_attempt_ns_) return {0, LinkEvent::none, IoStatus::timeout, 0};
-  }
-  if (try_reopen()) return {0, LinkEvent::up, IoStatus::ok, 0};
-  delay_ns_ = delay_ns_ == 0 ? backoff_.initial_ns : std::min(delay_ns_ * 2, backoff_.max_ns);
-  next_attempt_ns_ = now + delay_ns_;
-  return {0, LinkEvent::none, IoStatus::link_down, link_.last_errno};
+  schedule_next(now_ns);
+  return LinkEvent::none;
 }
 
 LinkResult CanLink::poll(std::span<CanFrame> out, int timeout_ms) noexcept {
@@ -423,20 +451,31 @@ LinkResult CanLink::poll(std::span<CanFrame> out, int timeout_ms) noexcept {
     }
     return {r.frames, LinkEvent::none, r.status, r.error};
   }
-  if (state_ == State::draining) {
-    // The kernel reports the error before the frames still queued; hand those out first.
-    const IoResult r = socket_->receive(out, 0);
-    if (r.status == IoStatus::ok && r.frames > 0) return {r.frames, LinkEvent::none, r.status, 0};
-    close_socket();
-    state_ = State::down;
+  std::int64_t now = monotonic_ns();
+  std::int64_t wait_ns = std::max<std::int64_t>(next_attempt_ns_ - now, 0);
+  if (timeout_ms >= 0) wait_ns = std::min<std::int64_t>(wait_ns, std::int64_t{timeout_ms} * 1'000'000);
+  if (state_ == State::waiting) {
+    // Frames still queued from before the loss, or arriving after the link came back, are
+    // real frames: hand them out. Waiting on the socket also wakes us when traffic resumes.
+    const int wait_ms = unbound_ ? 0 : static_cast<int>((wait_ns + 999'999) / 1'000'000);
+    const IoResult r = socket_->receive(out, wait_ms);
+    if (r.frames > 0) return {r.frames, LinkEvent::none, IoStatus::ok, 0};
+    if (r.status == IoStatus::no_device || r.status == IoStatus::error) unbound_ = true;
+  } else if (wait_ns > 0) {
+    std::this_thread::sleep_for(std::chrono::nanoseconds(wait_ns));
   }
-  return wait_and_reopen(timeout_ms);
+  now = monotonic_ns();
+  if (now < next_attempt_ns_) return {0, LinkEvent::none, IoStatus::timeout, 0};
+  const LinkEvent event = try_recover(now);
+  return {0, event, event == LinkEvent::up ? IoStatus::ok : IoStatus::link_down,
+          event == LinkEvent::up ? 0 : link_.last_errno};
 }
 
 LinkResult CanLink::send(const CanFrame& frame) noexcept {
   LinkEvent event = LinkEvent::none;
-  if (state_ == State::down && monotonic_ns() >= next_attempt_ns_) {
-    event = wait_and_reopen(0).event;
+  if (state_ != State::up) {
+    const std::int64_t now = monotonic_ns();
+    if (now >= next_attempt_ns_) event = try_recover(now);
   }
   if (state_ != State::up) {
     ++link_.sends_while_down;
@@ -486,6 +525,7 @@ bool from_kernel(const void* bytes, std::size_t size, CanFrame& out) noexcept {
     out.flags |= flag_fd;
     if ((cf.flags & CANFD_BRS) != 0) out.flags |= flag_brs;
     if ((cf.flags & CANFD_ESI) != 0) out.flags |= flag_esi;
+    if ((cf.flags & CANFD_FDF) != 0) out.flags |= flag_fdf;
     out.len = std::min<std::uint8_t>(cf.len, CANFD_MAX_DLEN);
     std::memcpy(out.data.data(), cf.data, out.len);
   } else {
@@ -520,7 +560,7 @@ const char* validate_for_send(const CanFrame& frame, bool fd_enabled) noexcept {
     if (frame.len8_dlc != 0) return "len8_dlc is for classic frames";
     return nullptr;
   }
-  if ((frame.flags & (flag_brs | flag_esi)) != 0) return "BRS/ESI flags on a classic frame";
+  if ((frame.flags & (flag_brs | flag_esi | flag_fdf)) != 0) return "BRS/ESI/FDF flags on a classic frame";
   if (frame.len > max_classic_len) return "classic frame longer than 8 bytes";
   if (frame.len8_dlc != 0 && (frame.len != 8 || frame.len8_dlc < 9 || frame.len8_dlc > 15)) {
     return "len8_dlc must be 9..15 on an 8-byte frame";
@@ -541,7 +581,8 @@ std::size_t to_kernel(const CanFrame& frame, canfd_frame& out) noexcept {
   if (frame.is_fd()) {
     out.can_id = can_id;
     out.len = frame.len;
-    out.flags = CANFD_FDF;
+    // CANFD_FDF mirrors flag_fdf (kernels from 6.2 set it on every FD frame themselves).
+    out.flags = (frame.flags & flag_fdf) != 0 ? CANFD_FDF : 0;
     if ((frame.flags & flag_brs) != 0) out.flags |= CANFD_BRS;
     if ((frame.flags & flag_esi) != 0) out.flags |= CANFD_ESI;
     std::memcpy(out.data, frame.data.data(), frame.len);

@@ -11,10 +11,14 @@
 //              no frame allocates; sending is non-blocking with a bounded retry on ENOBUFS.
 //              Setup failures throw SocketCanError naming the interface, the step and the errno
 //              text; after setup nothing throws and every outcome is a status plus a counter.
-//   CanLink    a SocketCan that survives its interface going down or away (ENETDOWN, ENODEV):
-//              it reports the loss as an event, delivers the frames still queued on the old
-//              socket, then re-opens with exponential backoff once the interface is up again,
-//              and reports that too. Counters survive re-opens.
+//   CanLink    a SocketCan that survives its interface going down or away. Either loss is an
+//              event (down) with counters; so is the recovery (up). ENETDOWN (link set down,
+//              bus-off restart) leaves the kernel's binding in place, so the socket is kept and
+//              the link checked with exponential backoff — frames flow again the moment the
+//              interface is up, nothing is lost to a re-open gap. ENODEV (interface removed)
+//              drops the binding: frames still queued are delivered, then the socket is
+//              re-opened with exponential backoff until the interface is back. Counters
+//              survive re-opens.
 //
 // Frame kind comes from the byte count read (CAN_MTU = classic, CANFD_MTU = FD), as can-utils
 // does. Error frames arrive as CanFrames with flag_error, `id` = the CAN_ERR_* class bits and
@@ -56,6 +60,7 @@ struct SocketCanOptions {
   std::string interface;               // e.g. "can0", "vcan0"
   bool fd = false;                     // ask for CAN FD frames (CAN_RAW_FD_FRAMES)
   std::vector<CanId> ids;              // data frames to receive; empty = all of them
+  bool receive = true;                 // false: a send-only socket (kernel filter passes nothing)
   std::uint32_t error_mask = all_error_classes;  // CAN_ERR_* classes to receive; 0 = none
   bool loopback = true;                // CAN_RAW_LOOPBACK: other local sockets see what we send
   bool receive_own = false;            // CAN_RAW_RECV_OWN_MSGS: this socket sees what it sends
@@ -127,6 +132,12 @@ class SocketCan {
   IoResult send(const CanFrame& frame) noexcept;
 
   [[nodiscard]] bool link_up() const noexcept;  // IFF_UP of the interface, asked now
+  // True while the interface of that name is still the one we bound to (deleting and
+  // re-creating an interface gives it a new index; our binding died with the old one).
+  [[nodiscard]] bool still_bound() const noexcept;
+  // Reads and clears a pending socket error (SO_ERROR), e.g. the ENETDOWN the kernel leaves
+  // on a socket bound while its interface was down. Returns it (0 if none).
+  int take_pending_error() noexcept;
   [[nodiscard]] int native_handle() const noexcept { return fd_; }
   [[nodiscard]] const SocketCanOptions& options() const noexcept { return options_; }
   [[nodiscard]] int interface_index() const noexcept { return ifindex_; }
@@ -170,9 +181,9 @@ enum class LinkEvent : std::uint8_t { none, down, up };
 
 struct LinkCounters {
   std::uint64_t downs = 0;             // times the link was lost
-  std::uint64_t reconnects = 0;        // successful re-opens
-  std::uint64_t reopen_attempts = 0;
-  std::uint64_t reopen_failures = 0;
+  std::uint64_t reconnects = 0;        // times the link came back (socket kept or re-opened)
+  std::uint64_t reopen_attempts = 0;   // new sockets tried after ENODEV
+  std::uint64_t reopen_failures = 0;   // of which failed (interface still missing, ...)
   std::uint64_t sends_while_down = 0;  // frames refused because the link was down
   int last_errno = 0;                  // of the last loss or failed re-open
 };
@@ -195,31 +206,38 @@ class CanLink {
   CanLink(CanLink&&) = delete;
   CanLink& operator=(CanLink&&) = delete;
 
-  // Receives frames, or — while down — drains the old socket, then waits for the next re-open
-  // attempt (at most timeout_ms). A result carries at most one event.
+  // Receives frames. While down: delivers what the kept socket still has or receives, and
+  // checks the link / re-opens when the backoff allows, waiting at most timeout_ms. A result
+  // carries at most one event.
   LinkResult poll(std::span<CanFrame> out, int timeout_ms) noexcept;
   // Sends one frame; while down the frame is refused (status link_down, counted) and a due
-  // re-open attempt is made first.
+  // re-open attempt is made first. A send after a loss gives up frames still queued for
+  // receive on the old socket, so a link that both receives and sends should be polled.
   LinkResult send(const CanFrame& frame) noexcept;
 
   [[nodiscard]] bool up() const noexcept { return state_ == State::up; }
   [[nodiscard]] const LinkCounters& link_counters() const noexcept { return link_; }
   [[nodiscard]] SocketCanCounters counters() const noexcept;  // all sockets so far
   [[nodiscard]] const std::string& last_error() const noexcept { return last_error_; }
-  [[nodiscard]] SocketCan* socket() noexcept { return socket_.get(); }  // null while down
+  [[nodiscard]] SocketCan* socket() noexcept { return socket_.get(); }  // null while re-opening
   [[nodiscard]] const SocketCanOptions& options() const noexcept { return options_; }
 
  private:
-  enum class State : std::uint8_t { up, draining, down };
+  // up: receiving. waiting: lost, socket kept (still bound after ENETDOWN; or holding frames
+  // queued before an ENODEV), checking the link with backoff. closed: no socket, re-opening
+  // with backoff.
+  enum class State : std::uint8_t { up, waiting, closed };
   LinkEvent lose(const IoResult& cause) noexcept;
-  bool try_reopen() noexcept;
+  LinkEvent try_recover(std::int64_t now_ns) noexcept;
+  LinkEvent mark_up() noexcept;
+  void schedule_next(std::int64_t now_ns) noexcept;
   void close_socket() noexcept;
-  LinkResult wait_and_reopen(int timeout_ms) noexcept;
 
   SocketCanOptions options_;
   LinkBackoff backoff_;
   std::unique_ptr<SocketCan> socket_;
   State state_ = State::up;
+  bool unbound_ = false;              // the kept socket lost its binding (ENODEV)
   std::int64_t next_attempt_ns_ = 0;  // CLOCK_MONOTONIC
   std::int64_t delay_ns_ = 0;
   LinkCounters link_;

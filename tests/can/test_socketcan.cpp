@@ -115,7 +115,7 @@ TEST_CASE("the raw DLC 9..15 of an 8-byte classic frame survives", "[socketcan]"
 TEST_CASE("CAN FD frames of every length and flag combination round-trip", "[socketcan]") {
   for (std::uint8_t dlc = 0; dlc < 16; ++dlc) {
     for (std::uint8_t extra : {std::uint8_t{0}, std::uint8_t{flag_brs}, std::uint8_t{flag_esi},
-                               std::uint8_t{flag_brs | flag_esi}}) {
+                               std::uint8_t{flag_brs | flag_esi}, std::uint8_t{flag_fdf | flag_brs}}) {
       const std::uint8_t len = fd_dlc_to_len(dlc);
       for (bool ext : {false, true}) {
         const CanFrame f = make(ext ? 0x18DAF110U : 0x7E0U,
@@ -123,7 +123,7 @@ TEST_CASE("CAN FD frames of every length and flag combination round-trip", "[soc
         canfd_frame raw{};
         REQUIRE(to_kernel(f, raw) == CANFD_MTU);
         CHECK(raw.len == len);
-        CHECK((raw.flags & CANFD_FDF) != 0);
+        CHECK(((raw.flags & CANFD_FDF) != 0) == ((extra & flag_fdf) != 0));
         CHECK(((raw.flags & CANFD_BRS) != 0) == ((extra & flag_brs) != 0));
         CHECK(((raw.flags & CANFD_ESI) != 0) == ((extra & flag_esi) != 0));
         CHECK(round_trip(f) == f);
@@ -163,6 +163,7 @@ TEST_CASE("frames that cannot be sent are refused with a reason", "[socketcan]")
   CHECK(validate_for_send(make(0x100, flag_fd, 13), true) != nullptr);
   CHECK(validate_for_send(make(0x100, flag_fd | flag_remote, 8), true) != nullptr);
   CHECK(validate_for_send(make(0x100, flag_brs, 8), true) != nullptr);
+  CHECK(validate_for_send(make(0x100, flag_fdf, 8), true) != nullptr);
   CanFrame bad_dlc = make(0x100, 0, 7);
   bad_dlc.len8_dlc = 10;
   CHECK(validate_for_send(bad_dlc, false) != nullptr);

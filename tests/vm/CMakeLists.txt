@@ -1,0 +1,29 @@
+# SocketCAN tests in a VM: Debian's kernel under qemu (TCG), because the build host may have no
+# AF_CAN. run-in-vm.sh builds the initramfs in the build directory at test time; each test boots
+# once, runs one script from this folder with can_probe and can-utils, and passes on exit 0.
+# A missing qemu, kernel or busybox makes the test fail with the reason (exit 125), never pass.
+add_executable(can_probe can_probe.cpp)
+target_link_libraries(can_probe PRIVATE driveline CLI11::CLI11 driveline_warnings)
+set_target_properties(can_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests")
+
+set(DRIVELINE_VM_RUNNER "${CMAKE_CURRENT_SOURCE_DIR}/run-in-vm.sh")
+
+# driveline_vm_test(NAME SCRIPT): boot, run SCRIPT inside with can_probe, fail on non-zero.
+function(driveline_vm_test name script)
+  add_test(NAME "vm: ${name}"
+    COMMAND "${DRIVELINE_VM_RUNNER}"
+      --bin "$<TARGET_FILE:can_probe>"
+      --script "${CMAKE_CURRENT_SOURCE_DIR}/${script}"
+      --file "${CMAKE_CURRENT_SOURCE_DIR}/vm_lib.sh"
+      --workdir "${CMAKE_CURRENT_BINARY_DIR}/vm-${name}"
+      --out "${CMAKE_CURRENT_BINARY_DIR}/vm-${name}/out"
+      --timeout 150)
+  # One VM at a time: two TCG guests on a 2-core host would starve each other.
+  set_tests_properties("vm: ${name}" PROPERTIES LABELS vm TIMEOUT 180 RESOURCE_LOCK qemu_vm)
+endfunction()
+
+driveline_vm_test(cangen vm_cangen.sh)
+driveline_vm_test(writer vm_writer.sh)
+driveline_vm_test(socket vm_socket.sh)
+driveline_vm_test(link vm_link.sh)
+driveline_vm_test(canplayer vm_canplayer.sh)
