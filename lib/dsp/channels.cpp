@@ -8,9 +8,9 @@ namespace dl::dsp {
 namespace {
 
 constexpr std::array<std::string_view, channel_count> names{
-    "pedal_pct",    "engine_torque_nm", "engine_speed_rpm", "tiss_rpm",       "toss_rpm",
-    "diff_speed_rpm", "wheel_rl_rpm",   "wheel_rr_rpm",     "prop_torque_nm", "gear",
-    "tcc_locked",   "seat_accel_x_g",   "vehicle_speed_kph", "drive_mode",
+    "pedal_pct",      "engine_torque_nm", "engine_speed_rpm",  "tiss_rpm",       "toss_rpm",
+    "diff_speed_rpm", "wheel_rl_rpm",     "wheel_rr_rpm",      "prop_torque_nm", "gear",
+    "tcc_locked",     "seat_accel_x_g",   "vehicle_speed_kph", "drive_mode",
 };
 
 }  // namespace

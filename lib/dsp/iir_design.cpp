@@ -278,8 +278,8 @@ SosCoefficients zpk2sos(Zpk s) {
 }
 
 DesignError validate(const FilterSpec& s) {
-  const int max_order = s.band == FilterBand::bandpass ? static_cast<int>(max_sections)
-                                                       : static_cast<int>(2 * max_sections);
+  const int max_order =
+      s.band == FilterBand::bandpass ? static_cast<int>(max_sections) : static_cast<int>(2 * max_sections);
   if (s.order < 1 || s.order > max_order) return DesignError::bad_order;
   if (!std::isfinite(s.sample_rate_hz) || s.sample_rate_hz <= 0.0) return DesignError::bad_sample_rate;
   const double nyq = s.sample_rate_hz / 2.0;
@@ -298,12 +298,18 @@ DesignError validate(const FilterSpec& s) {
 
 std::string_view to_string(DesignError e) noexcept {
   switch (e) {
-    case DesignError::none: return "ok";
-    case DesignError::bad_order: return "filter order out of range";
-    case DesignError::bad_sample_rate: return "sample rate must be finite and > 0";
-    case DesignError::bad_edge: return "edge frequency must lie in (0, fs/2) and band edges must increase";
-    case DesignError::bad_attenuation: return "Chebyshev II stop-band attenuation must be > 0 dB";
-    case DesignError::numerical: return "design produced a non-finite or unstable cascade";
+    case DesignError::none:
+      return "ok";
+    case DesignError::bad_order:
+      return "filter order out of range";
+    case DesignError::bad_sample_rate:
+      return "sample rate must be finite and > 0";
+    case DesignError::bad_edge:
+      return "edge frequency must lie in (0, fs/2) and band edges must increase";
+    case DesignError::bad_attenuation:
+      return "Chebyshev II stop-band attenuation must be > 0 dB";
+    case DesignError::numerical:
+      return "design produced a non-finite or unstable cascade";
   }
   return "unknown";
 }
@@ -312,7 +318,8 @@ DesignResult design_iir(const FilterSpec& spec) {
   DesignResult out;
   out.error = validate(spec);
   if (!out.ok()) return out;
-  Zpk proto = spec.family == FilterFamily::butterworth ? buttap(spec.order) : cheb2ap(spec.order, spec.stopband_atten_db);
+  Zpk proto =
+      spec.family == FilterFamily::butterworth ? buttap(spec.order) : cheb2ap(spec.order, spec.stopband_atten_db);
   // scipy normalises to fs = 2 (Wn as a fraction of Nyquist) and prewarps there.
   constexpr double fs_norm = 2.0;
   const auto warp = [&](double f_hz) {
@@ -321,8 +328,12 @@ DesignResult design_iir(const FilterSpec& spec) {
   };
   Zpk analog;
   switch (spec.band) {
-    case FilterBand::lowpass: analog = lp2lp(proto, warp(spec.edge_hz)); break;
-    case FilterBand::highpass: analog = lp2hp(proto, warp(spec.edge_hz)); break;
+    case FilterBand::lowpass:
+      analog = lp2lp(proto, warp(spec.edge_hz));
+      break;
+    case FilterBand::highpass:
+      analog = lp2hp(proto, warp(spec.edge_hz));
+      break;
     case FilterBand::bandpass: {
       const double lo = warp(spec.edge_hz);
       const double hi = warp(spec.edge_high_hz);
@@ -340,9 +351,12 @@ DesignResult design_iir(const FilterSpec& spec) {
 
 double passband_centre_hz(const FilterSpec& spec) noexcept {
   switch (spec.band) {
-    case FilterBand::lowpass: return 0.0;
-    case FilterBand::highpass: return std::sqrt(spec.edge_hz * spec.sample_rate_hz / 2.0);
-    case FilterBand::bandpass: return std::sqrt(spec.edge_hz * spec.edge_high_hz);
+    case FilterBand::lowpass:
+      return 0.0;
+    case FilterBand::highpass:
+      return std::sqrt(spec.edge_hz * spec.sample_rate_hz / 2.0);
+    case FilterBand::bandpass:
+      return std::sqrt(spec.edge_hz * spec.edge_high_hz);
   }
   return 0.0;
 }

@@ -68,8 +68,7 @@ bool params_valid(const IsoWeightingParams& p) {
   const auto pos = [](double v) { return std::isfinite(v) && v > 0.0; };
   const auto pos_or_inf = [](double v) { return v > 0.0 && !std::isnan(v); };
   return pos(p.f1_hz) && pos(p.q1) && pos(p.f2_hz) && pos(p.q2) && pos_or_inf(p.f3_hz) && pos_or_inf(p.f4_hz) &&
-         pos(p.q4) && pos_or_inf(p.f5_hz) && pos(p.q5) && pos_or_inf(p.f6_hz) && pos(p.q6) &&
-         std::isfinite(p.gain);
+         pos(p.q4) && pos_or_inf(p.f5_hz) && pos(p.q5) && pos_or_inf(p.f6_hz) && pos(p.q6) && std::isfinite(p.gain);
 }
 
 // Bilinear transform prewarped at the denominator's natural frequency.
@@ -148,12 +147,18 @@ bool append_delay(SosCoefficients& sos, double samples) {
 
 std::string_view to_string(IsoWeighting w) noexcept {
   switch (w) {
-    case IsoWeighting::wk: return "Wk";
-    case IsoWeighting::wd: return "Wd";
-    case IsoWeighting::wf: return "Wf";
-    case IsoWeighting::wc: return "Wc";
-    case IsoWeighting::we: return "We";
-    case IsoWeighting::wj: return "Wj";
+    case IsoWeighting::wk:
+      return "Wk";
+    case IsoWeighting::wd:
+      return "Wd";
+    case IsoWeighting::wf:
+      return "Wf";
+    case IsoWeighting::wc:
+      return "Wc";
+    case IsoWeighting::we:
+      return "We";
+    case IsoWeighting::wj:
+      return "Wj";
   }
   return "?";
 }
@@ -162,13 +167,26 @@ std::optional<IsoWeighting> iso_weighting_from_name(std::string_view name) noexc
   if (name.size() == 2 && (name[0] == 'W' || name[0] == 'w')) name.remove_prefix(1);
   if (name.size() != 1) return std::nullopt;
   switch (name[0]) {
-    case 'k': case 'K': return IsoWeighting::wk;
-    case 'd': case 'D': return IsoWeighting::wd;
-    case 'f': case 'F': return IsoWeighting::wf;
-    case 'c': case 'C': return IsoWeighting::wc;
-    case 'e': case 'E': return IsoWeighting::we;
-    case 'j': case 'J': return IsoWeighting::wj;
-    default: return std::nullopt;
+    case 'k':
+    case 'K':
+      return IsoWeighting::wk;
+    case 'd':
+    case 'D':
+      return IsoWeighting::wd;
+    case 'f':
+    case 'F':
+      return IsoWeighting::wf;
+    case 'c':
+    case 'C':
+      return IsoWeighting::wc;
+    case 'e':
+    case 'E':
+      return IsoWeighting::we;
+    case 'j':
+    case 'J':
+      return IsoWeighting::wj;
+    default:
+      return std::nullopt;
   }
 }
 
@@ -176,12 +194,18 @@ IsoWeightingParams iso2631_params(IsoWeighting w) noexcept {
   // ISO 2631-1:1997 Table A.2 (= ISO 8041:2005 Table 3.1); Q1 = Q2 = 1/sqrt2 for all.
   const double q = q_butter;
   switch (w) {
-    case IsoWeighting::wk: return {0.4, q, 100.0, q, 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91};
-    case IsoWeighting::wd: return {0.4, q, 100.0, q, 2.0, 2.0, 0.63, inf, 1.0, inf, 1.0};
-    case IsoWeighting::wf: return {0.08, q, 0.63, q, inf, 0.25, 0.86, 0.0625, 0.80, 0.10, 0.80};
-    case IsoWeighting::wc: return {0.4, q, 100.0, q, 8.0, 8.0, 0.63, inf, 1.0, inf, 1.0};
-    case IsoWeighting::we: return {0.4, q, 100.0, q, 1.0, 1.0, 0.63, inf, 1.0, inf, 1.0};
-    case IsoWeighting::wj: return {0.4, q, 100.0, q, inf, inf, 1.0, 3.75, 0.91, 5.32, 0.91};
+    case IsoWeighting::wk:
+      return {0.4, q, 100.0, q, 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91};
+    case IsoWeighting::wd:
+      return {0.4, q, 100.0, q, 2.0, 2.0, 0.63, inf, 1.0, inf, 1.0};
+    case IsoWeighting::wf:
+      return {0.08, q, 0.63, q, inf, 0.25, 0.86, 0.0625, 0.80, 0.10, 0.80};
+    case IsoWeighting::wc:
+      return {0.4, q, 100.0, q, 8.0, 8.0, 0.63, inf, 1.0, inf, 1.0};
+    case IsoWeighting::we:
+      return {0.4, q, 100.0, q, 1.0, 1.0, 0.63, inf, 1.0, inf, 1.0};
+    case IsoWeighting::wj:
+      return {0.4, q, 100.0, q, inf, inf, 1.0, 3.75, 0.91, 5.32, 0.91};
   }
   return {0.4, q, 100.0, q, 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91};
 }
@@ -220,8 +244,8 @@ IsoDesign design_iso2631(const IsoWeightingParams& p, double sample_rate_hz) {
   // Delay sections cancel the measured lead, so the weighted waveform, not only its spectrum,
   // follows the analogue filter: a VDV is a fourth power and not phase-blind.
   const double f_ref = iso2631_reference_hz(p);
-  const double lead = iso2631_analog_group_delay_s(p, f_ref) * sample_rate_hz -
-                      sos_group_delay_samples(out.sos, f_ref, sample_rate_hz);
+  const double lead =
+      iso2631_analog_group_delay_s(p, f_ref) * sample_rate_hz - sos_group_delay_samples(out.sos, f_ref, sample_rate_hz);
   if (!append_delay(out.sos, lead)) return IsoDesign{};
   out.ok = sos_is_stable(out.sos);
   if (!out.ok) out.sos = SosCoefficients{};

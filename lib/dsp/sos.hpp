@@ -129,7 +129,6 @@ FiltfiltStatus sosfiltfilt(const SosCoefficients& sos, std::span<const double> x
 FiltfiltStatus sosfiltfilt(const SosCoefficients& sos, std::span<const double> x, std::span<double> y,
                            std::span<double> scratch) noexcept;
 // Offline convenience that owns its buffers (allocates; not for the real-time path).
-[[nodiscard]] FiltfiltStatus sosfiltfilt(const SosCoefficients& sos, std::span<const double> x,
-                                         std::vector<double>& y);
+[[nodiscard]] FiltfiltStatus sosfiltfilt(const SosCoefficients& sos, std::span<const double> x, std::vector<double>& y);
 
 }  // namespace dl::dsp

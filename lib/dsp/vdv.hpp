@@ -121,12 +121,12 @@ struct TwvdvConfig {
 struct TwvdvWindow {
   std::uint64_t first_sample = 0;
   std::size_t samples = 0;
-  double vdv_accel = 0.0;           // VDV of the weighted acceleration
-  double vdv_torque = 0.0;          // VDV of the weighted torque difference
-  double twvdv_product = 0.0;       // Eq. 22
-  double twvdv_geometric = 0.0;     // the dissertation code's sqrt(VDV_a * VDV_tq)
-  double twvdv = 0.0;               // the configured form
-  bool valid = false;               // no non-finite input in either channel
+  double vdv_accel = 0.0;        // VDV of the weighted acceleration
+  double vdv_torque = 0.0;       // VDV of the weighted torque difference
+  double twvdv_product = 0.0;    // Eq. 22
+  double twvdv_geometric = 0.0;  // the dissertation code's sqrt(VDV_a * VDV_tq)
+  double twvdv = 0.0;            // the configured form
+  bool valid = false;            // no non-finite input in either channel
 };
 
 // VDV of one acceleration channel: ISO weighting + SlidingVdv.

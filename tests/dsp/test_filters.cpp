@@ -128,9 +128,10 @@ TEST_CASE("designs match scipy.signal coefficients, responses, delays and output
     REQUIRE(sosfiltfilt(d.sos, x, ff) == FiltfiltStatus::ok);
     max_ff = std::max(max_ff, max_rel_err(ff, c.at("sosfiltfilt").get<std::vector<double>>()));
   }
-  std::printf("scipy agreement (max |diff| / max(1,|ref|)): coefficients %.2e, response %.2e, group delay %.2e, "
-              "sosfilt %.2e, sosfilt steady start %.2e, sosfiltfilt %.2e\n",
-              max_coeff, max_resp, max_gd, max_filt, max_steady, max_ff);
+  std::printf(
+      "scipy agreement (max |diff| / max(1,|ref|)): coefficients %.2e, response %.2e, group delay %.2e, "
+      "sosfilt %.2e, sosfilt steady start %.2e, sosfiltfilt %.2e\n",
+      max_coeff, max_resp, max_gd, max_filt, max_steady, max_ff);
   CHECK(max_coeff <= 1e-6);
   CHECK(max_resp <= 1e-6);
   CHECK(max_gd <= 1e-6);
@@ -178,7 +179,8 @@ TEST_CASE("a constant input gives the DC response from the first sample") {
     SosFilter f;
     REQUIRE(configure_filter(f, spec) == DesignError::none);
     const double dc = f.response(0.0).real();
-    INFO("band " << static_cast<int>(spec.band) << " family " << static_cast<int>(spec.family) << " order " << spec.order);
+    INFO("band " << static_cast<int>(spec.band) << " family " << static_cast<int>(spec.family) << " order "
+                 << spec.order);
     if (spec.band == FilterBand::lowpass) {
       CHECK(dc == Approx(1.0).epsilon(1e-12));
     } else if (spec.family == FilterFamily::butterworth) {
@@ -343,7 +345,8 @@ TEST_CASE("sosfiltfilt is zero-phase: a pass-band sine comes out aligned") {
   const DesignResult d = design_iir({FilterFamily::butterworth, FilterBand::bandpass, 3, 500.0, 2.0, 8.0, 0.0});
   REQUIRE(d.ok());
   std::vector<double> x(8000);
-  for (std::size_t i = 0; i < x.size(); ++i) x[i] = std::sin(2.0 * std::numbers::pi * 4.0 * static_cast<double>(i) / 500.0);
+  for (std::size_t i = 0; i < x.size(); ++i)
+    x[i] = std::sin(2.0 * std::numbers::pi * 4.0 * static_cast<double>(i) / 500.0);
   std::vector<double> y;
   REQUIRE(sosfiltfilt(d.sos, x, y) == FiltfiltStatus::ok);
   const double g2 = std::norm(sos_response(d.sos, 4.0, 500.0));  // |H|^2: forward and backward

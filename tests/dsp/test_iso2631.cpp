@@ -71,9 +71,10 @@ TEST_CASE("the analogue weightings match ISO 2631-1 Tables 3 and 4 from 0.5 to 8
     if (within_db) worst_db = std::max(worst_db, std::abs(err_db));
     ++tested;
   }
-  std::printf("analogue weighting vs ISO 2631-1 Tables 3/4 (0.5-80 Hz, %zu entries): max %.4f dB where the table "
-              "has 3 significant figures\n",
-              tested, worst_db);
+  std::printf(
+      "analogue weighting vs ISO 2631-1 Tables 3/4 (0.5-80 Hz, %zu entries): max %.4f dB where the table "
+      "has 3 significant figures\n",
+      tested, worst_db);
   CHECK(tested == 5 * 23 + 10);
 }
 

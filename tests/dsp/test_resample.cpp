@@ -73,8 +73,8 @@ TEST_CASE("duplicates, time going backwards, non-finite values and gaps are coun
   r.push(t0 + 10 * ms, 99.0);  // duplicate: first wins
   r.push(t0 + 5 * ms, 99.0);   // backwards
   r.push(t0 + 20 * ms, std::numeric_limits<double>::quiet_NaN());
-  r.push(t0 + 30 * ms, 3.0);   // 20 ms after the last accepted: > 1.5 cycles -> gap
-  r.push(t0 + 80 * ms, 4.0);   // gap
+  r.push(t0 + 30 * ms, 3.0);  // 20 ms after the last accepted: > 1.5 cycles -> gap
+  r.push(t0 + 80 * ms, 4.0);  // gap
   const ResamplerCounters& c = r.counters();
   CHECK(c.accepted == 4);
   CHECK(c.duplicates == 1);

@@ -99,9 +99,10 @@ TEST_CASE("VDV, TOSSd VDV and TWVDV from raw signals agree with the independent 
   }
   CHECK(k == want_a.size());
   CHECK(kx == want_x.size());
-  std::printf("VDV chain vs independent python (exact Annex A response by FFT), max relative difference: VDV accel "
-              "%.3f %%, torque dose %.3f %%, TWVDV product %.3f %%, TWVDV geometric %.3f %%, TOSSd VDV %.3f %%\n",
-              100 * worst_a, 100 * worst_t, 100 * worst_p, 100 * worst_g, 100 * worst_x);
+  std::printf(
+      "VDV chain vs independent python (exact Annex A response by FFT), max relative difference: VDV accel "
+      "%.3f %%, torque dose %.3f %%, TWVDV product %.3f %%, TWVDV geometric %.3f %%, TOSSd VDV %.3f %%\n",
+      100 * worst_a, 100 * worst_t, 100 * worst_p, 100 * worst_g, 100 * worst_x);
   CHECK(worst_a < 0.005);
   CHECK(worst_t < 0.005);
   CHECK(worst_p < 0.005);
