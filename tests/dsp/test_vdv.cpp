@@ -110,6 +110,27 @@ TEST_CASE("VDV, TOSSd VDV and TWVDV from raw signals agree with the independent 
   CHECK(worst_x < 0.005);
 }
 
+TEST_CASE("white noise up to Nyquist: the Wk VDV agrees with the exact analogue weighting within 0.5 %") {
+  const test::Csv sig = test::read_csv(test::golden_path("vdv_signals.csv"));
+  const test::Csv win = test::read_csv(test::golden_path("vdv_windows.csv"));
+  const auto white = sig.numbers("white_g");
+  const auto want = win.numbers("vdv_white");
+  VdvMeter m;
+  REQUIRE(m.configure({500.0, 1.5, 0.75}, IsoWeighting::wk));
+  std::size_t k = 0;
+  double worst = 0.0;
+  for (double v : white) {
+    if (!m.process(v)) continue;
+    REQUIRE(k < want.size());
+    worst = std::max(worst, rel(m.last().vdv, want[k]));
+    ++k;
+  }
+  CHECK(k == want.size());
+  std::printf("Wk VDV of white noise to Nyquist vs exact analogue weighting: max relative difference %.3f %%\n",
+              100 * worst);
+  CHECK(worst < 0.005);
+}
+
 TEST_CASE("closed forms: a constant and a sine") {
   SlidingVdv v;
   REQUIRE(v.configure({500.0, 1.5, 0.5}));

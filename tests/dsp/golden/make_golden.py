@@ -6,18 +6,17 @@ Run from anywhere with /usr/bin/python3 (the Debian interpreter, not a virtualen
 It rewrites, next to itself:
   filters.json   scipy.signal iirfilter(output='sos') designs: SOS coefficients, the complex
                  frequency response and the group delay (mpmath, see group_delay_sos) at a few
-                 frequencies, and sosfilt (zero
-                 initial state), sosfilt with the steady-state start (sosfilt_zi * x[0]) and
-                 sosfiltfilt outputs for one shared test signal.
+                 frequencies, and sosfilt (zero initial state), sosfilt with the steady-state
+                 start (sosfilt_zi * x[0]) and sosfiltfilt outputs for one shared test signal.
   iso_analog.csv the Annex A analogue weightings |H(f)| computed here independently, at the
                  exact third-octave frequencies 10^(n/10) from 0.02 Hz to 400 Hz.
   vdv_signals.csv, vdv_windows.csv
                  a synthetic seat acceleration (g), propeller-shaft torque (Nm) and output speed
-                 (rpm) at 500 Hz, and per 1.5 s window (75 % overlap) the VDV (Eq. 20), the
-                 torque dose, TWVDV in both forms (Eq. 22 product, code's geometric mean) and the
-                 VDV of the TOSSd estimate (Eq. 21), computed with an independent weighting: the
-                 exact Annex A analogue response applied by FFT (weight_exact), not the C++
-                 per-section digital design.
+                 (rpm) at 500 Hz, plus white noise (g) up to Nyquist, and per 1.5 s window (75 %
+                 overlap) the VDV (Eq. 20), the torque dose, TWVDV in both forms (Eq. 22 product,
+                 code's geometric mean), the VDV of the TOSSd estimate (Eq. 21) and of the noise,
+                 all with an independent weighting: the exact Annex A analogue response applied
+                 by FFT (weight_exact), not the C++ per-section digital design.
 The ISO 2631-1 Table 3/4 values (iso_table.csv) are transcribed, not computed: see that file.
 """
 import json
@@ -214,11 +213,12 @@ def make_vdv():
              + 0.02 * ramp_in - 0.015 * ramp_out)
     # Output speed (rpm): vehicle acceleration integrated, plus the shuffle.
     toss = 1200 + 150 * np.cumsum(0.02 * ramp_in - 0.015 * ramp_out) / fs * 60 + 8 * shuffle
-    # Band-limit every signal to 40 Hz as the sensors and the 100 Hz CAN cycles do (zero-phase, so
-    # nothing shifts): the ISO weightings are specified, and the digital form verified, up to 80 Hz
-    # only, and a VDV comparison must not depend on content the standard leaves open.
+    # Band-limit the vehicle signals to 40 Hz as CAN cycles of 10 ms do (zero-phase, so nothing
+    # shifts). A separate white-noise channel keeps content up to Nyquist, where the digital
+    # weighting is least like the analogue one.
     band = ss.butter(8, 40.0, fs=fs, output="sos")
     accel, torque, toss = (g(ss.sosfiltfilt(band, v)) for v in (accel, torque, toss))
+    white = g(0.05 * rng.standard_normal(n))
 
     w = ISO["Wk"]
     aw = weight_exact(accel, w, fs)
@@ -232,16 +232,17 @@ def make_vdv():
     _, v_t = vdv_windows(tw, fs)
     _, v_x = vdv_windows(xw, fs)
     _, v_ref = vdv_windows(aw_written, fs)
+    _, v_w = vdv_windows(weight_exact(white, w, fs), fs)
     with open(os.path.join(HERE, "vdv_signals.csv"), "w") as f:
         f.write(f"# fs_hz={fs:g} tire_radius_m={TIRE_RADIUS_M} final_drive={FINAL_DRIVE} eff={EFF}\n")
-        f.write("accel_g,torque_nm,toss_rpm,accel_wk_ref\n")
-        for row in zip(accel, torque, toss, aw_written):
+        f.write("accel_g,torque_nm,toss_rpm,accel_wk_ref,white_g\n")
+        for row in zip(accel, torque, toss, aw_written, white):
             f.write(",".join(f"{v:.10g}" for v in row) + "\n")
     with open(os.path.join(HERE, "vdv_windows.csv"), "w") as f:
         f.write(f"# window_s={WINDOW_S} overlap={OVERLAP}; vdv_ref = VDV of the accel_wk_ref column\n")
-        f.write("first_sample,vdv_accel,vdv_torque,twvdv_product,twvdv_geometric,vdv_tossd_g,vdv_ref\n")
-        for s, a, q, x, r in zip(starts, v_a, v_t, v_x, v_ref):
-            f.write(f"{s},{a:.12g},{q:.12g},{a * q:.12g},{np.sqrt(a * q):.12g},{x:.12g},{r:.15g}\n")
+        f.write("first_sample,vdv_accel,vdv_torque,twvdv_product,twvdv_geometric,vdv_tossd_g,vdv_ref,vdv_white\n")
+        for s, a, q, x, r, wh in zip(starts, v_a, v_t, v_x, v_ref, v_w):
+            f.write(f"{s},{a:.12g},{q:.12g},{a * q:.12g},{np.sqrt(a * q):.12g},{x:.12g},{r:.15g},{wh:.12g}\n")
 
 
 if __name__ == "__main__":
