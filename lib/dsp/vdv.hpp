@@ -10,7 +10,9 @@
 //
 // The weighting is applied to the continuous stream (filter continuously, cut windows after), not
 // per window: the dissertation's VDV() weights each Hann-tapered window in the frequency domain,
-// which a streaming daemon cannot do and which the taper biases low.
+// which a streaming daemon cannot do and which the taper biases low. (Its listing also reads
+// `sqrt(sqrt(trapz(xw.*xw.*xw)*dt))`, a cube under a fourth root, which we take for a transcription
+// slip: Eq. 20 and ISO 2631-1 use the fourth power, and so do we.)
 //
 // TWVDV, as the dissertation's code treats the torque: the torque's first difference, weighted by
 // the same ISO weighting as the acceleration, gives a torque dose VDV_tq. Two combinations:
