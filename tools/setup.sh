@@ -10,7 +10,7 @@ packages=(
   catch2 libspdlog-dev libfmt-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libboost-dev libeigen3-dev libsystemd-dev libfftw3-dev libbenchmark-dev
   # independent numerical references and plotting
-  python3 python3-numpy python3-scipy python3-yaml python3-matplotlib
+  python3 python3-numpy python3-scipy python3-mpmath python3-yaml python3-matplotlib
   # CAN interoperability and the SocketCAN VM harness
   can-utils qemu-system-x86 linux-image-amd64 busybox-static kmod cpio
 )
