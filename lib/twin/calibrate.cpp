@@ -53,9 +53,13 @@ struct FitFunctor {
   const std::vector<std::string>* keys = nullptr;
   const std::vector<FitTarget>* targets = nullptr;
   std::vector<Bounds> bounds;
+  std::vector<double> start;
+  double prior_weight = 0.0;
 
   [[nodiscard]] int inputs() const { return static_cast<int>(keys->size()); }
-  [[nodiscard]] int values() const { return static_cast<int>(targets->size()); }
+  [[nodiscard]] int values() const {
+    return static_cast<int>(targets->size() + (prior_weight > 0.0 ? keys->size() : 0));
+  }
 
   [[nodiscard]] VehicleParams apply(const Eigen::VectorXd& u) const {
     VehicleParams p = *base;
@@ -73,6 +77,12 @@ struct FitFunctor {
       const double f = frequency_from(it->second, t.kind);
       r[static_cast<Eigen::Index>(i)] = f > 0.0 ? f / t.freq_hz - 1.0 : 1.0;
     }
+    if (prior_weight > 0.0) {
+      for (std::size_t j = 0; j < keys->size(); ++j) {
+        const double pj = to_param(u[static_cast<Eigen::Index>(j)], bounds[j]);
+        r[static_cast<Eigen::Index>(targets->size() + j)] = prior_weight * std::log(pj / start[j]);
+      }
+    }
     return 0;
   }
 };
@@ -83,7 +93,8 @@ double model_frequency(const VehicleParams& params, const FitTarget& target) {
   return frequency_from(gear_modes(params, target.gear), target.kind);
 }
 
-FitResult calibrate(VehicleParams& params, const std::vector<std::string>& keys, const std::vector<FitTarget>& targets) {
+FitResult calibrate(VehicleParams& params, const std::vector<std::string>& keys, const std::vector<FitTarget>& targets,
+                    double prior_weight) {
   if (keys.empty() || targets.size() < keys.size()) {
     throw std::invalid_argument("calibrate: need at least one parameter and no fewer targets than parameters");
   }
@@ -91,6 +102,7 @@ FitResult calibrate(VehicleParams& params, const std::vector<std::string>& keys,
   fn.base = &params;
   fn.keys = &keys;
   fn.targets = &targets;
+  fn.prior_weight = prior_weight;
   FitResult result;
   Eigen::VectorXd u(static_cast<Eigen::Index>(keys.size()));
   for (std::size_t i = 0; i < keys.size(); ++i) {
@@ -99,6 +111,7 @@ FitResult calibrate(VehicleParams& params, const std::vector<std::string>& keys,
     fn.bounds.push_back({range.min, range.max});
     const double start = get_param(params, keys[i]);
     result.start.push_back(start);
+    fn.start.push_back(start);
     u[static_cast<Eigen::Index>(i)] = to_free(start, fn.bounds.back());
   }
   for (const auto& t : targets) {

@@ -7,7 +7,10 @@
 // inside its declared range through a smooth bounded transform,
 //   p = exp(log lo + s (log hi - log lo)),  s = 1 / (1 + e^-u),
 // so the solver works unconstrained in u and can never leave the plausible range; a result that
-// ends next to a bound is reported as such.
+// ends next to a bound is reported as such. An optional prior adds, per parameter, the residual
+// prior_weight * ln(p / p_start): a weight of 0.01 makes doubling a parameter cost as much as a
+// 0.7 % frequency error, which keeps a fit from buying the last fraction of a percent with
+// implausible values.
 #pragma once
 
 #include <string>
@@ -41,6 +44,7 @@ struct FitResult {
 // Fits `keys` (get_param/set_param keys) so the model meets `targets`, writing the result into
 // `params`. Needs at least as many targets as keys. Throws ConfigError for unknown keys or
 // std::invalid_argument for an ill-posed fit.
-FitResult calibrate(VehicleParams& params, const std::vector<std::string>& keys, const std::vector<FitTarget>& targets);
+FitResult calibrate(VehicleParams& params, const std::vector<std::string>& keys, const std::vector<FitTarget>& targets,
+                    double prior_weight = 0.0);
 
 }  // namespace dl::twin

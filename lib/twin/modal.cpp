@@ -50,16 +50,26 @@ Linearisation linearise(const VehicleParams& params, int gear, double speed_mps,
   return lin;
 }
 
-std::vector<Mode> modes(const Linearisation& lin) {
-  Eigen::GeneralizedEigenSolver<Eigen::MatrixXd> solver(lin.a, lin.e, true);
+std::vector<EigenPair> oscillatory_eigenpairs(const Eigen::MatrixXd& a, const Eigen::MatrixXd& e) {
+  Eigen::GeneralizedEigenSolver<Eigen::MatrixXd> solver(a, e, true);
   if (solver.info() != Eigen::Success) throw std::runtime_error("modal analysis: the eigen-solver did not converge");
   const Eigen::VectorXcd lambdas = solver.eigenvalues();
   const Eigen::MatrixXcd vectors = solver.eigenvectors();
-  const StateVec& e = lin.model.inertia(ClutchMode::locked);
-  std::vector<Mode> out;
+  std::vector<EigenPair> out;
   for (Eigen::Index k = 0; k < lambdas.size(); ++k) {
     const std::complex<double> lam = lambdas[k];
+    // Held states and rigid-body motion give zero or real eigenvalues; a singular E gives infinite ones.
     if (!std::isfinite(lam.real()) || !std::isfinite(lam.imag()) || lam.imag() < 1e-6 || std::abs(lam) < 1e-3) continue;
+    out.push_back({lam, vectors.col(k)});
+  }
+  return out;
+}
+
+std::vector<Mode> modes(const Linearisation& lin) {
+  const StateVec& e = lin.model.inertia(ClutchMode::locked);
+  std::vector<Mode> out;
+  for (const EigenPair& pair : oscillatory_eigenpairs(lin.a, lin.e)) {
+    const std::complex<double> lam = pair.lambda;
     Mode m;
     m.freq_hz = std::abs(lam) / two_pi;
     m.damped_freq_hz = lam.imag() / two_pi;
@@ -68,7 +78,7 @@ std::vector<Mode> modes(const Linearisation& lin) {
     std::array<std::complex<double>, dof_count> tis{};
     std::size_t peak = 0;
     for (std::size_t d = 0; d < dof_count; ++d) {
-      const std::complex<double> pos = vectors(static_cast<Eigen::Index>(d), k);
+      const std::complex<double> pos = pair.vector[static_cast<Eigen::Index>(d)];
       // A locked clutch gives engine and piston one shared row; count the pair once.
       const double inertia = d == dof_piston ? 0.0 : e[vel(d)];
       m.energy[d] = dof_active(lin.model, d) ? inertia * std::norm(pos) : 0.0;

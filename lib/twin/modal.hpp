@@ -18,6 +18,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <complex>
 #include <map>
 #include <optional>
 #include <string>
@@ -40,6 +41,14 @@ struct Linearisation {
 };
 
 [[nodiscard]] Linearisation linearise(const VehicleParams& params, int gear, double speed_mps, double engine_torque_nm);
+
+// The generalized eigen-problem A v = λ E v: every complex pair with Im λ > 0 (one of each pair),
+// with its eigenvector. Throws std::runtime_error if the solver fails.
+struct EigenPair {
+  std::complex<double> lambda;
+  Eigen::VectorXcd vector;
+};
+[[nodiscard]] std::vector<EigenPair> oscillatory_eigenpairs(const Eigen::MatrixXd& a, const Eigen::MatrixXd& e);
 
 struct Mode {
   double freq_hz = 0.0;        // undamped natural frequency

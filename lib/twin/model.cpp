@@ -23,13 +23,18 @@ const char* lash_name(std::size_t id) noexcept {
 
 namespace {
 
-LashElement make_lash(double k, double beta_s, double coast_ratio, double full_gap_rad, bool gap) {
+// Damping of an element joining inertias ja and jb (at its plane): a damping ratio of that local
+// two-inertia mode.
+double local_damping(double k, double zeta, double ja, double jb) { return 2.0 * zeta * std::sqrt(k * ja * jb / (ja + jb)); }
+double local_rate(double k, double ja, double jb) { return std::sqrt(k * (ja + jb) / (ja * jb)); }
+
+LashElement make_lash(double k, double zeta, double coast_ratio, double full_gap_rad, bool gap, double ja, double jb) {
   LashElement e;
   e.half_gap_rad = gap ? 0.5 * full_gap_rad : 0.0;
   e.k_drive = k;
-  e.c_drive = beta_s * k;
+  e.c_drive = local_damping(k, zeta, ja, jb);
   e.k_coast = k * coast_ratio;
-  e.c_coast = beta_s * k * coast_ratio;
+  e.c_coast = local_damping(k * coast_ratio, zeta, ja, jb);
   e.has_gap = gap;
   return e;
 }
@@ -59,19 +64,35 @@ void Model::configure(const VehicleParams& params, int gear) {
 
   const bool asym = fx.stiffness_asymmetry;
   const bool gap = fx.lash;
+  const double j_tis = p_.torque_converter.turbine_inertia_kgm2;
+  const double j_tos = p_.transmission.output_inertia_kgm2;
+  const double j_prop = p_.prop_shaft.inertia_kgm2;
+  const double j_ring = p_.differential.ring_inertia_kgm2;
+  const double j_fprop = p_.awd.front_prop_inertia_kgm2;
+  const double j_fring = p_.awd.front_ring_inertia_kgm2;
   // The transmission element works at the output plane: k_out = k_tis * i^2, gap_out = gap_tis / i.
   const double k_tr_out = p_.transmission.stiffness_nm_per_deg[g] / rad_per_deg * ig_ * ig_;
-  lash_[lash_trans] = make_lash(k_tr_out, p_.transmission.damping_beta_s, 1.0,
-                                p_.transmission.lash_deg[g] * rad_per_deg / ig_, gap);
-  lash_[lash_spline] = make_lash(p_.prop_shaft.stiffness_nm_per_rad, p_.prop_shaft.damping_beta_s, 1.0,
-                                 p_.prop_shaft.spline_lash_deg * rad_per_deg, gap);
+  lash_[lash_trans] = make_lash(k_tr_out, p_.transmission.damping_ratio, 1.0, p_.transmission.lash_deg[g] * rad_per_deg / ig_,
+                                gap, j_tis * ig_ * ig_, j_tos);
+  lash_[lash_spline] = make_lash(p_.prop_shaft.stiffness_nm_per_rad, p_.prop_shaft.damping_ratio, 1.0,
+                                 p_.prop_shaft.spline_lash_deg * rad_per_deg, gap, j_tos, j_prop);
   const double diff_coast = asym ? p_.differential.coast_stiffness_ratio : 1.0;
-  lash_[lash_diff] = make_lash(p_.differential.stiffness_nm_per_rad, p_.differential.damping_beta_s, diff_coast,
-                               p_.differential.lash_deg * rad_per_deg, gap);
-  lash_[lash_chain] = make_lash(p_.awd.chain_stiffness_nm_per_rad, p_.prop_shaft.damping_beta_s, 1.0,
-                                p_.awd.chain_lash_deg * rad_per_deg, gap);
-  lash_[lash_front_diff] = make_lash(p_.awd.front_diff_stiffness_nm_per_rad, p_.differential.damping_beta_s, diff_coast,
-                                     p_.awd.front_diff_lash_deg * rad_per_deg, gap);
+  lash_[lash_diff] = make_lash(p_.differential.stiffness_nm_per_rad, p_.differential.damping_ratio, diff_coast,
+                               p_.differential.lash_deg * rad_per_deg, gap, j_prop * ifd_ * ifd_, j_ring);
+  lash_[lash_chain] = make_lash(p_.awd.chain_stiffness_nm_per_rad, p_.prop_shaft.damping_ratio, 1.0,
+                                p_.awd.chain_lash_deg * rad_per_deg, gap, j_tos, j_fprop);
+  lash_[lash_front_diff] = make_lash(p_.awd.front_diff_stiffness_nm_per_rad, p_.differential.damping_ratio, diff_coast,
+                                     p_.awd.front_diff_lash_deg * rad_per_deg, gap, j_fprop * ifd_f_ * ifd_f_, j_fring);
+
+  local_rate_[lash_trans] = local_rate(k_tr_out, j_tis * ig_ * ig_, j_tos);
+  local_rate_[lash_spline] = local_rate(p_.prop_shaft.stiffness_nm_per_rad, j_tos, j_prop);
+  local_rate_[lash_diff] = local_rate(p_.differential.stiffness_nm_per_rad, j_prop * ifd_ * ifd_, j_ring);
+  local_rate_[lash_chain] = local_rate(p_.awd.chain_stiffness_nm_per_rad, j_tos, j_fprop);
+  local_rate_[lash_front_diff] = local_rate(p_.awd.front_diff_stiffness_nm_per_rad, j_fprop * ifd_f_ * ifd_f_, j_fring);
+  local_rate_[lash_count] = local_rate(p_.half_shaft.stiffness_nm_per_rad, 0.5 * j_ring, p_.wheel.inertia_kgm2);
+  local_rate_[lash_count + 1] =
+      local_rate(p_.awd.front_half_shaft_stiffness_nm_per_rad, 0.5 * j_fring, p_.awd.front_wheel_inertia_kgm2);
+  if (!awd_) local_rate_[lash_chain] = local_rate_[lash_front_diff] = local_rate_[lash_count + 1] = 0.0;
 
   const auto& dmp = p_.torque_converter.damper;
   const double damper_coast = asym ? dmp.coast_stiffness_ratio : 1.0;
@@ -94,9 +115,9 @@ void Model::configure(const VehicleParams& params, int gear) {
   capacity_.y[capacity_.n - 1] = 0.0;
 
   k_hs_ = p_.half_shaft.stiffness_nm_per_rad;
-  c_hs_ = p_.half_shaft.damping_beta_s * k_hs_;
+  c_hs_ = local_damping(k_hs_, p_.half_shaft.damping_ratio, 0.5 * j_ring, p_.wheel.inertia_kgm2);
   k_fhs_ = p_.awd.front_half_shaft_stiffness_nm_per_rad;
-  c_fhs_ = p_.half_shaft.damping_beta_s * k_fhs_;
+  c_fhs_ = local_damping(k_fhs_, p_.half_shaft.damping_ratio, 0.5 * j_fring, p_.awd.front_wheel_inertia_kgm2);
   drag_in_ = p_.transmission.input_drag_nms_per_rad;
   drag_out_ = p_.transmission.output_drag_nms_per_rad;
   drag_prop_ = p_.prop_shaft.drag_nms_per_rad;
@@ -287,7 +308,7 @@ void Model::forces(double t_s, const StateVec& x, const StepInputs& in, StateVec
     f[st_tire_fl] = f[st_tire_fr] = 0.0;
   }
 
-  const double sin_grade = std::sin(in.grade_rad);
+  const double sin_grade = in.sin_grade;
   const double f_road = f0_ * std::clamp(v_c / 0.5, -1.0, 1.0) + f1_ * v_c + f2_ * v_c * std::abs(v_c);
   double f_mount = 0.0, f_pitch = 0.0;
   if (body_) {
@@ -327,6 +348,15 @@ void Model::forces(double t_s, const StateVec& x, const StepInputs& in, StateVec
   }
 }
 
+double Model::locked_clutch_demand(double t_s, const StateVec& x, const StepInputs& in) const noexcept {
+  const double t_eng = torque_lag_ ? x[st_engine_torque] : in.command_at(t_s);
+  double t_pump = 0.0, t_turb = 0.0;
+  fluid_coupling(x[vel(dof_engine)], x[vel(dof_tis)], t_pump, t_turb);
+  const double t_dmp = damper_spring(x[dof_piston] - x[dof_tis]) + d_c_ * (x[vel(dof_piston)] - x[vel(dof_tis)]) + in.hysteresis_nm;
+  const double j_pd = p_.torque_converter.piston_inertia_kgm2;
+  return j_pd * (t_eng - t_pump - t_dmp) / (p_.engine.inertia_kgm2 + j_pd) + t_dmp;
+}
+
 void Model::lash_deflection(std::size_t id, const StateVec& x, double& d, double& w) const noexcept {
   const double* q = x.data();
   const double* v = x.data() + dof_count;
@@ -358,6 +388,17 @@ void Model::lash_deflection(std::size_t id, const StateVec& x, double& d, double
   }
 }
 
+double Model::fastest_local_rate(const char** element) const noexcept {
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < local_rate_.size(); ++i) {
+    if (local_rate_[i] > local_rate_[best]) best = i;
+  }
+  if (element != nullptr) {
+    *element = best < lash_count ? lash_name(best) : (best == lash_count ? "half_shaft" : "front_half_shaft");
+  }
+  return local_rate_[best];
+}
+
 double Model::total_lash_tis_rad() const noexcept {
   return 2.0 * (lash_[lash_trans].half_gap_rad * ig_ + lash_[lash_spline].half_gap_rad * ig_ +
                 lash_[lash_diff].half_gap_rad * ig_ * ifd_);
@@ -374,35 +415,50 @@ StateVec Model::quasi_static(double speed_mps, double engine_torque_nm) const no
   double* q = x.data();
   double* v = x.data() + dof_count;
   const double t_out = engine_torque_nm * ig_;
-  const double t_ring = t_out * ifd_;
-  const double t_half = 0.5 * t_ring;
-  const double f_tire = t_half / r_;
   const double cs = cx_ / std::max(std::abs(speed_mps), vmin_);
-  const double v_rel = slip_ ? f_tire / cs : 0.0;
-  const double w_wheel = (speed_mps + v_rel) / r_;
+  // Tire force per tire and the output-shaft speed. With 4WD locked the split between the axles
+  // follows from the tires: the wheel speeds are tied to the output shaft, so each tire slips as
+  // its axle's ratio dictates and carries cs times that slip (equal ratios: equal shares).
+  double f_rear = 0.0, f_front = 0.0, w_tos = 0.0;
+  if (!awd_) {
+    f_rear = 0.5 * t_out * ifd_ / r_;
+    w_tos = (speed_mps + (slip_ ? f_rear / cs : 0.0)) / r_ * ifd_;
+  } else if (slip_) {
+    w_tos = (t_out / (2.0 * r_ * cs) + speed_mps * (inv_ifd_ + inv_ifd_f_)) / (r_ * (inv_ifd_ * inv_ifd_ + inv_ifd_f_ * inv_ifd_f_));
+    f_rear = cs * (r_ * w_tos * inv_ifd_ - speed_mps);
+    f_front = cs * (r_ * w_tos * inv_ifd_f_ - speed_mps);
+  } else {
+    f_rear = f_front = 0.5 * t_out / (r_ * (inv_ifd_ + inv_ifd_f_));
+    w_tos = speed_mps / r_ * ifd_;
+  }
+  const double t_half = f_rear * r_;
+  const double t_ring = 2.0 * t_half;
+  const double t_spline = t_ring * inv_ifd_;
 
   q[dof_ring] = t_half / k_hs_;
   const double housing = body_ ? -t_ring / k_ax_ : 0.0;
   q[dof_axle_pitch] = housing;
   q[dof_pp_pitch] = body_ ? nose_ * t_ring / k_pp_ : 0.0;
   q[dof_prop] = ifd_ * (static_deflection(lash_[lash_diff], t_ring) + q[dof_ring] - housing);
-  q[dof_tos] = q[dof_prop] + static_deflection(lash_[lash_spline], t_out);
+  q[dof_tos] = q[dof_prop] + static_deflection(lash_[lash_spline], t_spline);
   q[dof_tis] = ig_ * (static_deflection(lash_[lash_trans], t_out) + q[dof_tos]);
   q[dof_piston] = q[dof_tis] + damper_spring_inverse(engine_torque_nm);
   q[dof_engine] = q[dof_piston];
-  x[st_tire_rl] = x[st_tire_rr] = f_tire / kc_;
+  x[st_tire_rl] = x[st_tire_rr] = f_rear / kc_;
 
-  v[dof_wheel_rl] = v[dof_wheel_rr] = v[dof_ring] = w_wheel;
-  v[dof_prop] = v[dof_tos] = w_wheel * ifd_;
-  v[dof_tis] = v[dof_piston] = v[dof_engine] = v[dof_tos] * ig_;
+  v[dof_prop] = v[dof_tos] = w_tos;
+  v[dof_wheel_rl] = v[dof_wheel_rr] = v[dof_ring] = w_tos * inv_ifd_;
+  v[dof_tis] = v[dof_piston] = v[dof_engine] = w_tos * ig_;
   v[dof_chassis] = v[dof_body] = speed_mps;
   if (awd_) {
-    q[dof_front_prop] = q[dof_tos];
-    q[dof_front_ring] = q[dof_wheel_fl] = q[dof_wheel_fr] = q[dof_front_prop] * inv_ifd_f_;
-    v[dof_front_prop] = v[dof_tos];
-    v[dof_front_ring] = v[dof_wheel_fl] = v[dof_wheel_fr] = v[dof_front_prop] * inv_ifd_f_;
-    const double v_rel_f = r_ * v[dof_wheel_fl] - speed_mps;
-    x[st_tire_fl] = x[st_tire_fr] = slip_ ? cs * v_rel_f / kc_ : 0.0;
+    const double t_front_half = f_front * r_;
+    const double t_front_ring = 2.0 * t_front_half;
+    q[dof_front_prop] = q[dof_tos] - static_deflection(lash_[lash_chain], t_front_ring * inv_ifd_f_);
+    q[dof_front_ring] = q[dof_front_prop] * inv_ifd_f_ - static_deflection(lash_[lash_front_diff], t_front_ring);
+    q[dof_wheel_fl] = q[dof_wheel_fr] = q[dof_front_ring] - t_front_half / k_fhs_;
+    v[dof_front_prop] = w_tos;
+    v[dof_front_ring] = v[dof_wheel_fl] = v[dof_wheel_fr] = w_tos * inv_ifd_f_;
+    x[st_tire_fl] = x[st_tire_fr] = f_front / kc_;
   }
   x[st_engine_torque] = engine_torque_nm;
   return x;

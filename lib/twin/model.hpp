@@ -85,6 +85,7 @@ struct StepInputs {
   double clutch_torque_nm = 0.0;  // slipping: transmitted friction torque (signed)
   double hysteresis_nm = 0.0;     // damper friction torque (frozen over the step)
   double grade_rad = 0.0;
+  double sin_grade = 0.0;  // sin(grade_rad), computed once per step
   [[nodiscard]] double command_at(double t_s) const noexcept { return cmd_start_nm + cmd_slope_nm_per_s * (t_s - cmd_t0_s); }
 };
 
@@ -117,6 +118,9 @@ class Model {
 
   // Generalized forces F(t, x). `probe` may be null.
   void forces(double t_s, const StateVec& x, const StepInputs& in, StateVec& f, ModelProbe* probe) const noexcept;
+  // The torque a locked lock-up clutch would have to carry in state x (cheap; for the stick/slip
+  // decision between steps).
+  [[nodiscard]] double locked_clutch_demand(double t_s, const StateVec& x, const StepInputs& in) const noexcept;
   // 1/E for the given clutch mode.
   [[nodiscard]] const StateVec& inverse_inertia(ClutchMode mode) const noexcept {
     return mode == ClutchMode::locked ? inv_e_locked_ : inv_e_slipping_;
@@ -138,6 +142,10 @@ class Model {
   // Ratios from a DOF's shaft to the TIS plane (angle_tis = angle_dof * ratio); translational
   // DOFs use the rolling radius (x / r * overall ratio).
   [[nodiscard]] double tis_ratio(std::size_t dof) const noexcept { return to_tis_[dof]; }
+
+  // The fastest local mode of the configured driveline (rad/s) and the element it belongs to.
+  // The fixed-step RK4 needs step * rate well below its stability limit of 2.8.
+  [[nodiscard]] double fastest_local_rate(const char** element) const noexcept;
 
   [[nodiscard]] int gear() const noexcept { return gear_; }
   [[nodiscard]] double gear_ratio() const noexcept { return ig_; }
@@ -166,6 +174,7 @@ class Model {
   bool awd_ = false, body_ = true, slip_ = true, torque_lag_ = true;
   double inv_lag_s_ = 0.0;
   std::array<LashElement, lash_count> lash_{};
+  std::array<double, lash_count + 2> local_rate_{};  // lash elements, half shafts, front half shafts
   // damper
   double dk1_drive_ = 0.0, dk1_coast_ = 0.0, dk2_drive_ = 0.0, dk2_coast_ = 0.0, d_angle1_ = 0.0, d_c_ = 0.0;
   Curve capacity_{};  // 1/K^2 in Nm/rpm^2 vs speed ratio, ending at (1, 0)

@@ -18,8 +18,12 @@ double Curve::operator()(double at) const noexcept {
   if (n == 0) return 0.0;
   if (at <= x[0]) return y[0];
   if (at >= x[n - 1]) return y[n - 1];
-  std::size_t i = 1;
-  while (i < n - 1 && x[i] < at) ++i;
+  // The twin evaluates its converter curves near speed ratio 1 almost always: look there first.
+  std::size_t i = n - 1;
+  if (at < x[n - 2]) {
+    i = 1;
+    while (i < n - 1 && x[i] < at) ++i;
+  }
   const double w = (at - x[i - 1]) / (x[i] - x[i - 1]);
   return y[i - 1] + w * (y[i] - y[i - 1]);
 }
@@ -199,11 +203,11 @@ std::vector<Spec> make_registry() {
   r.push_back(DL_SCALAR(torque_converter.lockup.min_speed_kph, 25, 0, 150, "km/h", "lock-up scheduled above this vehicle speed"));
 
   r.push_back(DL_GEARS(transmission.ratios, 0.3, 8, "1", "gear ratios 1..10", 4.696, 2.985, 2.146, 1.769, 1.520, 1.275, 1.000, 0.854, 0.689, 0.636));
-  r.push_back(DL_GEARS(transmission.stiffness_nm_per_deg, 5, 3000, "Nm/deg", "equivalent torsional stiffness per gear, TIS plane",
+  r.push_back(DL_GEARS(transmission.stiffness_nm_per_deg, 5, 1500, "Nm/deg", "equivalent torsional stiffness per gear, TIS plane",
                        150, 150, 150, 150, 150, 150, 150, 150, 150, 150));
   r.push_back(DL_GEARS(transmission.lash_deg, 0, 30, "deg", "gear-train lash per gear, TIS plane", 7.0, 4.6, 3.3, 2.7, 2.3,
                        1.95, 1.5, 1.3, 1.05, 0.95));
-  r.push_back(DL_SCALAR(transmission.damping_beta_s, 0.002, 0, 0.05, "s", "contact damping = beta * stiffness"));
+  r.push_back(DL_SCALAR(transmission.damping_ratio, 0.1, 0, 1, "1", "damping ratio of the gear train's local mode (in contact)"));
   r.push_back(DL_SCALAR(transmission.output_inertia_kgm2, 0.04, 0.02, 0.08, "kg m^2", "output shaft and output-side parts (TOS plane)"));
   r.push_back(DL_SCALAR(transmission.input_drag_nms_per_rad, 0.02, 0, 0.5, "Nm s/rad", "spin loss on the input side"));
   r.push_back(DL_SCALAR(transmission.output_drag_nms_per_rad, 0.01, 0, 0.5, "Nm s/rad", "spin loss on the output side"));
@@ -211,7 +215,7 @@ std::vector<Spec> make_registry() {
   r.push_back(DL_SCALAR(prop_shaft.inertia_kgm2, 0.035, 0.02, 0.05, "kg m^2", "propeller shaft with pinion"));
   r.push_back(DL_SCALAR(prop_shaft.stiffness_nm_per_rad, 25000, 5000, 100000, "Nm/rad", "torsional stiffness of the shaft"));
   r.push_back(DL_SCALAR(prop_shaft.spline_lash_deg, 1.5, 0, 10, "deg", "slip-yoke spline lash"));
-  r.push_back(DL_SCALAR(prop_shaft.damping_beta_s, 0.002, 0, 0.05, "s", "damping = beta * stiffness"));
+  r.push_back(DL_SCALAR(prop_shaft.damping_ratio, 0.1, 0, 1, "1", "damping ratio of the prop shaft's local mode (also the 4WD chain)"));
   r.push_back(DL_SCALAR(prop_shaft.drag_nms_per_rad, 0.005, 0, 0.5, "Nm s/rad", "bearing and seal drag"));
 
   r.push_back(DL_SCALAR(differential.ratio, 3.55, 2.5, 5.0, "1", "final drive ratio"));
@@ -219,10 +223,10 @@ std::vector<Spec> make_registry() {
   r.push_back(DL_SCALAR(differential.stiffness_nm_per_rad, 125000, 20000, 1000000, "Nm/rad", "hypoid mesh + pinion drive-side stiffness, ring plane"));
   r.push_back(DL_SCALAR(differential.coast_stiffness_ratio, 0.95, 0.7, 1.0, "1", "coast-side / drive-side hypoid stiffness (stiffness_asymmetry)"));
   r.push_back(DL_SCALAR(differential.lash_deg, 1.0, 0, 5, "deg", "ring-pinion and side-gear lash, ring plane"));
-  r.push_back(DL_SCALAR(differential.damping_beta_s, 0.002, 0, 0.05, "s", "contact damping = beta * stiffness"));
+  r.push_back(DL_SCALAR(differential.damping_ratio, 0.1, 0, 1, "1", "damping ratio of the mesh's local mode (also the front axle)"));
 
   r.push_back(DL_SCALAR(half_shaft.stiffness_nm_per_rad, 12000, 6000, 25000, "Nm/rad", "each rear half shaft"));
-  r.push_back(DL_SCALAR(half_shaft.damping_beta_s, 0.002, 0, 0.05, "s", "damping = beta * stiffness"));
+  r.push_back(DL_SCALAR(half_shaft.damping_ratio, 0.1, 0, 1, "1", "damping ratio of the half shaft's local mode (also the front pair)"));
   r.push_back(DL_SCALAR(wheel.inertia_kgm2, 1.6, 1.2, 2.0, "kg m^2", "each wheel + tire + hub + rotor"));
   r.push_back(DL_SCALAR(tire.rolling_radius_m, 0.40, 0.30, 0.50, "m", "effective rolling radius"));
   r.push_back(DL_SCALAR(tire.slip_stiffness_n, 160000, 30000, 500000, "N", "longitudinal slip stiffness per tire (force per unit slip)"));
@@ -232,7 +236,7 @@ std::vector<Spec> make_registry() {
 
   r.push_back(DL_SCALAR(body.mass_kg, 900, 200, 2000, "kg", "cab and bed on the body mounts (part of vehicle.mass_kg)"));
   r.push_back(DL_SCALAR(body.mount_stiffness_n_per_m, 27500, 1000, 1000000, "N/m", "longitudinal body-on-frame stiffness (~1.1 Hz mode)"));
-  r.push_back(DL_SCALAR(body.mount_damping_ns_per_m, 800, 0, 50000, "N s/m", "longitudinal body-on-frame damping"));
+  r.push_back(DL_SCALAR(body.mount_damping_ns_per_m, 1500, 0, 50000, "N s/m", "longitudinal body-on-frame damping"));
   r.push_back(DL_SCALAR(axle.pitch_inertia_kgm2, 6, 1, 40, "kg m^2", "rear axle housing about the axle (differential pitch)"));
   r.push_back(DL_SCALAR(axle.windup_stiffness_nm_per_rad, 400000, 10000, 5000000, "Nm/rad", "leaf-spring wind-up (~41 Hz mode)"));
   r.push_back(DL_SCALAR(axle.windup_damping_nms_per_rad, 300, 0, 20000, "Nm s/rad", "wind-up damping"));
@@ -245,13 +249,13 @@ std::vector<Spec> make_registry() {
   r.push_back(DL_SCALAR(payload.mass_kg, 225, 0, 1500, "kg", "bed payload (payload_mass)"));
 
   r.push_back(DL_SCALAR(awd.chain_lash_deg, 0.8, 0, 5, "deg", "transfer-case chain and front spline lash, front prop plane"));
-  r.push_back(DL_SCALAR(awd.chain_stiffness_nm_per_rad, 20000, 2000, 200000, "Nm/rad", "chain + front prop shaft, front prop plane"));
+  r.push_back(DL_SCALAR(awd.chain_stiffness_nm_per_rad, 4000, 2000, 200000, "Nm/rad", "chain + front prop shaft, front prop plane"));
   r.push_back(DL_SCALAR(awd.front_prop_inertia_kgm2, 0.02, 0.005, 0.1, "kg m^2", "front prop shaft and pinion"));
   r.push_back(DL_SCALAR(awd.front_diff_ratio, 3.55, 2.5, 5.0, "1", "front final drive ratio"));
   r.push_back(DL_SCALAR(awd.front_ring_inertia_kgm2, 0.08, 0.02, 0.5, "kg m^2", "front ring gear and carrier"));
   r.push_back(DL_SCALAR(awd.front_diff_stiffness_nm_per_rad, 100000, 20000, 1000000, "Nm/rad", "front hypoid drive-side stiffness, ring plane"));
   r.push_back(DL_SCALAR(awd.front_diff_lash_deg, 1.0, 0, 5, "deg", "front differential lash, ring plane"));
-  r.push_back(DL_SCALAR(awd.front_half_shaft_stiffness_nm_per_rad, 9000, 4000, 25000, "Nm/rad", "each front CV half shaft"));
+  r.push_back(DL_SCALAR(awd.front_half_shaft_stiffness_nm_per_rad, 6000, 4000, 25000, "Nm/rad", "each front CV half shaft"));
   r.push_back(DL_SCALAR(awd.front_wheel_inertia_kgm2, 1.6, 1.2, 2.0, "kg m^2", "each front wheel + tire"));
 
   r.push_back(DL_SCALAR(linearisation.speed_kph, 72, 10, 200, "km/h", "vehicle speed of the modal linearisation"));

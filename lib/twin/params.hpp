@@ -12,6 +12,10 @@
 // gives them at that component's own shaft (the differential at its ring gear, i.e. the axle).
 // The lock-up damper sits between engine and turbine, which share the TIS plane.
 //
+// Damping. Shafts and lash elements carry a damping ratio of their own local two-inertia mode,
+// c = 2 zeta sqrt(k J_red) (J_red of the two inertias the element joins, at its plane): damping
+// proportional to stiffness would put very fast real eigenvalues on the stiff, light elements.
+//
 // Effects. `effects:` switches physics off or to neutral so the mismatch explainer can run
 // twins that omit it. The ten names are fixed (tests and tools use them).
 //
@@ -133,7 +137,7 @@ struct TransmissionSection {
   GearArray ratios;
   GearArray stiffness_nm_per_deg;  // TIS plane
   GearArray lash_deg;              // TIS plane
-  double damping_beta_s;
+  double damping_ratio;
   double output_inertia_kgm2;
   double input_drag_nms_per_rad;
   double output_drag_nms_per_rad;
@@ -143,7 +147,7 @@ struct PropShaftSection {
   double inertia_kgm2;
   double stiffness_nm_per_rad;
   double spline_lash_deg;
-  double damping_beta_s;
+  double damping_ratio;
   double drag_nms_per_rad;
 };
 
@@ -153,12 +157,12 @@ struct DifferentialSection {
   double stiffness_nm_per_rad;  // drive contact, ring plane
   double coast_stiffness_ratio;
   double lash_deg;              // ring plane
-  double damping_beta_s;
+  double damping_ratio;
 };
 
 struct HalfShaftSection {
   double stiffness_nm_per_rad;
-  double damping_beta_s;
+  double damping_ratio;
 };
 
 struct WheelSection {

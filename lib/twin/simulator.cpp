@@ -1,8 +1,12 @@
 // simulator.cpp — RK4 stepping, the ECU task and the lock-up clutch state machine.
 #include "twin/simulator.hpp"
 
+#include "twin/rk4.hpp"
+
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace dl::twin {
 
@@ -21,11 +25,23 @@ Simulator::Simulator(const VehicleParams& params, int gear, CalibrationKind cali
     : params_(params), calibration_(calibration) {
   model_.configure(params_, gear);
   h_ = params_.integration.step_s;
+  check_step();
   steps_per_tick_ = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(params_.ecu.period_s / h_)));
   const double period = ecu_period_s();
   delay_ticks_ = params_.effects.torque_delay ? ticks_for(params_.engine.torque_delay_s, period) : 0;
   can_ticks_ = ticks_for(params_.engine.can_torque_delay_s, period);
   initialise(20.0, 0.0);
+}
+
+void Simulator::check_step() const {
+  const char* element = "";
+  const double rate = model_.fastest_local_rate(&element);
+  if (rate * h_ > max_step_rate) {
+    throw std::invalid_argument("integration.step_s = " + std::to_string(h_) + " s is too large in gear " +
+                                std::to_string(model_.gear()) + ": the " + element + " local mode is at " +
+                                std::to_string(rate) + " rad/s, so the step must stay below " +
+                                std::to_string(max_step_rate / rate) + " s");
+  }
 }
 
 void Simulator::set_gear(int gear) {
@@ -34,7 +50,14 @@ void Simulator::set_gear(int gear) {
   model_.lash_deflection(lash_trans, x_, d_old, w_old);
   const LashElement old_lash = model_.lash(lash_trans);
   const double t_old = contact_torque(old_lash, d_old, 0.0);
+  const Model previous = model_;
   model_.configure(params_, gear);
+  try {
+    check_step();
+  } catch (...) {
+    model_ = previous;
+    throw;
+  }
   const LashElement& nl = model_.lash(lash_trans);
   // Keep the torque the gear train carried (or the place in the gap) across the shift.
   double d_new = 0.0;
@@ -124,7 +147,9 @@ void Simulator::update_lockup(double dt) noexcept {
   if (!lockup_scheduled_ && kph >= lu.min_speed_kph) lockup_scheduled_ = true;
   const bool scheduled = lockup_scheduled_ && model_.gear() >= static_cast<int>(lu.min_gear);
   const double target =
-      scheduled ? std::min(lu.capacity_max_nm, lu.capacity_margin * std::abs(limited_nm_) + lu.capacity_min_nm) : 0.0;
+      scheduled ? std::min(lu.capacity_max_nm, lu.capacity_margin * std::max(std::abs(limited_nm_), std::abs(in_.cmd_start_nm)) +
+                                                   lu.capacity_min_nm)
+                : 0.0;
   const CalibrationMode& c =
       calibration_ == CalibrationKind::normal ? params_.calibration.normal : params_.calibration.sport;
   if (target > capacity_nm_) {
@@ -167,13 +192,21 @@ StepInputs Simulator::inputs() const noexcept {
   in.clutch_torque_nm = params_.torque_converter.lockup.kinetic_ratio * capacity_nm_ * slip_sign_;
   in.hysteresis_nm = params_.effects.damper_hysteresis ? hysteresis_nm_ : 0.0;
   in.grade_rad = params_.effects.road_grade ? grade_rad_ : 0.0;
+  in.sin_grade = params_.effects.road_grade ? sin_grade_ : 0.0;
   return in;
+}
+
+void Simulator::set_grade(double rad) noexcept {
+  if (rad == grade_rad_) return;
+  grade_rad_ = rad;
+  sin_grade_ = std::sin(rad);
 }
 
 void Simulator::derivative(double t, const StateVec& x, StateVec& dx) const noexcept {
   model_.forces(t, x, in_, dx, nullptr);
+  // Only the velocity rows carry an inertia; positions and first-order states have E = 1.
   const StateVec& inv = model_.inverse_inertia(in_.clutch);
-  for (std::size_t i = 0; i < state_count; ++i) dx[i] *= inv[i];
+  for (std::size_t i = dof_count; i < 2 * dof_count; ++i) dx[i] *= inv[i];
 }
 
 void Simulator::step() noexcept {
@@ -181,15 +214,7 @@ void Simulator::step() noexcept {
   in_ = inputs();
   const double t = time_s();
   const double d0 = Model::damper_deflection(x_);
-  StateVec k1, k2, k3, k4, xs;
-  derivative(t, x_, k1);
-  for (std::size_t i = 0; i < state_count; ++i) xs[i] = x_[i] + 0.5 * h_ * k1[i];
-  derivative(t + 0.5 * h_, xs, k2);
-  for (std::size_t i = 0; i < state_count; ++i) xs[i] = x_[i] + 0.5 * h_ * k2[i];
-  derivative(t + 0.5 * h_, xs, k3);
-  for (std::size_t i = 0; i < state_count; ++i) xs[i] = x_[i] + h_ * k3[i];
-  derivative(t + h_, xs, k4);
-  for (std::size_t i = 0; i < state_count; ++i) x_[i] += h_ / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+  rk4_step([this](double ts, const StateVec& xs, StateVec& dx) { derivative(ts, xs, dx); }, t, x_, h_);
   ++step_index_;
 
   // Dahl friction: dT/dθ = σ (1 - T/T_max sgn(dθ)), solved exactly over the step's angle change.
@@ -208,23 +233,18 @@ void Simulator::update_clutch() noexcept {
     clutch_ = ClutchMode::locked;
     return;
   }
-  ModelProbe probe;
-  StateVec scratch;
-  StepInputs in = inputs();
-  in.clutch = ClutchMode::locked;
   const double t = time_s();
   if (clutch_ == ClutchMode::locked) {
-    model_.forces(t, x_, in, scratch, &probe);
-    if (std::abs(probe.locked_clutch_demand_nm) > capacity_nm_) {
+    const double demand = model_.locked_clutch_demand(t, x_, in_);
+    if (std::abs(demand) > capacity_nm_) {
       clutch_ = ClutchMode::slipping;
-      slip_sign_ = sign_of(probe.locked_clutch_demand_nm);
+      slip_sign_ = sign_of(demand);
     }
     return;
   }
   const double slip = x_[vel(dof_engine)] - x_[vel(dof_piston)];
   if (slip * slip_sign_ > 0.0) return;
-  model_.forces(t, x_, in, scratch, &probe);
-  if (std::abs(probe.locked_clutch_demand_nm) <= capacity_nm_) {
+  if (std::abs(model_.locked_clutch_demand(t, x_, in_)) <= capacity_nm_) {
     const double je = params_.engine.inertia_kgm2;
     const double jp = params_.torque_converter.piston_inertia_kgm2;
     const double w = (je * x_[vel(dof_engine)] + jp * x_[vel(dof_piston)]) / (je + jp);

@@ -69,7 +69,11 @@ class Simulator {
  public:
   static constexpr std::size_t max_delay_ticks = 63;
 
-  // Throws std::invalid_argument for a gear outside 1..10.
+  // The largest step * (fastest local mode rate) accepted; RK4's own limit is 2.8.
+  static constexpr double max_step_rate = 2.0;
+
+  // Throws std::invalid_argument for a gear outside 1..10, or when integration.step_s is too
+  // large for the stiffest element of that gear (the message names both).
   explicit Simulator(const VehicleParams& params, int gear = 3, CalibrationKind calibration = CalibrationKind::normal);
 
   // Changes gear at the next step: the turbine side is re-synchronised to the output shaft at
@@ -81,15 +85,18 @@ class Simulator {
   // ECU settled there (pedal chosen to request that torque, or a torque demand when none can).
   void initialise(double speed_mps, double engine_torque_nm) noexcept;
 
-  // Driver pedal in [0, 1], read at the next ECU task.
-  void set_pedal(double pedal) noexcept { pedal_ = pedal; }
+  // Driver pedal in [0, 1], read at the next ECU task; ends a torque demand.
+  void set_pedal(double pedal) noexcept {
+    pedal_ = pedal;
+    demand_active_ = false;
+  }
   // Bypasses the torque map: the ECU requests this torque (still ramp-limited and delayed).
   void set_torque_demand(double nm) noexcept {
     demand_nm_ = nm;
     demand_active_ = true;
   }
   void clear_torque_demand() noexcept { demand_active_ = false; }
-  void set_grade(double rad) noexcept { grade_rad_ = rad; }
+  void set_grade(double rad) noexcept;
 
   void step() noexcept;
   void advance(double duration_s) noexcept;
@@ -103,6 +110,7 @@ class Simulator {
   [[nodiscard]] ClutchMode clutch() const noexcept { return clutch_; }
 
  private:
+  void check_step() const;
   void ecu_tick() noexcept;
   [[nodiscard]] double ramp_limit(double request, double dt) noexcept;
   void update_lockup(double dt) noexcept;
@@ -122,7 +130,7 @@ class Simulator {
   double slip_sign_ = 1.0;
   double hysteresis_nm_ = 0.0;
   double grade_rad_ = 0.0;
-  int pending_gear_ = 0;
+  double sin_grade_ = 0.0;
 
   // ECU
   double pedal_ = 0.0;

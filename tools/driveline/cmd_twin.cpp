@@ -90,7 +90,10 @@ void register_calibrate(CLI::App& app) {
   static std::string out;
   static std::vector<std::string> fit;
   static std::vector<std::string> targets;
+  static double prior = 0.0;
   cmd->add_option("--config", config, "starting vehicle YAML (default: built-in defaults)");
+  cmd->add_option("--prior-weight", prior, "weight of ln(p / p_start) residuals that keep parameters near their start")
+      ->capture_default_str();
   cmd->add_option("--fit", fit, "parameter keys to fit, e.g. transmission.stiffness_nm_per_deg[3]")->required();
   cmd->add_option("--target", targets, "GEAR:ti|to:HZ (damped shuffle) or body|pp_pitch|diff_pitch:HZ")->required();
   cmd->add_option("--out", out, "write the fitted vehicle YAML here")->required();
@@ -98,7 +101,7 @@ void register_calibrate(CLI::App& app) {
     twin::VehicleParams p = load_or_default(config);
     std::vector<twin::FitTarget> ts;
     for (const auto& t : targets) ts.push_back(parse_target(t));
-    const twin::FitResult r = twin::calibrate(p, fit, ts);
+    const twin::FitResult r = twin::calibrate(p, fit, ts, prior);
     std::printf("Levenberg-Marquardt: %d function evaluations, status %d, rms error %.3f %%\n", r.evaluations, r.status,
                 r.rms_error_pct);
     for (std::size_t i = 0; i < fit.size(); ++i) {
@@ -112,6 +115,7 @@ void register_calibrate(CLI::App& app) {
     std::string header = "Digital-twin vehicle. Written by `driveline calibrate`";
     header += "; fitted:";
     for (const auto& k : fit) header += " " + k;
+    if (prior > 0.0) header += " (prior weight " + std::to_string(prior) + ")";
     header += "\nTargets:";
     for (const auto& t : targets) header += " " + t;
     header += "\nRegenerate with tools/twin/calibrate_vehicle.sh; edit the script, not this file.";
