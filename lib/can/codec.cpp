@@ -176,19 +176,26 @@ void MessageCodec::compile_fields() {
 void MessageCodec::compile_mux(const Message& message) {
   const std::size_t n = message.signals.size();
   mux_of_.assign(n, -1);
-  // Depth in the multiplexor tree; the parser has already broken any loop.
+  // Depth in the multiplexor tree, memoised; the parser has already broken any loop.
+  constexpr std::uint32_t unknown = ~std::uint32_t{0};
+  std::vector<std::uint32_t> depth(n, unknown);
+  std::vector<std::size_t> walk;
+  for (std::size_t i = 0; i < n; ++i) {
+    walk.clear();
+    std::int32_t at = static_cast<std::int32_t>(i);
+    while (at != no_signal && depth[static_cast<std::size_t>(at)] == unknown && walk.size() <= n) {
+      walk.push_back(static_cast<std::size_t>(at));
+      at = message.signals[static_cast<std::size_t>(at)].multiplexor;
+    }
+    std::uint32_t d = at == no_signal || walk.size() > n ? 0 : depth[static_cast<std::size_t>(at)] + 1;
+    for (auto w = walk.rbegin(); w != walk.rend(); ++w) depth[*w] = d++;
+  }
   std::vector<std::pair<std::uint32_t, std::uint32_t>> order;  // (depth, signal)
   for (std::size_t i = 0; i < n; ++i) {
-    if (!message.signals[i].is_multiplexed) continue;
-    std::uint32_t depth = 0;
-    for (std::int32_t at = message.signals[i].multiplexor; at != no_signal && depth <= n;
-         at = message.signals[static_cast<std::size_t>(at)].multiplexor) {
-      ++depth;
-    }
-    order.emplace_back(depth, static_cast<std::uint32_t>(i));
+    if (message.signals[i].is_multiplexed) order.emplace_back(depth[i], static_cast<std::uint32_t>(i));
   }
   std::stable_sort(order.begin(), order.end());
-  for (const auto& [depth, i] : order) {
+  for (const auto& [level, i] : order) {
     const Signal& s = message.signals[i];
     const auto mux = static_cast<std::uint32_t>(s.multiplexor);
     MuxCheck check{i, mux, low_mask(message.signals[mux].length), static_cast<std::uint32_t>(ranges_.size()),
@@ -279,14 +286,17 @@ void MessageCodec::decode(std::span<const std::uint8_t> payload, std::span<Signa
 SignalValue MessageCodec::decode_signal(const CanFrame& frame, std::size_t signal) const noexcept {
   const std::size_t len = std::min<std::size_t>(frame.len, frame_bytes);
   SignalValue v = extract(frame.data.data(), len, signal);
-  for (std::int32_t c = mux_of_[signal]; c >= 0 && v.ok();) {
+  if (!v.ok()) return v;
+  // Same answer as decode(): an absent multiplexor anywhere up the chain makes the signal
+  // absent; otherwise any unselected level makes it inactive.
+  for (std::int32_t c = mux_of_[signal]; c >= 0;) {
     const MuxCheck& check = mux_checks_[static_cast<std::size_t>(c)];
     const SignalValue m = extract(frame.data.data(), len, check.mux);
     if (!m.ok()) {
-      v.status = m.status;
-    } else if (!selected(check, m.raw)) {
-      v.status = SignalStatus::inactive;
+      v.status = SignalStatus::absent;
+      return v;
     }
+    if (!selected(check, m.raw)) v.status = SignalStatus::inactive;
     c = mux_of_[check.mux];
   }
   return v;
@@ -392,6 +402,7 @@ EncodeStatus MessageCodec::encode(std::span<const double> physical, CanFrame& fr
   }
   const auto raw_of = [&](std::size_t j, std::uint64_t& r) { return to_raw(j, physical[j], r).ok(); };
   for (std::size_t i = 0; i < layouts_.size(); ++i) {
+    if (layouts_[i].kind == SignalLayout::Kind::outside) continue;  // never on the wire (a DBC defect)
     if (mux_of_[i] >= 0 && !active_for_encode(i, raw_of)) continue;
     const EncodeStatus status = set_physical(frame, i, physical[i]);
     if (!status) return status;
@@ -407,6 +418,7 @@ EncodeStatus MessageCodec::encode_raw(std::span<const std::uint64_t> raw, CanFra
     return true;
   };
   for (std::size_t i = 0; i < layouts_.size(); ++i) {
+    if (layouts_[i].kind == SignalLayout::Kind::outside) continue;
     if (mux_of_[i] >= 0 && !active_for_encode(i, raw_of)) continue;
     const EncodeStatus status = set_raw(frame, i, raw[i]);
     if (!status) return status;

@@ -103,7 +103,7 @@ class MessageCodec {
   // Sets id, flags, length (the DBC length, rounded up to an FD step) and zero data.
   void init_frame(CanFrame& frame) const noexcept;
   // physical[i] / raw[i] for signal i; signals that the multiplexor values in the input make
-  // inactive are not written. The frame is initialised first.
+  // inactive are not written, nor signals lying beyond 64 bytes. The frame is initialised first.
   [[nodiscard]] EncodeStatus encode(std::span<const double> physical, CanFrame& frame) const noexcept;
   [[nodiscard]] EncodeStatus encode_raw(std::span<const std::uint64_t> raw, CanFrame& frame) const noexcept;
   // Writes one signal into an initialised frame, leaving the other bits alone.

@@ -146,6 +146,7 @@ class Parser {
       Node node;
       node.name = node.short_name = std::string(word);
       node.pos = pos;
+      node_index_.emplace(node.short_name, db_.nodes.size());
       db_.nodes.push_back(std::move(node));
     }
   }
@@ -185,6 +186,7 @@ class Parser {
       message_index_.emplace(message.dbc_id, db_.messages.size());
     }
     db_.messages.push_back(std::move(message));
+    signal_names_.emplace_back();
   }
 
   // SG_ name [M|mN|mNM] : start|length@order sign (factor,offset) [min|max] "unit" receivers
@@ -221,7 +223,8 @@ class Parser {
     signal.unit = read_string("the unit string");
     signal.receivers = read_name_list();
     Message& message = db_.messages.back();
-    if (message.signal_index(signal.short_name) != no_signal) {
+    const auto index = static_cast<std::int32_t>(message.signals.size());
+    if (!signal_names_.back().emplace(signal.short_name, index).second) {
       warn(pos, "signal '" + signal.name + "' is defined twice in message '" + message.name + "'");
     }
     message.signals.push_back(std::move(signal));
@@ -290,6 +293,7 @@ class Parser {
     ev.access_type = std::string(read_identifier("the access type of EV_ (DUMMY_NODE_VECTORn)"));
     ev.access_nodes = read_name_list();
     expect_char(';', "at the end of EV_");
+    env_index_.emplace(ev.short_name, db_.environment_variables.size());
     db_.environment_variables.push_back(std::move(ev));
   }
 
@@ -542,7 +546,7 @@ class Parser {
     Message* message = message_for(id, pos, "SIG_GROUP_");
     if (message == nullptr) return;
     for (const auto& name : group.signals) {
-      if (message->signal_index(name) == no_signal) {
+      if (signal_in(*message, name) == no_signal) {
         warn(pos, "SIG_GROUP_ '" + group.name + "' names unknown signal '" + name + "'");
       }
     }
@@ -571,8 +575,8 @@ class Parser {
     expect_char(';', "at the end of SG_MUL_VAL_");
     Message* message = message_for(id, pos, "SG_MUL_VAL_");
     if (message == nullptr) return;
-    const std::int32_t signal = message->signal_index(signal_name);
-    const std::int32_t mux = message->signal_index(mux_name);
+    const std::int32_t signal = signal_in(*message, signal_name);
+    const std::int32_t mux = signal_in(*message, mux_name);
     if (signal == no_signal || mux == no_signal) {
       warn(pos, "SG_MUL_VAL_ names unknown signal '" + (signal == no_signal ? signal_name : mux_name) +
                     "' in message '" + message->name + "'");
@@ -651,7 +655,7 @@ class Parser {
     const std::string_view name = read_identifier("the signal name in " + std::string(where));
     Message* message = message_for(id, pos, where);
     if (message == nullptr) return nullptr;
-    const std::int32_t index = message->signal_index(name);
+    const std::int32_t index = signal_in(*message, name);
     if (index == no_signal) {
       warn(pos, std::string(where) + " names unknown signal '" + std::string(name) + "' in message '" +
                     message->name + "'");
@@ -669,18 +673,21 @@ class Parser {
     return &db_.messages[it->second];
   }
 
+  // Name lookups go through hash maps: a generated file may hold tens of thousands of names.
+  std::int32_t signal_in(const Message& message, std::string_view name) const {
+    const auto& names = signal_names_[static_cast<std::size_t>(&message - db_.messages.data())];
+    const auto it = names.find(std::string(name));
+    return it == names.end() ? no_signal : it->second;
+  }
+
   Node* find_node(std::string_view name) {
-    for (auto& node : db_.nodes) {
-      if (node.short_name == name) return &node;
-    }
-    return nullptr;
+    const auto it = node_index_.find(std::string(name));
+    return it == node_index_.end() ? nullptr : &db_.nodes[it->second];
   }
 
   EnvironmentVariable* find_env_var(std::string_view name) {
-    for (auto& ev : db_.environment_variables) {
-      if (ev.short_name == name) return &ev;
-    }
-    return nullptr;
+    const auto it = env_index_.find(std::string(name));
+    return it == env_index_.end() ? nullptr : &db_.environment_variables[it->second];
   }
 
   // Names separated by spaces or commas, ending at the first keyword or non-name.
@@ -926,6 +933,9 @@ class Parser {
   std::size_t line_start_ = 0;
   Database db_;
   std::unordered_map<std::uint32_t, std::size_t> message_index_;
+  std::vector<std::unordered_map<std::string, std::int32_t>> signal_names_;  // per message: short name → index
+  std::unordered_map<std::string, std::size_t> node_index_;
+  std::unordered_map<std::string, std::size_t> env_index_;
 };
 
 }  // namespace

@@ -103,6 +103,28 @@ void assign_default_multiplexor(Message& m, const DiagnosticSink& sink) {
   }
 }
 
+// A chain of multiplexors that loops can never be resolved: it is broken at the signal that
+// closes the loop. Each signal is walked once (0 = not seen, 1 = on this walk, 2 = done).
+void break_multiplexor_loops(Message& m, const DiagnosticSink& sink) {
+  std::vector<std::uint8_t> state(m.signals.size(), 0);
+  std::vector<std::size_t> walk;
+  for (std::size_t i = 0; i < m.signals.size(); ++i) {
+    walk.clear();
+    std::int32_t at = static_cast<std::int32_t>(i);
+    while (at != no_signal && state[static_cast<std::size_t>(at)] == 0) {
+      state[static_cast<std::size_t>(at)] = 1;
+      walk.push_back(static_cast<std::size_t>(at));
+      at = m.signals[static_cast<std::size_t>(at)].multiplexor;
+    }
+    if (at != no_signal && state[static_cast<std::size_t>(at)] == 1) {
+      Signal& s = m.signals[walk.back()];
+      sink.warn(s.pos, "multiplexor chain of signal '" + s.name + "' loops; treated as always present");
+      demote(s);
+    }
+    for (const std::size_t w : walk) state[w] = 2;
+  }
+}
+
 void resolve_multiplexing(Message& m, const DiagnosticSink& sink) {
   assign_default_multiplexor(m, sink);
   const auto n = static_cast<std::int32_t>(m.signals.size());
@@ -120,20 +142,7 @@ void resolve_multiplexing(Message& m, const DiagnosticSink& sink) {
       mux.is_multiplexor = true;
     }
   }
-  // A chain of multiplexors that loops can never be resolved: break it where it is found.
-  for (std::int32_t i = 0; i < n; ++i) {
-    std::int32_t at = i;
-    std::int32_t steps = 0;
-    while (at != no_signal && steps <= n) {
-      at = m.signals[static_cast<std::size_t>(at)].multiplexor;
-      ++steps;
-    }
-    if (at != no_signal) {
-      Signal& s = m.signals[static_cast<std::size_t>(i)];
-      sink.warn(s.pos, "multiplexor chain of signal '" + s.name + "' loops; treated as always present");
-      demote(s);
-    }
-  }
+  break_multiplexor_loops(m, sink);
 }
 
 bool ranges_intersect(const std::vector<MuxRange>& a, const std::vector<MuxRange>& b) {
@@ -147,9 +156,15 @@ bool ranges_intersect(const std::vector<MuxRange>& a, const std::vector<MuxRange
 
 // Two signals can be in the same frame unless some multiplexor on both chains selects them with
 // disjoint values.
+// Chains deeper than max_depth (no real file comes close) are taken as coexisting.
 bool can_coexist(const Message& m, const Signal& a, const Signal& b) {
-  for (const Signal* x = &a; x->is_multiplexed; x = &m.signals[static_cast<std::size_t>(x->multiplexor)]) {
-    for (const Signal* y = &b; y->is_multiplexed; y = &m.signals[static_cast<std::size_t>(y->multiplexor)]) {
+  constexpr int max_depth = 16;
+  int dx = 0;
+  for (const Signal* x = &a; x->is_multiplexed && dx < max_depth;
+       x = &m.signals[static_cast<std::size_t>(x->multiplexor)], ++dx) {
+    int dy = 0;
+    for (const Signal* y = &b; y->is_multiplexed && dy < max_depth;
+         y = &m.signals[static_cast<std::size_t>(y->multiplexor)], ++dy) {
       if (x->multiplexor == y->multiplexor && !ranges_intersect(x->mux_ranges, y->mux_ranges)) return false;
     }
   }

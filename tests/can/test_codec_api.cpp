@@ -361,3 +361,43 @@ TEST_CASE("64-bit raw values stay exact through decode and encode_raw", "[codec]
     CHECK(out[0].raw_signed() == v);
   }
 }
+
+TEST_CASE("a signal beyond 64 bytes is never present and does not block encoding the rest", "[codec][encode]") {
+  const Database db = parse_or_fail(
+      "BO_ 5 M: 8 N\n SG_ Good : 0|8@1+ (1,0) [0|0] \"\" N\n SG_ Far : 600|8@1+ (1,0) [0|0] \"\" N\n");
+  const MessageCodec m(db.messages[0]);
+  CHECK(m.layout(1).kind == SignalLayout::Kind::outside);
+  CanFrame f;
+  const std::vector<std::uint64_t> raw{7, 9};
+  REQUIRE(m.encode_raw(raw, f).ok());
+  CHECK(f.data[0] == 7);
+  CHECK(m.set_raw(f, 1, 9).code == EncodeErrc::not_encodable);
+  std::vector<SignalValue> out(2);
+  m.decode(f, out);
+  CHECK(out[0].ok());
+  CHECK(out[1].status == SignalStatus::absent);
+}
+
+TEST_CASE("decode_signal agrees with decode when a multiplexor up the chain is absent", "[codec][mux]") {
+  // Top (byte 2) selects Mid (byte 0) on page 1; Mid selects Leaf (byte 1) on page 5.
+  const Database db = parse_or_fail(
+      "BO_ 5 M: 3 N\n SG_ Top M : 16|8@1+ (1,0) [0|0] \"\" N\n SG_ Mid m1M : 0|8@1+ (1,0) [0|0] \"\" N\n"
+      " SG_ Leaf m5 : 8|8@1+ (1,0) [0|0] \"\" N\nSG_MUL_VAL_ 5 Mid Top 1-1;\nSG_MUL_VAL_ 5 Leaf Mid 5-5;\n");
+  const MessageCodec m(db.messages[0]);
+  CanFrame f;
+  f.len = 2;  // Top is cut off
+  f.data[0] = 4;  // Mid does not select Leaf
+  std::vector<SignalValue> out(3);
+  m.decode(f, out);
+  CHECK(out[0].status == SignalStatus::absent);
+  CHECK(out[1].status == SignalStatus::absent);
+  CHECK(out[2].status == SignalStatus::absent);
+  for (std::size_t i = 0; i < 3; ++i) CHECK(m.decode_signal(f, i).status == out[i].status);
+  f.len = 3;
+  f.data[2] = 1;
+  m.decode(f, out);
+  CHECK(out[2].status == SignalStatus::inactive);
+  CHECK(m.decode_signal(f, 2).status == SignalStatus::inactive);
+  f.data[0] = 5;
+  CHECK(m.decode_signal(f, 2).ok());
+}

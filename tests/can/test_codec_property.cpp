@@ -3,7 +3,8 @@
 //   * random raw values → encode → decode gives the same raw values, every multiplexor page
 //     included (multiplexor values are walked through every value their signals' ranges name);
 //   * every decoded signal (status, raw, physical) equals the bit-by-bit reference decoder, on
-//     the encoded frames, on truncated copies of them, and on frames of random bytes;
+//     the encoded frames, on truncated copies of them, and on frames of random bytes; the
+//     single-signal path (decode_signal) gives the same status and raw value;
 //   * physical values decoded from a raw value convert back to that raw value.
 // Seeds are fixed, so a failure reproduces.
 #include <catch2/catch.hpp>
@@ -122,6 +123,8 @@ void compare_with_reference(const Message& m, const MessageCodec& codec, const C
   codec.decode(f, out);
   for (std::size_t i = 0; i < m.signals.size(); ++i) {
     const SignalStatus expected = ref::status(m, f, f.len, i);
+    const SignalValue one = codec.decode_signal(f, i);
+    if (one.status != out[i].status || one.raw != out[i].raw) fail.add(where(m, i, "decode_signal differs from decode"));
     if (out[i].status != expected) {
       fail.add(where(m, i, "status differs from the reference") + " (len " + std::to_string(f.len) + ")");
       continue;

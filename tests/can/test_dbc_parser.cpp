@@ -323,7 +323,7 @@ TEST_CASE("real-world defects are warnings, and the file still parses", "[dbc][w
       {"multiplexor loop",
        "BO_ 1 M: 8 N\n SG_ A m0M : 0|4@1+ (1,0) [0|0] \"\" N\n SG_ B m0M : 4|4@1+ (1,0) [0|0] \"\" N\n"
        "SG_MUL_VAL_ 1 A B 0-0;\nSG_MUL_VAL_ 1 B A 0-0;\n",
-       2, "multiplexor chain of signal 'A' loops"},
+       3, "multiplexor chain of signal 'B' loops"},
       {"standard id above 0x7FF", "BO_ 4096 M: 8 N\n" + sig, 1, "above 0x7FF; treated as extended"},
       {"id wider than 29 bits", "BO_ 1075054137 M: 8 N\n" + sig, 1, "does not fit in 29 bits"},
       {"reversed mux range", "BO_ 1 M: 8 N\n SG_ A M : 0|4@1+ (1,0) [0|0] \"\" N\n SG_ B m0 : 4|4@1+ (1,0) [0|0] \"\" N\n"
