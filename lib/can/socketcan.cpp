@@ -40,15 +40,6 @@ std::int64_t monotonic_ns() noexcept {
   return to_ns(ts);
 }
 
-IoStatus status_of(int error) noexcept {
-  switch (error) {
-    case ENETDOWN: return IoStatus::link_down;
-    case ENODEV:
-    case ENXIO: return IoStatus::no_device;
-    default: return IoStatus::error;
-  }
-}
-
 ifreq make_ifreq(const std::string& name) noexcept {
   ifreq ifr{};
   std::memcpy(ifr.ifr_name, name.data(), std::min(name.size(), sizeof ifr.ifr_name - 1));
@@ -82,6 +73,15 @@ SocketCanCounters& SocketCanCounters::operator+=(const SocketCanCounters& o) noe
   send_invalid += o.send_invalid;
   send_errors += o.send_errors;
   return *this;
+}
+
+IoStatus status_of_errno(int error) noexcept {
+  switch (error) {
+    case ENETDOWN: return IoStatus::link_down;
+    case ENODEV:
+    case ENXIO: return IoStatus::no_device;
+    default: return IoStatus::error;
+  }
 }
 
 const char* to_string(IoStatus status) noexcept {
@@ -276,7 +276,7 @@ IoResult SocketCan::receive(std::span<CanFrame> out, int timeout_ms) noexcept {
     const int e = errno;
     if (e == EAGAIN || e == EWOULDBLOCK) return {0, IoStatus::timeout, 0};
     if (e == EINTR) return {};
-    return {0, status_of(e), e};
+    return {0, status_of_errno(e), e};
   }
   return {convert_received(static_cast<std::size_t>(got), out), IoStatus::ok, 0};
 }
@@ -332,32 +332,22 @@ IoResult SocketCan::send(const CanFrame& frame) noexcept {
 }
 
 IoResult SocketCan::send_bytes(const void* bytes, std::size_t size) noexcept {
-  for (int attempt = 0;; ++attempt) {
+  auto attempt = [&]() noexcept {
     const ssize_t written = ::send(fd_, bytes, size, MSG_DONTWAIT | MSG_NOSIGNAL);
-    if (written == static_cast<ssize_t>(size)) {
-      ++counters_.frames_sent;
-      return {1, IoStatus::ok, 0};
-    }
-    const int e = written < 0 ? errno : EIO;  // a short write of a CAN frame is a kernel bug
-    const bool full = e == ENOBUFS || e == EAGAIN || e == EWOULDBLOCK;
-    if (!full && !(e == EINTR && attempt < options_.send_retries)) {
-      ++counters_.send_errors;
-      return {0, status_of(e), e};
-    }
-    if (attempt >= options_.send_retries) {
-      ++counters_.send_dropped;
-      return {0, IoStatus::buffer_full, e};
-    }
-    ++counters_.send_retries;
-    if (e == ENOBUFS) {
+    if (written == static_cast<ssize_t>(size)) return 0;
+    return written < 0 ? errno : EIO;  // a short write of a CAN frame would be a kernel bug
+  };
+  auto wait = [&](int error) noexcept {
+    if (error == ENOBUFS) {
       // The device queue is full; POLLOUT only tracks the socket buffer, so wait a fixed time.
       std::this_thread::sleep_for(std::chrono::nanoseconds(options_.send_retry_wait_ns));
     } else {
       pollfd pfd{fd_, POLLOUT, 0};
-      const timespec wait{0, static_cast<long>(std::min<std::int64_t>(options_.send_retry_wait_ns, 999'999'999))};
-      ::ppoll(&pfd, 1, &wait, nullptr);
+      const timespec wait_ts{0, static_cast<long>(std::min<std::int64_t>(options_.send_retry_wait_ns, 999'999'999))};
+      ::ppoll(&pfd, 1, &wait_ts, nullptr);
     }
-  }
+  };
+  return send_with_retry(attempt, wait, options_.send_retries, counters_);
 }
 
 // --- CanLink -------------------------------------------------------------------------------

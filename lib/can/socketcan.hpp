@@ -35,6 +35,7 @@
 
 #include <linux/can.h>
 
+#include <cerrno>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -246,6 +247,35 @@ class CanLink {
 };
 
 // --- pure helpers (no socket; unit-tested on any host) ---------------------------------------
+
+// errno of a failed receive/send → status (ENETDOWN link_down, ENODEV/ENXIO no_device, else error).
+[[nodiscard]] IoStatus status_of_errno(int error) noexcept;
+
+// SocketCan::send's bounded retry, apart from the socket so it can be tested with a fake:
+// `attempt()` makes one try and returns 0 (sent) or its errno; `wait(errno)` runs between tries.
+// ENOBUFS/EAGAIN are retried up to `retries` more times (counted), then the frame is dropped
+// (counted, buffer_full); EINTR is retried within the same budget; anything else ends at once.
+template <typename Attempt, typename Wait>
+IoResult send_with_retry(Attempt&& attempt, Wait&& wait, int retries, SocketCanCounters& counters) noexcept {
+  for (int n = 0;; ++n) {
+    const int e = attempt();
+    if (e == 0) {
+      ++counters.frames_sent;
+      return {1, IoStatus::ok, 0};
+    }
+    const bool full = e == ENOBUFS || e == EAGAIN || e == EWOULDBLOCK;
+    if (!full && !(e == EINTR && n < retries)) {
+      ++counters.send_errors;
+      return {0, status_of_errno(e), e};
+    }
+    if (n >= retries) {
+      ++counters.send_dropped;
+      return {0, IoStatus::buffer_full, e};
+    }
+    ++counters.send_retries;
+    wait(e);
+  }
+}
 
 // Kernel filters for the ids of interest: duplicates removed, std and ext distinguished (the EFF
 // flag is part of the mask), remote frames of those ids pass. Empty ids → empty list.

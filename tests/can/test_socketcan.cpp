@@ -250,3 +250,46 @@ TEST_CASE("setup failures name the interface, the step and the errno text", "[so
   options.batch = 0;
   CHECK_THROWS_WITH(SocketCan(options), Catch::Contains("batch"));
 }
+
+TEST_CASE("send retries ENOBUFS a bounded number of times, counted, then drops", "[socketcan]") {
+  // A fake send that fails with the given errnos, then succeeds.
+  auto run = [](std::vector<int> errors, int retries, SocketCanCounters& counters, int& waits) {
+    std::size_t call = 0;
+    auto attempt = [&]() { return call < errors.size() ? errors[call++] : (++call, 0); };
+    auto wait = [&](int) { ++waits; };
+    const IoResult r = send_with_retry(attempt, wait, retries, counters);
+    return std::pair{r, call};
+  };
+  SocketCanCounters c;
+  int waits = 0;
+  auto [ok, calls] = run({ENOBUFS, ENOBUFS}, 3, c, waits);
+  CHECK(ok.status == IoStatus::ok);
+  CHECK(calls == 3);
+  CHECK(c.frames_sent == 1);
+  CHECK(c.send_retries == 2);
+  CHECK(waits == 2);
+  CHECK(c.send_dropped == 0);
+
+  SocketCanCounters d;
+  waits = 0;
+  auto [full, full_calls] = run({ENOBUFS, EAGAIN, ENOBUFS, ENOBUFS, ENOBUFS}, 3, d, waits);
+  CHECK(full.status == IoStatus::buffer_full);
+  CHECK(full_calls == 4);  // the first try and 3 retries, never more
+  CHECK(d.send_retries == 3);
+  CHECK(d.send_dropped == 1);
+  CHECK(d.frames_sent == 0);
+
+  SocketCanCounters e;
+  auto [down, down_calls] = run({ENOBUFS, ENETDOWN}, 3, e, waits);
+  CHECK(down.status == IoStatus::link_down);
+  CHECK(down.error == ENETDOWN);
+  CHECK(down_calls == 2);
+  CHECK(e.send_errors == 1);
+  CHECK(run({ENODEV}, 3, e, waits).first.status == IoStatus::no_device);
+  CHECK(run({EINVAL}, 3, e, waits).first.status == IoStatus::error);
+
+  SocketCanCounters z;
+  auto [none, none_calls] = run({ENOBUFS}, 0, z, waits);
+  CHECK(none.status == IoStatus::buffer_full);
+  CHECK(none_calls == 1);
+}

@@ -27,3 +27,9 @@ driveline_vm_test(writer vm_writer.sh)
 driveline_vm_test(socket vm_socket.sh)
 driveline_vm_test(link vm_link.sh)
 driveline_vm_test(canplayer vm_canplayer.sh)
+
+# The harness must fail, loudly, when it cannot boot: here with a kernel that does not exist.
+add_test(NAME "vm: harness refuses a missing kernel"
+  COMMAND "${DRIVELINE_VM_RUNNER}" --kernel /nonexistent/vmlinuz --workdir "${CMAKE_CURRENT_BINARY_DIR}/vm-nokernel" -- true)
+set_tests_properties("vm: harness refuses a missing kernel" PROPERTIES LABELS vm
+  PASS_REGULAR_EXPRESSION "run-in-vm: no readable kernel image")

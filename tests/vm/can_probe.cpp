@@ -158,6 +158,7 @@ int cmd_recv_seq(const std::string& iface, std::uint32_t id, std::uint64_t count
   dl::rt::FrameRing ring(ring_capacity);
   SocketCanOptions o = options_for(iface, false);
   o.ids = {CanId{id, false}};
+  o.receive_buffer_bytes = 32 << 20;  // ~35 000 frames of slack, as a logger would configure
   SocketCanReader reader(o, ring);
   touch(ready);
 

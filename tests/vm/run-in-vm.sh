@@ -18,7 +18,8 @@
 #   --file SRC[:DEST]  copy a plain file into the VM (DEST defaults to /data/<basename>)
 #   --script FILE      run FILE with /bin/sh inside the VM (instead of COMMAND)
 #   --out DIR          share host DIR read-write at /out inside the VM (virtio 9p)
-#   --workdir DIR      where to build the initramfs and keep console.log (default: mktemp)
+#   --workdir DIR      where to build the initramfs and keep console.log (default: a mktemp
+#                      directory, removed after a run that exited 0)
 #   --timeout S        kill qemu after S seconds (default 240)
 #   --mem MB           guest memory (default 512)
 #   --smp N            guest CPUs (default 2)
@@ -29,6 +30,7 @@
 set -euo pipefail
 
 die() { echo "run-in-vm: $*" >&2; exit 125; }
+export PATH="$PATH:/usr/sbin:/sbin"  # modprobe lives there; ordinary users may not have it in PATH
 
 bins=() files=() script="" out_dir="" workdir="" timeout_s=240 mem_mb=512 smp=2 quiet=0
 kernel="${DL_VM_KERNEL:-}"
@@ -70,8 +72,10 @@ command -v cpio >/dev/null || die "cpio not found (Debian package cpio)"
 command -v cangen >/dev/null || die "can-utils not found (Debian package can-utils)"
 [ -z "$script" ] || [ -r "$script" ] || die "script $script not readable"
 
+own_workdir=0
 if [ -z "$workdir" ]; then
   workdir=$(mktemp -d "${TMPDIR:-/tmp}/dl-vm.XXXXXX")
+  own_workdir=1
 fi
 rm -rf "$workdir/root"
 mkdir -p "$workdir/root"
@@ -207,5 +211,10 @@ if [ -z "$rc_line" ]; then
   die "no result marker on the console (qemu exit $qemu_rc; console: $console)"
 fi
 rc=${rc_line##*rc=}; rc=${rc%%[^0-9]*}
-echo "run-in-vm: in-VM exit status $rc, cycle ${elapsed_s}s (kernel $kver, workdir $workdir)"
+if [ "$own_workdir" = 1 ] && [ "$rc" = 0 ]; then
+  rm -rf "$workdir"  # ours, and nothing to look at; kept (with console.log) when something failed
+  echo "run-in-vm: in-VM exit status $rc, cycle ${elapsed_s}s (kernel $kver)"
+else
+  echo "run-in-vm: in-VM exit status $rc, cycle ${elapsed_s}s (kernel $kver, workdir $workdir)"
+fi
 exit "$rc"
