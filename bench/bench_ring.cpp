@@ -1,0 +1,116 @@
+// Ring throughput: CanFrames through dl::rt::FrameRing between two threads (target >= 20 M/s).
+//
+// The benchmark thread is the producer; a second thread consumes in bulk and checks every
+// frame's sequence number, so a broken ring cannot look fast. The producer retries on a full
+// ring instead of dropping, so the figure is the sustainable rate with nothing lost
+// (frames/s counter). Run:
+//   cmake --preset release && cmake --build build/release --target driveline_bench
+//   build/release/bin/driveline_bench --benchmark_filter=ring
+#include <benchmark/benchmark.h>
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <span>
+#include <thread>
+
+#include "rt/frame_ring.hpp"
+
+namespace {
+
+using dl::can::CanFrame;
+
+struct Consumer {
+  explicit Consumer(dl::rt::FrameRing& ring) : ring_(ring), thread_([this] { run(); }) {}
+  ~Consumer() {
+    stop_.store(true, std::memory_order_release);
+    thread_.join();
+  }
+  Consumer(const Consumer&) = delete;
+  Consumer& operator=(const Consumer&) = delete;
+
+  void wait_for(std::uint64_t frames) const {
+    while (consumed_.load(std::memory_order_acquire) < frames) std::this_thread::yield();
+  }
+  [[nodiscard]] std::uint64_t out_of_order() const { return out_of_order_.load(std::memory_order_acquire); }
+
+ private:
+  void run() {
+    std::array<CanFrame, 256> batch{};
+    std::uint64_t expected = 0;
+    std::uint64_t bad = 0;
+    while (!stop_.load(std::memory_order_acquire)) {
+      const std::size_t n = ring_.pop_bulk(batch);
+      for (std::size_t i = 0; i < n; ++i) {
+        bad += static_cast<std::uint64_t>(batch[i].timestamp_ns) != expected ? 1U : 0U;
+        ++expected;
+      }
+      if (n != 0) {
+        consumed_.store(expected, std::memory_order_release);
+        out_of_order_.store(bad, std::memory_order_release);
+      }
+    }
+  }
+
+  dl::rt::FrameRing& ring_;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> consumed_{0};
+  std::atomic<std::uint64_t> out_of_order_{0};
+  std::thread thread_;
+};
+
+constexpr std::size_t frames_per_iteration = 4096;
+
+void report(benchmark::State& state, std::uint64_t frames, const Consumer& consumer) {
+  state.SetItemsProcessed(static_cast<std::int64_t>(frames));
+  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  state.counters["out_of_order"] = static_cast<double>(consumer.out_of_order());
+  if (consumer.out_of_order() != 0) state.SkipWithError("frames arrived out of order");
+}
+
+// Producer pushes one frame at a time (as a reader doing recvmsg would).
+void BM_ring_push_single(benchmark::State& state) {
+  dl::rt::FrameRing ring(static_cast<std::size_t>(state.range(0)));
+  Consumer consumer(ring);
+  CanFrame frame{};
+  frame.id = 0x123;
+  frame.len = 8;
+  std::uint64_t seq = 0;
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < frames_per_iteration; ++i) {
+      frame.timestamp_ns = static_cast<std::int64_t>(seq);
+      while (!ring.try_push(frame)) {
+      }
+      ++seq;
+    }
+  }
+  consumer.wait_for(seq);
+  report(state, seq, consumer);
+}
+
+// Producer pushes batches of 32 (as SocketCanReader does with one recvmmsg batch).
+void BM_ring_push_bulk32(benchmark::State& state) {
+  dl::rt::FrameRing ring(static_cast<std::size_t>(state.range(0)));
+  Consumer consumer(ring);
+  std::array<CanFrame, 32> batch{};
+  for (CanFrame& f : batch) f.len = 8;
+  std::uint64_t seq = 0;
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < frames_per_iteration; i += batch.size()) {
+      for (CanFrame& f : batch) f.timestamp_ns = static_cast<std::int64_t>(seq++);
+      std::span<const CanFrame> rest(batch);
+      while (!rest.empty()) {
+        // A full ring drops the tail (and counts it); here the tail is offered again.
+        const std::size_t pushed = ring.push_bulk(rest);
+        rest = rest.subspan(pushed);
+      }
+    }
+  }
+  consumer.wait_for(seq);
+  report(state, seq, consumer);
+}
+
+}  // namespace
+
+BENCHMARK(BM_ring_push_single)->Arg(1024)->Arg(65536)->UseRealTime()->MinTime(1.0);
+BENCHMARK(BM_ring_push_bulk32)->Arg(1024)->Arg(65536)->UseRealTime()->MinTime(1.0);
