@@ -110,7 +110,28 @@ void BM_ring_push_bulk32(benchmark::State& state) {
   report(state, seq, consumer);
 }
 
+// Reference, not the target: one thread pushes 256 then pops 256 — the ring's own cost per
+// frame with no second core involved (no cache-line transfer, no scheduling).
+void BM_ring_one_thread(benchmark::State& state) {
+  dl::rt::FrameRing ring(1024);
+  std::array<CanFrame, 256> out{};
+  CanFrame frame{};
+  frame.len = 8;
+  std::uint64_t frames = 0;
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      frame.timestamp_ns = static_cast<std::int64_t>(frames + i);
+      ring.try_push(frame);
+    }
+    frames += ring.pop_bulk(out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(frames));
+  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+}
+
 }  // namespace
 
+BENCHMARK(BM_ring_one_thread);
 BENCHMARK(BM_ring_push_single)->Arg(1024)->Arg(65536)->UseRealTime()->MinTime(1.0);
 BENCHMARK(BM_ring_push_bulk32)->Arg(1024)->Arg(65536)->UseRealTime()->MinTime(1.0);
