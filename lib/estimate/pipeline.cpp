@@ -1,0 +1,333 @@
+#include "estimate/pipeline.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+namespace dl::estimate {
+namespace {
+
+using dsp::Channel;
+using detect::WindowSignal;
+
+constexpr std::int64_t no_stamp = std::numeric_limits<std::int64_t>::min();
+constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+
+std::size_t wi(WindowSignal s) noexcept { return detect::index(s); }
+
+WindowSignal shuffle_window_signal(ShuffleSignal s) noexcept {
+  switch (s) {
+    case ShuffleSignal::tos: return WindowSignal::tos_rpm;
+    case ShuffleSignal::diff: return WindowSignal::diff_rpm;
+    case ShuffleSignal::prop_torque: return WindowSignal::prop_torque_nm;
+    case ShuffleSignal::engine: return WindowSignal::engine_rpm;
+    case ShuffleSignal::tis: break;
+  }
+  return WindowSignal::tis_rpm;
+}
+
+}  // namespace
+
+Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : config_(config), codec_(&codec) {
+  for (std::size_t c = 0; c < dsp::channel_count; ++c) config_.bank.present[c] = config_.channels[c].has_value();
+  bind(codec);
+  if (!bank_.configure(config_.bank)) throw std::invalid_argument("pipeline: invalid grid rate or latency");
+  const double fs = bank_.grid_rate_hz();
+  const auto has = [&](Channel c) { return present(c); };
+  if (!has(Channel::tiss_rpm)) throw std::invalid_argument("channels: tiss_rpm must be bound (the shuffle and lash signal)");
+  if (!has(Channel::pedal_pct) && !has(Channel::engine_torque_nm))
+    throw std::invalid_argument("channels: bind pedal_pct, or engine_torque_nm for the torque trigger");
+  const bool ratios = config_.detector.ratios.valid();
+  if (!has(Channel::gear) && !(has(Channel::toss_rpm) && ratios))
+    throw std::invalid_argument("channels: bind gear, or toss_rpm together with the gear ratios");
+
+  detect::DetectorConfig& d = config_.detector;
+  d.sample_rate_hz = fs;
+  d.use_pedal = has(Channel::pedal_pct);
+  if (!has(Channel::gear)) d.gear_source = detect::GearSource::ratio;
+
+  config_.shuffle.sample_rate_hz = fs;
+  std::string_view error;
+  if (!shuffle_.configure(config_.shuffle, &error)) throw std::invalid_argument(fmt::format("shuffle: {}", error));
+  d.post_s = std::max(d.post_s, static_cast<double>(shuffle_.min_window_samples() + 1) / fs + 0.5);
+  config_.shuffle.max_window_s = std::max(config_.shuffle.max_window_s, d.post_s + d.pre_s);
+  if (!shuffle_.configure(config_.shuffle, &error)) throw std::invalid_argument(fmt::format("shuffle: {}", error));
+  config_.lash.sample_rate_hz = fs;
+  config_.lash.max_window_s = std::max(config_.lash.max_window_s, d.pre_s + d.post_s + 0.1);
+#if !DL_PIPELINE_HAS_LASH
+  config_.lash_enabled = false;
+#endif
+  if (config_.lash_enabled) {
+#if DL_PIPELINE_HAS_LASH
+    if (!lash_.configure(config_.lash, &error)) throw std::invalid_argument(fmt::format("lash: {}", error));
+    d.pre_s = std::max(d.pre_s, static_cast<double>(lash_.pre_trigger_samples() + 1) / fs);
+    config_.lash.max_window_s = std::max(config_.lash.max_window_s, d.pre_s + d.post_s + 0.1);
+    if (!lash_.configure(config_.lash, &error)) throw std::invalid_argument(fmt::format("lash: {}", error));
+#endif
+  }
+
+  std::array<bool, detect::window_signal_count> wp{};
+  wp[wi(WindowSignal::pedal_pct)] = has(Channel::pedal_pct);
+  wp[wi(WindowSignal::engine_torque_nm)] = has(Channel::engine_torque_nm);
+  wp[wi(WindowSignal::prop_torque_nm)] = has(Channel::prop_torque_nm);
+  wp[wi(WindowSignal::engine_rpm)] = has(Channel::engine_speed_rpm);
+  wp[wi(WindowSignal::tis_rpm)] = true;
+  wp[wi(WindowSignal::tos_rpm)] = has(Channel::toss_rpm) && ratios;
+  wp[wi(WindowSignal::diff_rpm)] = has(Channel::diff_speed_rpm) && ratios;
+  wp[wi(WindowSignal::wheel_rpm)] = (has(Channel::wheel_rl_rpm) || has(Channel::wheel_rr_rpm)) && ratios;
+  wp[wi(WindowSignal::seat_g)] = has(Channel::seat_accel_x_g);
+  detector_.configure(d, wp);
+
+  config_.twvdv.vdv.sample_rate_hz = fs;
+  if (!twvdv_.configure(config_.twvdv)) throw std::invalid_argument("vdv: invalid window, overlap or weighting");
+  seat_for_vdv_ = has(Channel::seat_accel_x_g);
+  dsp::TossdConfig tc;
+  tc.sample_rate_hz = fs;
+  tc.tire_radius_m = config_.tire_radius_m;
+  tc.final_drive_ratio = ratios ? d.ratios.final_drive : 1.0;
+  if (!tossd_.configure(tc)) throw std::invalid_argument("vdv: invalid tire radius or final drive for TOSSd");
+
+  rom_.configure(config_.stats);
+  lash_downstream_.assign(detector_.window_samples(), 0.0);
+  lash_torque_.assign(detector_.window_samples(), 0.0);
+  events_.reserve(config_.event_queue);
+  windows_.reserve(config_.window_queue);
+}
+
+void Pipeline::bind(const can::Codec& codec) {
+  std::vector<can::SignalRef> refs;
+  bound_per_message_.assign(codec.messages().size(), 0);
+  for (std::size_t c = 0; c < dsp::channel_count; ++c) {
+    const auto& b = config_.channels[c];
+    if (!b) continue;
+    const std::string_view name = dsp::channel_name(static_cast<Channel>(c));
+    const can::MessageCodec* m = codec.find(b->message);
+    if (m == nullptr) throw std::invalid_argument(fmt::format("channels.{}: message '{}' is not in the DBC", name, b->message));
+    if (m->signal_index(b->signal) == can::no_signal)
+      throw std::invalid_argument(fmt::format("channels.{}: message '{}' has no signal '{}'", name, b->message, b->signal));
+    if (!(std::isfinite(b->scale) && std::isfinite(b->offset) && b->scale != 0.0))
+      throw std::invalid_argument(fmt::format("channels.{}: scale must be finite and non-zero, offset finite", name));
+    refs.push_back({b->message, b->signal});
+    slot_channel_.push_back(static_cast<Channel>(c));
+    slot_scale_.push_back(b->scale);
+    slot_offset_.push_back(b->offset);
+    const auto index = static_cast<std::size_t>(m - codec.messages().data());
+    ++bound_per_message_[index];
+  }
+  selection_.emplace(codec, refs);
+  values_.assign(refs.size(), 0.0);
+  stamps_.assign(refs.size(), no_stamp);
+}
+
+// ---- frames ----
+
+void Pipeline::push(const can::CanFrame& frame) noexcept {
+  ++diag_.frames;
+  if (diag_.frames == 1) first_frame_ns_ = frame.timestamp_ns;
+  if (frame.is_error()) {
+    ++diag_.error_frames;
+    return;
+  }
+  if (frame.is_remote()) {
+    ++diag_.remote_frames;
+    return;
+  }
+  if (have_frame_ && frame.timestamp_ns < newest_frame_ns_) ++diag_.time_backwards;
+  newest_frame_ns_ = have_frame_ ? std::max(newest_frame_ns_, frame.timestamp_ns) : frame.timestamp_ns;
+  have_frame_ = true;
+  const std::int32_t m = codec_->find_index(frame.id, frame.is_extended());
+  if (m < 0) {
+    ++diag_.unknown_ids;
+    return;
+  }
+  const std::uint32_t expected = bound_per_message_[static_cast<std::size_t>(m)];
+  if (expected == 0) {
+    ++diag_.unbound_frames;
+    return;
+  }
+  std::fill(stamps_.begin(), stamps_.end(), no_stamp);
+  const std::size_t written = selection_->decode(frame, values_, stamps_);
+  if (written < expected) diag_.decode_failures += expected - written;
+  for (std::size_t i = 0; i < stamps_.size(); ++i) {
+    if (stamps_[i] == no_stamp) continue;
+    bank_.push(slot_channel_[i], frame.timestamp_ns, slot_scale_[i] * values_[i] + slot_offset_[i]);
+  }
+  dsp::GridRow row;
+  while (bank_.next_row(row)) process_row(row);
+}
+
+void Pipeline::finish() noexcept {
+  // The bank keeps the last max_latency_s of input back (a row waits for every channel); those
+  // rows are not released, so an event must end that long before the log does to complete.
+  while (detector_.finish()) handle_event();
+}
+
+// ---- rows ----
+
+void Pipeline::process_row(const dsp::GridRow& row) noexcept {
+  ++diag_.rows;
+  if (!have_row_) {
+    first_row_ns_ = row.t_ns;
+    have_row_ = true;
+  }
+  fill_detector_row(row);
+  run_vdv(row);
+  if (detector_.process(drow_)) handle_event();
+}
+
+void Pipeline::fill_detector_row(const dsp::GridRow& row) noexcept {
+  detect::DetectorRow& d = drow_;
+  d.t_ns = row.t_ns;
+  const auto put = [&](WindowSignal s, Channel c, double scale = 1.0) {
+    const bool ok = row.valid(c) && scale > 0.0;
+    d.valid[wi(s)] = ok;
+    if (ok) d.value[wi(s)] = row[c] * scale;
+  };
+  d.gear_channel_valid = row.valid(Channel::gear);
+  d.gear_channel = d.gear_channel_valid ? static_cast<int>(std::lround(row[Channel::gear])) : 0;
+  const bool gear_ok = d.gear_channel_valid && d.gear_channel >= 1 && d.gear_channel <= detect::max_gears;
+  const int gear = gear_ok ? d.gear_channel : detector_.gear();
+  const detect::TisScale k = detect::tis_scale(config_.detector.ratios, gear);
+  put(WindowSignal::pedal_pct, Channel::pedal_pct);
+  put(WindowSignal::engine_torque_nm, Channel::engine_torque_nm);
+  put(WindowSignal::prop_torque_nm, Channel::prop_torque_nm);
+  put(WindowSignal::engine_rpm, Channel::engine_speed_rpm);
+  put(WindowSignal::tis_rpm, Channel::tiss_rpm);
+  put(WindowSignal::tos_rpm, Channel::toss_rpm, k.tos);
+  put(WindowSignal::diff_rpm, Channel::diff_speed_rpm, k.road);
+  put(WindowSignal::seat_g, Channel::seat_accel_x_g);
+  // Rear wheels: their mean (the differential's output), or the one that is valid.
+  const bool rl = row.valid(Channel::wheel_rl_rpm);
+  const bool rr = row.valid(Channel::wheel_rr_rpm);
+  d.valid[wi(WindowSignal::wheel_rpm)] = (rl || rr) && k.valid();
+  if ((rl || rr) && k.valid()) {
+    const double w = rl && rr ? 0.5 * (row[Channel::wheel_rl_rpm] + row[Channel::wheel_rr_rpm])
+                              : (rl ? row[Channel::wheel_rl_rpm] : row[Channel::wheel_rr_rpm]);
+    d.value[wi(WindowSignal::wheel_rpm)] = w * k.road;
+  }
+  d.tos_raw_valid = row.valid(Channel::toss_rpm);
+  d.tos_raw_rpm = d.tos_raw_valid ? row[Channel::toss_rpm] : 0.0;
+  d.tcc_state = row.valid(Channel::tcc_locked) ? static_cast<int>(std::lround(row[Channel::tcc_locked])) : -1;
+}
+
+void Pipeline::run_vdv(const dsp::GridRow& row) noexcept {
+  double accel = nan;
+  if (seat_for_vdv_) {
+    if (row.valid(Channel::seat_accel_x_g)) accel = row[Channel::seat_accel_x_g] * dsp::standard_gravity_mps2;
+  } else if (present(Channel::toss_rpm)) {
+    if (row.valid(Channel::toss_rpm)) {
+      accel = tossd_.process_mps2(row[Channel::toss_rpm]);
+    } else {
+      tossd_.reset();
+    }
+  } else {
+    return;
+  }
+  const Channel tq = present(Channel::prop_torque_nm) ? Channel::prop_torque_nm : Channel::engine_torque_nm;
+  const double torque = row.valid(tq) ? row[tq] : nan;
+  if (!twvdv_.process(accel, torque)) return;
+  const dsp::TwvdvWindow& w = twvdv_.last();
+  const double period_ns = 1e9 / bank_.grid_rate_hz();
+  VdvWindowResult out;
+  out.window = w;
+  out.seat = seat_for_vdv_;
+  out.t_start_ns = first_row_ns_ + std::llround(static_cast<double>(w.first_sample) * period_ns);
+  out.t_end_ns = out.t_start_ns + std::llround(static_cast<double>(w.samples > 0 ? w.samples - 1 : 0) * period_ns);
+  ++diag_.vdv_windows;
+  if (!w.valid) ++diag_.vdv_invalid_windows;
+  recent_[recent_head_] = {out.t_start_ns, out.t_end_ns, w.vdv_accel, w.twvdv, w.valid};
+  recent_head_ = (recent_head_ + 1) % recent_.size();
+  if (!windows_.push(out)) ++diag_.windows_dropped;
+}
+
+// ---- events ----
+
+void Pipeline::handle_event() noexcept {
+  EventResult r;
+  r.event = detector_.event();
+  const detect::EventWindow& w = detector_.window();
+  run_shuffle(w, r);
+  run_lash(w, r);
+  peak_hold(r);
+  const int gear = r.event.gear;
+  if (r.event.type == detect::EventType::sb) {
+    if (r.shuffle.ok()) ++diag_.sb_not_in_rom;
+  } else if (r.shuffle.ok()) {
+    const EventKind kind = r.event.type == detect::EventType::ti ? EventKind::tip_in : EventKind::tip_out;
+    r.in_rom_shuffle = true;
+    r.rom_shuffle = rom_.add_shuffle(gear, kind, r.shuffle.freq_hz, r.shuffle.zeta, r.shuffle.amplitude);
+    if (r.rom_shuffle == AddResult::accepted) ++diag_.rom_shuffle_accepted;
+    if (r.rom_shuffle == AddResult::rejected) ++diag_.rom_shuffle_rejected;
+    if (r.rom_shuffle == AddResult::pending) ++diag_.rom_shuffle_pending;
+  }
+  if (r.lash.ok()) {
+    r.in_rom_lash = true;
+    r.rom_lash = rom_.add_lash(gear, r.lash.lash_deg, r.lash.k_drive_nm_per_deg, r.lash.k_coast_nm_per_deg);
+    if (r.rom_lash == AddResult::accepted) ++diag_.rom_lash_accepted;
+    if (r.rom_lash == AddResult::rejected) ++diag_.rom_lash_rejected;
+    if (r.rom_lash == AddResult::pending) ++diag_.rom_lash_pending;
+  }
+  if (!events_.push(r)) ++diag_.events_dropped;
+}
+
+void Pipeline::run_shuffle(const detect::EventWindow& w, EventResult& r) noexcept {
+  const WindowSignal s = shuffle_window_signal(config_.shuffle_signal);
+  if (!w.clean(s) || w.trigger >= w.size) {
+    ++diag_.shuffle_skipped;
+    return;
+  }
+  // A stab's free decay follows its release, not its tip-in.
+  const std::size_t start = r.event.type == detect::EventType::sb && w.sb_release > w.trigger ? w.sb_release : w.trigger;
+  r.shuffle = shuffle_.estimate(w[s].subspan(start));
+  r.shuffle_run = true;
+  ++diag_.shuffle_status[std::min<std::size_t>(static_cast<std::size_t>(r.shuffle.status), 15)];
+}
+
+void Pipeline::run_lash(const detect::EventWindow& w, EventResult& r) noexcept {
+  if (!config_.lash_enabled || r.event.type != detect::EventType::ti) return;
+  const WindowSignal down = config_.lash_downstream == LashDownstream::wheel ? WindowSignal::wheel_rpm : WindowSignal::diff_rpm;
+  const double ratio = config_.detector.ratios.gear_ratio(r.event.gear);
+  if (!w.clean(WindowSignal::tis_rpm) || !w.clean(down) || !w.clean(WindowSignal::prop_torque_nm) || !(ratio > 0.0)) {
+    ++diag_.lash_skipped;
+    return;
+  }
+  // The prop-shaft torque reflected to the TIS plane, so the stiffness is TIS-plane too.
+  const std::span<const double> prop = w[WindowSignal::prop_torque_nm];
+  for (std::size_t i = 0; i < w.size; ++i) lash_torque_[i] = prop[i] / ratio;
+  LashWindow lw;
+  lw.upstream_rpm = w[WindowSignal::tis_rpm];
+  lw.downstream_rpm = w[down];
+  lw.torque_nm = std::span<const double>(lash_torque_.data(), w.size);
+  lw.trigger = w.trigger;
+#if DL_PIPELINE_HAS_LASH
+  r.lash = lash_.estimate(lw);
+#endif
+  r.lash_run = true;
+  ++diag_.lash_status[std::min<std::size_t>(static_cast<std::size_t>(r.lash.status), 15)];
+}
+
+void Pipeline::peak_hold(EventResult& r) const noexcept {
+  const std::int64_t t0 = r.event.t_ns;
+  const std::int64_t t1 = t0 + std::llround(config_.detector.metric_window_s * 1e9);
+  for (const RecentWindow& w : recent_) {
+    if (!w.valid || w.end_ns <= t0 || w.start_ns >= t1) continue;
+    if (!r.vdv_valid || w.vdv > r.vdv) r.vdv = w.vdv;
+    if (!r.vdv_valid || w.twvdv > r.twvdv) r.twvdv = w.twvdv;
+    r.vdv_valid = true;
+  }
+}
+
+PipelineDiagnostics Pipeline::diagnostics() const noexcept {
+  PipelineDiagnostics d = diag_;
+  for (std::size_t c = 0; c < dsp::channel_count; ++c) {
+    d.channel[c] = bank_.counters(static_cast<Channel>(c));
+    d.present[c] = config_.bank.present[c];
+  }
+  d.detector = detector_.counters();
+  return d;
+}
+
+}  // namespace dl::estimate

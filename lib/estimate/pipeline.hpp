@@ -1,0 +1,234 @@
+// pipeline.hpp — the analysis pipeline shared by the daemon and `driveline analyze`:
+// CAN frames in -> decoded channel values -> ChannelBank grid rows -> TIS-plane projection ->
+// event detector -> per-event shuffle and lash estimates -> per-gear ROM store; VDV / TWVDV per
+// 1.5 s window and per event (peak hold).
+//
+// Design note. The pipeline is a library object: no sockets, threads, clocks or printing. Its
+// owner feeds frames (push) in time order and drains two fixed-capacity output rings (events,
+// VDV windows); when the owner does not keep up, the oldest outputs are kept and the new ones
+// dropped and counted (discard_new). Construction compiles the channel binding once (a
+// can::SignalSelection over the DBC), sizes every buffer, and throws on a bad configuration;
+// after that push() and finish() are noexcept and allocate nothing.
+//
+// Binding: a logical channel (dsp::Channel) is bound to one (message, signal) of the DBC, with a
+// scale and offset into the channel's unit (for instance m/s^2 -> g for seat_accel_x_g). Each
+// channel's nominal cycle is the message's GenMsgCycleTime when the DBC gives one. Channels that
+// are not bound are absent: they never hold rows back, and the features needing them are off
+// (their metrics invalid, their estimators counted as skipped).
+//
+// Health (habit 8): frames, error/remote frames, unknown ids, frames of unbound messages, signals
+// a bound frame failed to carry (decode failures), per-channel resampler counters (gaps,
+// duplicates, backwards, stale outputs), detector rejections, estimator statuses, ROM outlier
+// rejections and output-ring drops are all counters in diagnostics().
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "can/can_frame.hpp"
+#include "can/codec.hpp"
+#include "detect/event.hpp"
+#include "detect/event_detector.hpp"
+#include "dsp/channels.hpp"
+#include "dsp/vdv.hpp"
+#include "estimate/lash.hpp"
+#include "estimate/shuffle.hpp"
+#include "estimate/stats.hpp"
+#include "rom/rom_store.hpp"
+
+// Until lib/estimate/lash.cpp lands (its header came first), the pipeline builds without lash
+// estimation so the tree links; remove this switch once it exists.
+#if __has_include("estimate/lash.cpp")
+#define DL_PIPELINE_HAS_LASH 1
+#else
+#define DL_PIPELINE_HAS_LASH 0
+#endif
+
+namespace dl::estimate {
+
+struct ChannelBinding {
+  std::string message;  // BO_ name
+  std::string signal;   // SG_ name
+  double scale = 1.0;   // channel value = scale * physical + offset
+  double offset = 0.0;
+};
+
+enum class ShuffleSignal : std::uint8_t { tis, tos, diff, prop_torque, engine };
+enum class LashDownstream : std::uint8_t { wheel, diff };
+
+struct PipelineConfig {
+  std::array<std::optional<ChannelBinding>, dsp::channel_count> channels{};
+  dsp::ChannelBankConfig bank = dsp::default_channel_bank_config();  // `present` is set from `channels`
+  detect::DetectorConfig detector{};
+  ShuffleConfig shuffle{};
+  ShuffleSignal shuffle_signal = ShuffleSignal::tis;
+  LashConfig lash{};
+  bool lash_enabled = true;
+  LashDownstream lash_downstream = LashDownstream::wheel;
+  RobustStatsConfig stats{};
+  dsp::TwvdvConfig twvdv{};
+  double tire_radius_m = 0.4;  // TOSSd (Eq. 21) when there is no seat accelerometer
+  std::size_t event_queue = 256;
+  std::size_t window_queue = 1024;
+};
+
+// One analysed event: the detector's metrics and the estimators' results.
+struct EventResult {
+  detect::Event event{};
+  ShuffleEstimate shuffle{};
+  bool shuffle_run = false;  // false: skipped (signal absent or invalid in the window)
+  LashEstimate lash{};
+  bool lash_run = false;     // TI events only, when the channels are there
+  AddResult rom_shuffle = AddResult::nonfinite;  // what the ROM store did with the estimate
+  AddResult rom_lash = AddResult::nonfinite;
+  bool in_rom_shuffle = false;  // offered to the store at all
+  bool in_rom_lash = false;
+  bool vdv_valid = false;
+  double vdv = 0.0;    // peak of the windows overlapping the event, m/s^1.75
+  double twvdv = 0.0;  // same for TWVDV (the configured form)
+};
+
+struct VdvWindowResult {
+  std::int64_t t_start_ns = 0;
+  std::int64_t t_end_ns = 0;
+  dsp::TwvdvWindow window{};
+  bool seat = true;  // false: the acceleration is TOSSd (Eq. 21)
+};
+
+struct PipelineDiagnostics {
+  std::uint64_t frames = 0;
+  std::uint64_t error_frames = 0;
+  std::uint64_t remote_frames = 0;
+  std::uint64_t unknown_ids = 0;
+  std::uint64_t unbound_frames = 0;    // known message, no bound signal
+  std::uint64_t decode_failures = 0;   // bound signals a bound frame did not carry (short, muxed out)
+  std::uint64_t time_backwards = 0;    // frames older than the newest one (dropped)
+  std::uint64_t rows = 0;
+  std::array<dsp::ResamplerCounters, dsp::channel_count> channel{};
+  std::array<bool, dsp::channel_count> present{};
+  detect::DetectorCounters detector{};
+  std::array<std::uint64_t, 16> shuffle_status{};  // by ShuffleStatus
+  std::array<std::uint64_t, 16> lash_status{};     // by LashStatus
+  std::uint64_t shuffle_skipped = 0;  // signal absent/invalid in the window
+  std::uint64_t lash_skipped = 0;
+  std::uint64_t rom_shuffle_accepted = 0;
+  std::uint64_t rom_shuffle_rejected = 0;  // 2-sigma outliers
+  std::uint64_t rom_shuffle_pending = 0;   // in the warm-up
+  std::uint64_t rom_lash_accepted = 0;
+  std::uint64_t rom_lash_rejected = 0;
+  std::uint64_t rom_lash_pending = 0;
+  std::uint64_t sb_not_in_rom = 0;  // stabs are reported but not averaged (their decay is mixed)
+  std::uint64_t vdv_windows = 0;
+  std::uint64_t vdv_invalid_windows = 0;
+  std::uint64_t events_dropped = 0;   // output ring full
+  std::uint64_t windows_dropped = 0;
+};
+
+// Fixed-capacity FIFO for the outputs (capacity set once; discard-new when full).
+template <class T>
+class OutputRing {
+ public:
+  void reserve(std::size_t capacity) { items_.assign(capacity + 1, T{}); head_ = tail_ = 0; }
+  bool push(const T& v) noexcept {
+    const std::size_t next = (tail_ + 1) % items_.size();
+    if (items_.empty() || next == head_) return false;
+    items_[tail_] = v;
+    tail_ = next;
+    return true;
+  }
+  bool pop(T& out) noexcept {
+    if (items_.empty() || head_ == tail_) return false;
+    out = items_[head_];
+    head_ = (head_ + 1) % items_.size();
+    return true;
+  }
+
+ private:
+  std::vector<T> items_;
+  std::size_t head_ = 0;
+  std::size_t tail_ = 0;
+};
+
+class Pipeline {
+ public:
+  // Compiles the binding against `codec` (which must outlive the pipeline) and configures every
+  // stage. Throws std::invalid_argument naming the channel and the missing message/signal, or
+  // the invalid setting.
+  Pipeline(const can::Codec& codec, const PipelineConfig& config);
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
+  void push(const can::CanFrame& frame) noexcept;
+  // End of input: releases the remaining grid rows and settles the last events.
+  void finish() noexcept;
+
+  bool pop_event(EventResult& out) noexcept { return events_.pop(out); }
+  bool pop_window(VdvWindowResult& out) noexcept { return windows_.pop(out); }
+
+  [[nodiscard]] rom::RomSnapshot rom() const noexcept { return rom_.snapshot(); }
+  [[nodiscard]] PipelineDiagnostics diagnostics() const noexcept;
+  [[nodiscard]] const PipelineConfig& config() const noexcept { return config_; }
+  [[nodiscard]] bool present(dsp::Channel c) const noexcept { return config_.bank.present[dsp::index(c)]; }
+  // Timestamp of the first frame pushed (the origin of reported event times); 0 before any.
+  [[nodiscard]] std::int64_t first_frame_ns() const noexcept { return first_frame_ns_; }
+
+ private:
+  struct RecentWindow {
+    std::int64_t start_ns = 0;
+    std::int64_t end_ns = 0;
+    double vdv = 0.0;
+    double twvdv = 0.0;
+    bool valid = false;
+  };
+
+  void bind(const can::Codec& codec);
+  void process_row(const dsp::GridRow& row) noexcept;
+  void fill_detector_row(const dsp::GridRow& row) noexcept;
+  void run_vdv(const dsp::GridRow& row) noexcept;
+  void handle_event() noexcept;
+  void run_shuffle(const detect::EventWindow& w, EventResult& r) noexcept;
+  void run_lash(const detect::EventWindow& w, EventResult& r) noexcept;
+  void peak_hold(EventResult& r) const noexcept;
+
+  PipelineConfig config_;
+  const can::Codec* codec_ = nullptr;
+  std::optional<can::SignalSelection> selection_;
+  std::vector<dsp::Channel> slot_channel_;  // selection slot -> channel
+  std::vector<double> slot_scale_;
+  std::vector<double> slot_offset_;
+  std::vector<std::uint32_t> bound_per_message_;  // by codec message index
+  std::vector<double> values_;
+  std::vector<std::int64_t> stamps_;
+
+  dsp::ChannelBank bank_;
+  detect::EventDetector detector_;
+  detect::DetectorRow drow_{};
+  ShuffleEstimator shuffle_;
+#if DL_PIPELINE_HAS_LASH
+  LashEstimator lash_;
+#endif
+  rom::RomStore rom_;
+  dsp::TwvdvMeter twvdv_;
+  dsp::TossdEstimator tossd_;
+  bool seat_for_vdv_ = true;
+  std::vector<double> lash_downstream_;  // scratch: the window's downstream speed
+  std::vector<double> lash_torque_;      // scratch: prop torque at the TIS plane
+
+  std::array<RecentWindow, 16> recent_{};
+  std::size_t recent_head_ = 0;
+  std::int64_t first_row_ns_ = 0;
+  bool have_row_ = false;
+  std::int64_t newest_frame_ns_ = 0;
+  std::int64_t first_frame_ns_ = 0;
+  bool have_frame_ = false;
+
+  OutputRing<EventResult> events_;
+  OutputRing<VdvWindowResult> windows_;
+  PipelineDiagnostics diag_{};
+};
+
+}  // namespace dl::estimate

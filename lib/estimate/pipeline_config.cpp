@@ -1,0 +1,481 @@
+#include "estimate/pipeline_config.hpp"
+
+#include <array>
+#include <cctype>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include "twin/params.hpp"
+
+namespace dl::estimate {
+namespace {
+
+using dsp::Channel;
+
+constexpr std::array<std::string_view, 3> gear_source_names{"channel", "ratio", "auto"};
+constexpr std::array<std::string_view, 2> method_names{"peaks", "pencil"};
+constexpr std::array<std::string_view, 5> shuffle_signal_names{"tis", "tos", "diff", "prop_torque", "engine"};
+constexpr std::array<std::string_view, 2> downstream_names{"wheel", "diff"};
+constexpr std::array<std::string_view, 2> form_names{"product_eq22", "geometric_mean_code"};
+constexpr std::array<std::string_view, 2> difference_names{"per_sample", "per_second"};
+constexpr std::array<std::string_view, 6> weighting_names{"Wk", "Wd", "Wf", "Wc", "We", "Wj"};
+
+#define DL_REAL(key, member, lo, hi, unit, help)                                                        \
+  Tunable {                                                                                              \
+    key, TunableKind::real, lo, hi, unit, help, {},                                                      \
+        [](const PipelineConfig& c) { return static_cast<double>(c.member); },                           \
+        [](PipelineConfig& c, double v) { c.member = v; }                                                \
+  }
+#define DL_INT(key, member, lo, hi, unit, help)                                                         \
+  Tunable {                                                                                              \
+    key, TunableKind::integer, lo, hi, unit, help, {},                                                   \
+        [](const PipelineConfig& c) { return static_cast<double>(c.member); },                           \
+        [](PipelineConfig& c, double v) { c.member = static_cast<decltype(c.member)>(std::llround(v)); } \
+  }
+#define DL_FLAG(key, member, help)                                                 \
+  Tunable {                                                                         \
+    key, TunableKind::flag, 0, 1, "", help, {},                                     \
+        [](const PipelineConfig& c) { return c.member ? 1.0 : 0.0; },               \
+        [](PipelineConfig& c, double v) { c.member = v != 0.0; }                    \
+  }
+#define DL_CHOICE(key, member, names, help)                                                                  \
+  Tunable {                                                                                                   \
+    key, TunableKind::choice, 0, static_cast<double>(names.size() - 1), "", help, names,                      \
+        [](const PipelineConfig& c) { return static_cast<double>(static_cast<int>(c.member)); },              \
+        [](PipelineConfig& c, double v) { c.member = static_cast<decltype(c.member)>(static_cast<int>(v)); } \
+  }
+
+// Applies to every channel's resampler.
+double get_stale(const PipelineConfig& c) { return c.bank.channel[0].stale_cycles; }
+void set_stale(PipelineConfig& c, double v) {
+  for (auto& ch : c.bank.channel) ch.stale_cycles = v;
+}
+double get_gap(const PipelineConfig& c) { return c.bank.channel[0].gap_cycles; }
+void set_gap(PipelineConfig& c, double v) {
+  for (auto& ch : c.bank.channel) ch.gap_cycles = v;
+}
+
+const std::array registry{
+    DL_REAL("grid.rate_hz", bank.grid_rate_hz, 50.0, 5000.0, "Hz", "analysis grid every channel is resampled onto"),
+    DL_REAL("grid.max_latency_s", bank.max_latency_s, 0.01, 5.0, "s", "longest a grid row waits for a slow channel"),
+    Tunable{"grid.stale_cycles", TunableKind::real, 1.0, 100.0, "cycles", "a value older than this many input cycles is invalid", {}, get_stale, set_stale},
+    Tunable{"grid.gap_cycles", TunableKind::real, 1.0, 100.0, "cycles", "an input interval above this many cycles counts as a gap", {}, get_gap, set_gap},
+    DL_REAL("detector.pedal_on_pct", detector.pedal_on_pct, 0.1, 90.0, "%", "Eq. 8 threshold: a TI when the pedal rises above it"),
+    DL_REAL("detector.pedal_off_pct", detector.pedal_off_pct, 0.0, 90.0, "%", "a TO when the pedal falls below it (hysteresis, <= on)"),
+    DL_REAL("detector.sb_max_s", detector.sb_max_s, 0.05, 5.0, "s", "a TI followed by a TO within this is one throttle stab (SB)"),
+    DL_REAL("detector.torque_on_nm", detector.torque_on_nm, -500.0, 2000.0, "Nm", "torque trigger (no pedal): TI above this boxcar mean"),
+    DL_REAL("detector.torque_off_nm", detector.torque_off_nm, -500.0, 2000.0, "Nm", "torque trigger: TO below this (<= on)"),
+    DL_REAL("detector.torque_mean_s", detector.torque_mean_s, 0.0, 1.0, "s", "boxcar of the torque trigger (torqtrigz: 50 samples)"),
+    DL_CHOICE("detector.gear_source", detector.gear_source, gear_source_names, "gear from the gear channel, from TIS/TOS, or channel else ratio"),
+    DL_REAL("detector.shift_guard_s", detector.shift_guard_s, 0.0, 10.0, "s", "reject a trigger this soon after a gear change"),
+    DL_REAL("detector.ratio_tolerance", detector.ratio_tolerance, 0.001, 0.5, "1", "TIS/TOS may differ from the gear ratio by this (relative)"),
+    DL_REAL("detector.ratio_mismatch_s", detector.ratio_mismatch_s, 0.0, 5.0, "s", "a longer ratio mismatch inside a window rejects the event"),
+    DL_REAL("detector.min_tos_rpm", detector.min_tos_rpm, 0.0, 10000.0, "rpm", "the ratio is not checked below this output speed"),
+    DL_REAL("detector.pre_s", detector.pre_s, 0.0, 5.0, "s", "window before the trigger (raised to what the lash estimator needs)"),
+    DL_REAL("detector.post_s", detector.post_s, 0.2, 10.0, "s", "window after the trigger (raised to what the shuffle estimator needs)"),
+    DL_REAL("detector.metric_window_s", detector.metric_window_s, 0.1, 10.0, "s", "per-event metrics span after the trigger (the 1.5 s truncation)"),
+    DL_INT("detector.max_captures", detector.max_captures, 1.0, 32.0, "windows", "events captured at the same time; more are rejected (counted)"),
+    DL_INT("detector.max_invalid_samples", detector.max_invalid_samples, 0.0, 100000.0, "samples", "invalid samples a signal may have in a window and still be used"),
+    DL_REAL("detector.shuffle_band_low_hz", detector.shuffle_band_low_hz, 0.01, 100.0, "Hz", "band-pass for peak-to-peak metrics, lower edge"),
+    DL_REAL("detector.shuffle_band_high_hz", detector.shuffle_band_high_hz, 0.1, 200.0, "Hz", "band-pass for peak-to-peak metrics, upper edge"),
+    DL_INT("detector.shuffle_band_order", detector.shuffle_band_order, 1.0, 8.0, "1", "Butterworth band-pass order (zero-phase)"),
+    DL_REAL("detector.torque_lowpass_hz", detector.torque_lowpass_hz, 0.1, 200.0, "Hz", "zero-phase low-pass of the torques before ramp, peak and lash metrics"),
+    DL_REAL("detector.ramp_base_s", detector.ramp_base_s, 0.0, 5.0, "s", "pre-trigger torque level: mean over this span"),
+    DL_REAL("detector.min_ramp_delta_nm", detector.min_ramp_delta_nm, 0.0, 5000.0, "Nm", "smaller torque changes give no ramp rate"),
+    DL_REAL("detector.slip_locked_rpm_s", detector.slip_locked_rpm_s, 0.0, 1000.0, "rpm s", "slip factor (Eq. 10) up to this: lock-up clutch locked"),
+    DL_REAL("detector.flare_open_fraction", detector.flare_open_fraction, 0.0, 1.0, "1", "engine flare (Eq. 16) above this fraction of TIS: open"),
+    DL_REAL("detector.lash_band_nm", detector.lash_band_nm, 0.0, 1000.0, "Nm", "|prop torque| below this is a flat lash region (Fig. 12)"),
+    DL_REAL("detector.lash_exit_nm", detector.lash_exit_nm, 0.0, 1000.0, "Nm", "|prop torque| above this is contact on one side (>= band)"),
+    DL_REAL("detector.lash_min_flat_s", detector.lash_min_flat_s, 0.0, 1.0, "s", "shortest flat region counted as a lash entry"),
+    DL_CHOICE("shuffle.method", shuffle.method, method_names, "peaks: the dissertation's decfit; pencil: matrix pencil + refinement"),
+    DL_CHOICE("shuffle.signal", shuffle_signal, shuffle_signal_names, "signal the shuffle is estimated from (TIS plane)"),
+    DL_REAL("shuffle.band_low_hz", shuffle.band_low_hz, 0.5, 50.0, "Hz", "accepted damped frequency band, lower edge"),
+    DL_REAL("shuffle.band_high_hz", shuffle.band_high_hz, 0.5, 50.0, "Hz", "accepted damped frequency band, upper edge"),
+    DL_REAL("shuffle.search_s", shuffle.search_s, 0.0, 5.0, "s", "the free decay's onset is searched this long after the trigger"),
+    DL_REAL("shuffle.fit_s", shuffle.fit_s, 0.2, 10.0, "s", "pencil: analysed span of the free decay"),
+    DL_INT("shuffle.model_order", shuffle.model_order, 2.0, 16.0, "1", "pencil: model order (even)"),
+    DL_REAL("shuffle.min_quality", shuffle.min_quality, 0.0, 1.0, "1", "pencil: r^2 of the model below this rejects the estimate"),
+    DL_REAL("shuffle.min_r2", shuffle.min_r2, 0.0, 1.0, "1", "peaks: an envelope counts when its log-decrement line has r^2 above this"),
+    DL_FLAG("lash.enabled", lash_enabled, "estimate lash on TI events"),
+    DL_CHOICE("lash.downstream", lash_downstream, downstream_names, "speed downstream of the lash elements: rear wheels or ring gear"),
+    DL_REAL("lash.lowpass_hz", lash.lowpass_hz, 1.0, 200.0, "Hz", "zero-phase low-pass of speeds and torque (lashest: 32 Hz)"),
+    DL_REAL("lash.bias_s", lash.bias_s, 0.01, 2.0, "s", "relative-speed bias averaged over this before the range"),
+    DL_REAL("lash.range_pre_s", lash.range_pre_s, 0.0, 2.0, "s", "range starts this long before the trigger (lashestimator: 0.25 s)"),
+    DL_REAL("lash.range_max_s", lash.range_max_s, 0.05, 5.0, "s", "first displacement maximum looked for within this"),
+    DL_REAL("lash.r2_accept", lash.r2_accept, 0.0, 1.0, "1", "both contact lines need r^2 at least this"),
+    DL_REAL("stats.reject_sigma", stats.reject_sigma, 1.0, 10.0, "sigma", "per-gear outlier rejection (the 2-sigma rule)"),
+    DL_INT("stats.min_count", stats.min_count, 3.0, 16.0, "events", "warm-up size screened by median/MAD"),
+    DL_REAL("vdv.window_s", twvdv.vdv.window_s, 0.1, 60.0, "s", "VDV window (Eq. 20; the dissertation's 1.5 s)"),
+    DL_REAL("vdv.overlap", twvdv.vdv.overlap, 0.0, 0.99, "1", "fraction of a window shared with the next"),
+    DL_CHOICE("vdv.weighting", twvdv.weighting, weighting_names, "ISO 2631-1 weighting of acceleration and torque difference"),
+    DL_CHOICE("vdv.form", twvdv.form, form_names, "TWVDV = VDV_a * VDV_tq (Eq. 22) or sqrt of it (the dissertation's code)"),
+    DL_CHOICE("vdv.torque_difference", twvdv.torque_difference, difference_names, "torque difference per sample (code) or per second"),
+    DL_INT("pipeline.event_queue", event_queue, 1.0, 100000.0, "events", "output ring of analysed events"),
+    DL_INT("pipeline.window_queue", window_queue, 1.0, 1000000.0, "windows", "output ring of VDV windows"),
+};
+
+#undef DL_REAL
+#undef DL_INT
+#undef DL_FLAG
+#undef DL_CHOICE
+
+std::string lower(std::string_view s) {
+  std::string out(s);
+  for (char& ch : out) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return out;
+}
+
+std::string where(const std::string& origin, const YAML::Node& node) {
+  return fmt::format("{}:{}", origin, node.Mark().line + 1);
+}
+
+const Tunable* find_tunable(std::string_view key) noexcept {
+  for (const Tunable& t : registry) {
+    if (t.key == key) return &t;
+  }
+  return nullptr;
+}
+
+struct Loader {
+  std::string origin;
+  std::string base_dir;
+  std::vector<std::string> problems;
+  AnalyzerConfig out;
+  std::array<YAML::Node, dsp::channel_count> channel_nodes{};
+  bool ratios_given = false;
+
+  void problem(const YAML::Node& n, std::string_view key, std::string_view what) {
+    problems.push_back(fmt::format("{}: {}: {}", where(origin, n), key, what));
+  }
+  std::string resolve(const std::string& p) const {
+    const std::filesystem::path path(p);
+    return path.is_absolute() || base_dir.empty() ? p : (std::filesystem::path(base_dir) / path).lexically_normal().string();
+  }
+
+  void tunable(const Tunable& t, const YAML::Node& v) {
+    double value = 0.0;
+    try {
+      if (t.kind == TunableKind::flag) {
+        value = v.as<bool>() ? 1.0 : 0.0;
+      } else if (t.kind == TunableKind::choice) {
+        const std::string name = v.as<std::string>();
+        std::size_t k = 0;
+        while (k < t.choices.size() && lower(t.choices[k]) != lower(name)) ++k;
+        if (k == t.choices.size()) {
+          std::string list;
+          for (const auto c : t.choices) list += (list.empty() ? "" : "|") + std::string(c);
+          return problem(v, t.key, fmt::format("'{}' is not one of {}", name, list));
+        }
+        value = static_cast<double>(k);
+      } else {
+        value = v.as<double>();
+      }
+    } catch (const YAML::Exception&) {
+      return problem(v, t.key, "not a value of the right type");
+    }
+    if (!(std::isfinite(value) && value >= t.min && value <= t.max))
+      return problem(v, t.key, fmt::format("{} is outside [{}, {}] {}", value, t.min, t.max, t.unit));
+    if (t.kind == TunableKind::integer && value != std::round(value)) return problem(v, t.key, "must be an integer");
+    t.set(out.pipeline, value);
+  }
+
+  void section(const std::string& name, const YAML::Node& node) {
+    if (!node.IsMap()) return problem(node, name, "must be a mapping");
+    for (const auto& kv : node) {
+      const std::string key = name + "." + kv.first.as<std::string>();
+      const Tunable* t = find_tunable(key);
+      if (t == nullptr) {
+        problem(kv.first, key, "unknown tunable");
+        continue;
+      }
+      tunable(*t, kv.second);
+    }
+  }
+
+  void channels(const YAML::Node& node) {
+    if (!node.IsMap()) return problem(node, "channels", "must be a mapping of channel: {message, signal}");
+    for (const auto& kv : node) {
+      const std::string name = kv.first.as<std::string>();
+      const auto c = dsp::channel_from_name(name);
+      const std::string key = "channels." + name;
+      if (!c) {
+        problem(kv.first, key, "unknown channel");
+        continue;
+      }
+      const YAML::Node& b = kv.second;
+      if (!b.IsMap() || !b["message"] || !b["signal"]) {
+        problem(b, key, "needs {message: <BO_ name>, signal: <SG_ name>}");
+        continue;
+      }
+      ChannelBinding binding;
+      bool ok = true;
+      for (const auto& f : b) {
+        const std::string field = f.first.as<std::string>();
+        try {
+          if (field == "message") {
+            binding.message = f.second.as<std::string>();
+          } else if (field == "signal") {
+            binding.signal = f.second.as<std::string>();
+          } else if (field == "scale") {
+            binding.scale = f.second.as<double>();
+            out.explicit_scale[dsp::index(*c)] = true;
+          } else if (field == "offset") {
+            binding.offset = f.second.as<double>();
+          } else {
+            problem(f.first, key + "." + field, "unknown field (message, signal, scale, offset)");
+            ok = false;
+          }
+        } catch (const YAML::Exception&) {
+          problem(f.second, key + "." + field, "not a value of the right type");
+          ok = false;
+        }
+      }
+      if (!ok) continue;
+      out.pipeline.channels[dsp::index(*c)] = binding;
+      channel_nodes[dsp::index(*c)] = b;
+    }
+  }
+
+  void ratios(const YAML::Node& node) {
+    detect::DrivelineRatios& r = out.pipeline.detector.ratios;
+    if (!node.IsMap()) return problem(node, "ratios", "must be a mapping {gears, final_drive, tire_radius_m}");
+    ratios_given = true;
+    for (const auto& kv : node) {
+      const std::string field = kv.first.as<std::string>();
+      try {
+        if (field == "gears") {
+          if (!kv.second.IsSequence() || kv.second.size() < 1 || kv.second.size() > detect::max_gears)
+            problem(kv.second, "ratios.gears", "must list 1 to 10 gear ratios (TIS/TOS), first gear first");
+          r.gear.fill(0.0);
+          for (std::size_t g = 0; g < kv.second.size() && g < r.gear.size(); ++g) r.gear[g] = kv.second[g].as<double>();
+        } else if (field == "final_drive") {
+          r.final_drive = kv.second.as<double>();
+        } else if (field == "tire_radius_m") {
+          out.pipeline.tire_radius_m = kv.second.as<double>();
+        } else {
+          problem(kv.first, "ratios." + field, "unknown field (gears, final_drive, tire_radius_m)");
+        }
+      } catch (const YAML::Exception&) {
+        problem(kv.second, "ratios." + field, "not a number");
+      }
+    }
+    if (!r.valid()) problem(node, "ratios", "gear and final-drive ratios must be positive");
+  }
+
+  void vehicle(const YAML::Node& node) {
+    out.vehicle_given = node.as<std::string>();
+    out.vehicle_path = resolve(out.vehicle_given);
+    try {
+      const twin::VehicleParams p = twin::load_vehicle_yaml(out.vehicle_path);
+      detect::DrivelineRatios& r = out.pipeline.detector.ratios;
+      for (std::size_t g = 0; g < r.gear.size() && g < p.transmission.ratios.size(); ++g) r.gear[g] = p.transmission.ratios[g];
+      r.final_drive = p.differential.ratio;
+      r.tire_radius_m = p.tire.rolling_radius_m;
+      out.pipeline.tire_radius_m = p.tire.rolling_radius_m;
+    } catch (const twin::ConfigError& e) {
+      for (const auto& s : e.problems()) problem(node, "vehicle", s);
+    } catch (const std::exception& e) {
+      problem(node, "vehicle", e.what());
+    }
+  }
+
+  void dbc(const YAML::Node& node) {
+    out.dbc_given = node.as<std::string>();
+    out.dbc_path = resolve(out.dbc_given);
+    can::DbcParseResult parsed = can::parse_dbc_file(out.dbc_path);
+    if (!parsed.ok()) {
+      std::size_t shown = 0;
+      for (const auto& d : parsed.diagnostics) {
+        if (d.severity == can::Severity::error && shown++ < 5) problem(node, "dbc", d.to_string());
+      }
+      if (shown == 0) problem(node, "dbc", fmt::format("cannot parse {}", out.dbc_path));
+      return;
+    }
+    out.dbc = std::move(*parsed.database);
+    have_dbc = true;
+  }
+  bool have_dbc = false;
+
+  // Each bound message and signal must exist; units convert; cycles come from the DBC.
+  void check_bindings() {
+    for (std::size_t c = 0; c < dsp::channel_count; ++c) {
+      auto& b = out.pipeline.channels[c];
+      if (!b) continue;
+      const auto ch = static_cast<Channel>(c);
+      const std::string key = "channels." + std::string(dsp::channel_name(ch));
+      const can::Message* m = out.dbc.find_message(b->message);
+      if (m == nullptr) {
+        problem(channel_nodes[c]["message"], key, fmt::format("message '{}' is not in {}", b->message, out.dbc_given));
+        continue;
+      }
+      const can::Signal* s = nullptr;
+      for (const auto& sig : m->signals) {
+        if (sig.name == b->signal || sig.short_name == b->signal) s = &sig;
+      }
+      if (s == nullptr) {
+        problem(channel_nodes[c]["signal"], key, fmt::format("message '{}' has no signal '{}'", b->message, b->signal));
+        continue;
+      }
+      b->signal = s->name;
+      b->message = m->name;
+      double scale = 1.0;
+      if (!out.explicit_scale[c]) {
+        if (unit_scale(ch, s->unit, scale)) {
+          b->scale = scale;
+        } else {
+          out.notes.push_back(fmt::format("{}: {}: DBC unit '{}' taken as the channel's unit", where(origin, channel_nodes[c]), key, s->unit));
+        }
+      }
+      if (m->cycle_time_ms > 0) out.pipeline.bank.channel[c].nominal_cycle_s = m->cycle_time_ms * 1e-3;
+    }
+  }
+
+  void load(const YAML::Node& root) {
+    if (!root.IsMap()) {
+      problems.push_back(fmt::format("{}: the file must be a mapping", origin));
+      return;
+    }
+    for (const auto& kv : root) {
+      const std::string key = kv.first.as<std::string>();
+      try {
+        if (key == "dbc") {
+          dbc(kv.second);
+        } else if (key == "vehicle") {
+          vehicle(kv.second);
+        } else if (key == "channels") {
+          channels(kv.second);
+        } else if (key == "ratios") {
+          ratios(kv.second);
+        } else if (key == "grid" || key == "detector" || key == "shuffle" || key == "lash" || key == "stats" ||
+                   key == "vdv" || key == "pipeline") {
+          section(key, kv.second);
+        } else {
+          problem(kv.first, key, "unknown key (dbc, vehicle, channels, ratios, grid, detector, shuffle, lash, stats, vdv, pipeline)");
+        }
+      } catch (const YAML::Exception& e) {
+        problem(kv.second, key, e.what());
+      }
+    }
+    if (!root["dbc"]) problems.push_back(fmt::format("{}: dbc: missing (the DBC the channels are bound in)", origin));
+    if (!root["channels"]) problems.push_back(fmt::format("{}: channels: missing", origin));
+    if (!root["vehicle"] && !ratios_given) out.notes.push_back(fmt::format("{}: no vehicle file or ratios: speeds are not projected", origin));
+    if (have_dbc) check_bindings();
+  }
+};
+
+}  // namespace
+
+AnalyzerConfigError::AnalyzerConfigError(std::vector<std::string> problems)
+    : std::runtime_error([&] {
+        std::string s;
+        for (const auto& p : problems) s += (s.empty() ? "" : "\n") + p;
+        return s;
+      }()),
+      problems_(std::move(problems)) {}
+
+std::span<const Tunable> tunables() noexcept { return registry; }
+
+bool unit_scale(Channel channel, std::string_view dbc_unit, double& scale) noexcept {
+  std::string u;
+  for (const char ch : dbc_unit) {
+    if (ch != ' ') u.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(ch))));
+  }
+  const std::string_view name = dsp::channel_name(channel);
+  const auto ends = [&](std::string_view suffix) { return name.size() >= suffix.size() && name.substr(name.size() - suffix.size()) == suffix; };
+  scale = 1.0;
+  if (dsp::channel_is_discrete(channel)) return true;
+  if (ends("_rpm")) {
+    if (u == "rpm" || u == "1/min" || u == "u/min" || u == "rev/min") return true;
+    if (u == "rad/s") return (scale = 60.0 / (2.0 * std::numbers::pi)), true;
+  } else if (ends("_nm")) {
+    if (u == "nm" || u == "n.m" || u == "n*m" || u == "n m") return true;
+  } else if (ends("_g")) {
+    if (u == "g") return true;
+    if (u == "m/s^2" || u == "m/s2" || u == "m/s\xc2\xb2" || u == "m/s/s") return (scale = 1.0 / dsp::standard_gravity_mps2), true;
+  } else if (ends("_kph")) {
+    if (u == "km/h" || u == "kph" || u == "kmh") return true;
+    if (u == "m/s") return (scale = 3.6), true;
+    if (u == "mph") return (scale = 1.609344), true;
+  } else if (ends("_pct")) {
+    if (u == "%" || u == "pct") return true;
+  }
+  return false;
+}
+
+AnalyzerConfig load_analyzer_config_text(std::string_view text, const std::string& origin, const std::string& base_dir) {
+  Loader l;
+  l.origin = origin;
+  l.base_dir = base_dir;
+  l.out.origin = origin;
+  YAML::Node root;
+  try {
+    root = YAML::Load(std::string(text));
+  } catch (const YAML::Exception& e) {
+    throw AnalyzerConfigError({fmt::format("{}:{}: {}", origin, e.mark.line + 1, e.msg)});
+  }
+  l.load(root);
+  if (!l.problems.empty()) throw AnalyzerConfigError(std::move(l.problems));
+  return std::move(l.out);
+}
+
+AnalyzerConfig load_analyzer_config(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) throw AnalyzerConfigError({fmt::format("{}: cannot open: {}", path, std::strerror(errno))});
+  std::string text;
+  char buf[65536];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, n);
+  std::fclose(f);
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  return load_analyzer_config_text(text, path, dir);
+}
+
+std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view header) {
+  std::string s(header);
+  if (!s.empty() && s.back() != '\n') s += '\n';
+  s += fmt::format("\ndbc: {}  # DBC the channels are bound in, relative to this file\n", config.dbc_given);
+  if (!config.vehicle_given.empty())
+    s += fmt::format("vehicle: {}  # gear ratios, final drive and tire radius (twin vehicle file)\n", config.vehicle_given);
+  s += "\n# Logical channel -> DBC message / signal. Optional channels may be left out.\nchannels:\n";
+  for (std::size_t c = 0; c < dsp::channel_count; ++c) {
+    const auto& b = config.pipeline.channels[c];
+    if (!b) continue;
+    s += fmt::format("  {}: {{message: {}, signal: {}", dsp::channel_name(static_cast<Channel>(c)), b->message, b->signal);
+    if (config.explicit_scale[c]) s += fmt::format(", scale: {}", b->scale);
+    if (b->offset != 0.0) s += fmt::format(", offset: {}", b->offset);
+    s += "}\n";
+  }
+  std::string current;
+  for (const Tunable& t : registry) {
+    const std::string_view key = t.key;
+    const std::string sec(key.substr(0, key.find('.')));
+    if (sec != current) {
+      s += fmt::format("\n{}:\n", sec);
+      current = sec;
+    }
+    const double v = t.get(config.pipeline);
+    std::string value;
+    std::string range;
+    if (t.kind == TunableKind::choice) {
+      value = std::string(t.choices[static_cast<std::size_t>(v)]);
+      for (const auto c : t.choices) range += (range.empty() ? "one of " : "|") + std::string(c);
+    } else if (t.kind == TunableKind::flag) {
+      value = v != 0.0 ? "true" : "false";
+      range = "true|false";
+    } else {
+      value = fmt::format("{}", v);
+      range = fmt::format("{}, [{}, {}]", t.unit, t.min, t.max);
+    }
+    s += fmt::format("  {}: {}  # {} {}\n", key.substr(key.find('.') + 1), value, range, t.help);
+  }
+  return s;
+}
+
+}  // namespace dl::estimate

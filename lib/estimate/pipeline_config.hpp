@@ -1,0 +1,87 @@
+// pipeline_config.hpp — the analyzer configuration file (config/analyzer.yaml) and its tunables.
+//
+// Design note. One YAML file tells the pipeline everything about a vehicle:
+//
+//   dbc: ../dbc/vehicle.dbc            # paths relative to this file
+//   vehicle: vehicle.yaml              # gear ratios, final drive, tire radius (twin vehicle file)
+//   channels:                          # logical channel -> DBC message / signal
+//     tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed}
+//     seat_accel_x_g: {message: DAQ_SeatTrackAccel, signal: SeatTrackAccelX}   # m/s^2 -> g by unit
+//   ratios: {gears: [4.696, ...], final_drive: 3.55, tire_radius_m: 0.4}      # optional override
+//   detector: {pedal_on_pct: 5, ...}   # tunables, grouped by stage
+//
+// Units: each channel has a unit (its name's suffix); when the DBC signal's unit differs and is a
+// known one (m/s^2 vs g, rad/s vs rpm, m/s or mph vs km/h, fraction vs %), the conversion is
+// applied; an explicit `scale`/`offset` in the binding overrides it.
+//
+// Tunables (STYLE habit 3): every one is listed once in tunables() with its key, range, unit and
+// meaning; its default is the value the library struct is initialised with, so the two cannot
+// drift. load_analyzer_config() validates each given value against that range and rejects
+// unknown keys; every problem is reported as "file:line: key: what", all at once.
+// analyzer_config_yaml() writes a complete file from the registry (config/analyzer.yaml is it).
+#pragma once
+
+#include <array>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "can/dbc.hpp"
+#include "estimate/pipeline.hpp"
+
+namespace dl::estimate {
+
+class AnalyzerConfigError : public std::runtime_error {
+ public:
+  explicit AnalyzerConfigError(std::vector<std::string> problems);
+  [[nodiscard]] const std::vector<std::string>& problems() const noexcept { return problems_; }
+
+ private:
+  std::vector<std::string> problems_;
+};
+
+enum class TunableKind : std::uint8_t { real, integer, flag, choice };
+
+struct Tunable {
+  std::string_view key;  // "detector.pedal_on_pct"
+  TunableKind kind = TunableKind::real;
+  double min = 0.0;
+  double max = 0.0;
+  std::string_view unit;
+  std::string_view help;
+  std::span<const std::string_view> choices;  // choice: the names, value = index
+  double (*get)(const PipelineConfig&) = nullptr;
+  void (*set)(PipelineConfig&, double) = nullptr;
+};
+
+[[nodiscard]] std::span<const Tunable> tunables() noexcept;
+
+struct AnalyzerConfig {
+  std::string origin;        // the file it came from
+  std::string dbc_given;     // as written in the file
+  std::string dbc_path;      // resolved against the file's folder
+  std::string vehicle_given;
+  std::string vehicle_path;  // resolved; empty when the ratios are given inline
+  std::array<bool, dsp::channel_count> explicit_scale{};  // `scale:` given in the binding
+  std::vector<std::string> notes;  // not errors, worth telling (units taken as given, ...)
+  PipelineConfig pipeline;
+  can::Database dbc;         // parsed, with the cycle times already in pipeline.bank
+};
+
+// Reads, validates and resolves the file: parses the DBC, loads the vehicle file, binds the
+// channels (a message or signal not in the DBC is an error naming the YAML key), fills the
+// nominal cycles from GenMsgCycleTime. Throws AnalyzerConfigError listing every problem.
+[[nodiscard]] AnalyzerConfig load_analyzer_config(const std::string& path);
+[[nodiscard]] AnalyzerConfig load_analyzer_config_text(std::string_view text, const std::string& origin,
+                                                       const std::string& base_dir);
+
+// The unit conversion from a DBC unit string to a channel's unit; false when unknown.
+[[nodiscard]] bool unit_scale(dsp::Channel channel, std::string_view dbc_unit, double& scale) noexcept;
+
+// A complete analyzer file: header, paths, the given channel map, every tunable with its value
+// (from `config`), unit, range and meaning.
+[[nodiscard]] std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view header);
+
+}  // namespace dl::estimate

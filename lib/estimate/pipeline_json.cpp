@@ -1,0 +1,134 @@
+#include "estimate/pipeline_json.hpp"
+
+#include <cmath>
+#include <string>
+
+namespace dl::estimate {
+namespace {
+
+using nlohmann::ordered_json;
+
+ordered_json number(const detect::Metric& m) { return m.valid && std::isfinite(m.value) ? ordered_json(m.value) : ordered_json(nullptr); }
+ordered_json number(bool valid, double v) { return valid && std::isfinite(v) ? ordered_json(v) : ordered_json(nullptr); }
+
+ordered_json shuffle_json(const rom::ShuffleParams& p) {
+  return {{"freq_hz", number(p.valid, p.freq_hz)}, {"zeta", number(p.valid, p.zeta)}, {"std_hz", number(p.valid, p.std_hz)},
+          {"n", p.n}};
+}
+
+ordered_json resampler_json(const dsp::ResamplerCounters& c) {
+  return {{"accepted", c.accepted},   {"gaps", c.gaps},     {"duplicates", c.duplicates},
+          {"backwards", c.backwards}, {"nonfinite", c.nonfinite}, {"stale_outputs", c.stale_outputs},
+          {"history_misses", c.history_misses}};
+}
+
+ordered_json detector_json(const detect::DetectorCounters& c) {
+  return {{"rows", c.rows},
+          {"rows_without_trigger", c.rows_without_trigger},
+          {"triggers_ti", c.triggers_ti},
+          {"triggers_to", c.triggers_to},
+          {"triggers_sb", c.triggers_sb},
+          {"events", c.events},
+          {"rejected_no_gear", c.rejected_no_gear},
+          {"rejected_shift", c.rejected_shift},
+          {"rejected_ratio", c.rejected_ratio},
+          {"rejected_busy", c.rejected_busy},
+          {"rejected_truncated", c.rejected_truncated},
+          {"gear_changes", c.gear_changes},
+          {"windows_with_invalid", c.windows_with_invalid},
+          {"filter_failures", c.filter_failures}};
+}
+
+template <class Status, std::size_t N>
+ordered_json status_json(const std::array<std::uint64_t, N>& counts, std::size_t last) {
+  ordered_json j = ordered_json::object();
+  for (std::size_t s = 0; s <= last && s < N; ++s) {
+    if (counts[s] != 0) j[std::string(to_string(static_cast<Status>(s)))] = counts[s];
+  }
+  return j;
+}
+
+}  // namespace
+
+ordered_json event_json(const EventResult& r, std::int64_t origin_ns) {
+  const detect::Event& e = r.event;
+  const detect::Metric& ramp = e.measured_ramp_nm_s.valid ? e.measured_ramp_nm_s : e.requested_ramp_nm_s;
+  const detect::Metric& peak = e.peak_torque_nm.valid ? e.peak_torque_nm : e.peak_engine_torque_nm;
+  const detect::Metric& pp_tis = e.pp_rpm[static_cast<std::size_t>(detect::SpeedChannel::tis)];
+  ordered_json j;
+  j["type"] = std::string(detect::to_string(e.type));
+  j["t_s"] = static_cast<double>(e.t_ns - origin_ns) * 1e-9;
+  j["gear"] = e.gear;
+  j["ramp_rate_nm_s"] = number(ramp);
+  j["peak_torque_nm"] = number(peak);
+  j["slip_factor"] = number(e.slip_factor_rpm_s);
+  j["tcc"] = std::string(detect::to_string(e.tcc));
+  j["pp_tiss_rpm"] = number(pp_tis);
+  j["pp_seat_g"] = number(e.pp_seat_g);
+  j["lash_crossings"] = e.lash_crossings >= 0 ? ordered_json(e.lash_crossings) : ordered_json(nullptr);
+  j["impact_side"] = std::string(detect::to_string(e.impact_side));
+  j["freq_hz"] = number(r.shuffle.ok(), r.shuffle.freq_hz);
+  j["zeta"] = number(r.shuffle.ok(), r.shuffle.zeta);
+  j["vdv"] = number(r.vdv_valid, r.vdv);
+  j["twvdv"] = number(r.vdv_valid, r.twvdv);
+  return j;
+}
+
+ordered_json rom_json(const rom::RomSnapshot& rom) {
+  ordered_json j = ordered_json::object();
+  for (int g = 1; g <= rom::max_gear; ++g) {
+    const rom::GearParams& p = rom.of(g);
+    if (!p.any()) continue;
+    const rom::LashParams& l = p.lash;
+    j[std::to_string(g)] = {{"ti", shuffle_json(p.ti)},
+                            {"to", shuffle_json(p.to)},
+                            {"lash_deg", number(l.valid, l.lash_deg)},
+                            {"lash_std_deg", number(l.valid, l.lash_std_deg)},
+                            {"lash_n", l.n},
+                            {"k_drive_nm_deg", number(l.valid, l.k_drive_nm_per_deg)},
+                            {"k_coast_nm_deg", number(l.valid, l.k_coast_nm_per_deg)}};
+  }
+  return j;
+}
+
+ordered_json diagnostics_json(const PipelineDiagnostics& d) {
+  ordered_json channels = ordered_json::object();
+  ordered_json absent = ordered_json::array();
+  for (std::size_t c = 0; c < dsp::channel_count; ++c) {
+    const std::string name(dsp::channel_name(static_cast<dsp::Channel>(c)));
+    if (d.present[c]) {
+      channels[name] = resampler_json(d.channel[c]);
+    } else {
+      absent.push_back(name);
+    }
+  }
+  ordered_json j;
+  j["frames"] = d.frames;
+  j["error_frames"] = d.error_frames;
+  j["remote_frames"] = d.remote_frames;
+  j["unknown_ids"] = d.unknown_ids;
+  j["unbound_frames"] = d.unbound_frames;
+  j["decode_failures"] = d.decode_failures;
+  j["time_backwards"] = d.time_backwards;
+  j["rows"] = d.rows;
+  j["channels"] = channels;
+  j["absent_channels"] = absent;
+  j["detector"] = detector_json(d.detector);
+  j["shuffle"] = {{"status", status_json<ShuffleStatus>(d.shuffle_status, static_cast<std::size_t>(ShuffleStatus::fit_diverged))},
+                  {"skipped", d.shuffle_skipped}};
+#if DL_PIPELINE_HAS_LASH
+  j["lash"] = {{"status", status_json<LashStatus>(d.lash_status, static_cast<std::size_t>(LashStatus::bad_order))},
+               {"skipped", d.lash_skipped}};
+#else
+  j["lash"] = {{"status", "lash estimator not built yet"}, {"skipped", d.lash_skipped}};
+#endif
+  j["rom"] = {{"shuffle_accepted", d.rom_shuffle_accepted}, {"shuffle_rejected", d.rom_shuffle_rejected},
+              {"shuffle_pending", d.rom_shuffle_pending},   {"lash_accepted", d.rom_lash_accepted},
+              {"lash_rejected", d.rom_lash_rejected},       {"lash_pending", d.rom_lash_pending},
+              {"sb_not_in_rom", d.sb_not_in_rom}};
+  j["vdv"] = {{"windows", d.vdv_windows}, {"invalid_windows", d.vdv_invalid_windows}};
+  j["dropped"] = {{"events", d.events_dropped}, {"windows", d.windows_dropped}};
+  return j;
+}
+
+}  // namespace dl::estimate

@@ -1,0 +1,66 @@
+// rom_store.hpp — the per-gear reduced-order-model parameters the pipeline learns.
+//
+// Design note. The store is the estimators' incremental statistics (estimate::EstimateTables:
+// shuffle per gear x {TI, TO}, lash per gear, Welford with 2-sigma rejection, no stored history)
+// plus a snapshot() that turns them into plain numbers a publisher can encode and a report can
+// print. The snapshot reports medians for frequency and damping (robust, and what the accuracy
+// criteria are stated on) and the sample std of the accepted values; a field is `valid` only when
+// at least one event was accepted. Values are TIS-plane: lash in degrees at the transmission
+// input, stiffness in Nm (TIS-plane torque) per degree.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "estimate/stats.hpp"
+
+namespace dl::rom {
+
+inline constexpr int max_gear = estimate::max_gear;
+
+struct ShuffleParams {
+  bool valid = false;
+  double freq_hz = 0.0;  // median damped frequency of the accepted events
+  double mean_hz = 0.0;
+  double std_hz = 0.0;
+  double zeta = 0.0;     // median damping ratio of the events accepted on frequency
+  double zeta_std = 0.0;
+  std::uint64_t n = 0;
+  std::uint64_t rejected = 0;  // 2-sigma outliers
+};
+
+struct LashParams {
+  bool valid = false;
+  double lash_deg = 0.0;  // median
+  double lash_std_deg = 0.0;
+  double k_drive_nm_per_deg = 0.0;  // median
+  double k_coast_nm_per_deg = 0.0;
+  std::uint64_t n = 0;
+  std::uint64_t rejected = 0;
+};
+
+struct GearParams {
+  ShuffleParams ti;
+  ShuffleParams to;
+  LashParams lash;
+  [[nodiscard]] bool any() const noexcept { return ti.valid || to.valid || lash.valid; }
+};
+
+struct RomSnapshot {
+  std::array<GearParams, max_gear> gear{};  // gear[g - 1]
+  [[nodiscard]] const GearParams& of(int g) const noexcept { return gear[static_cast<std::size_t>(g - 1)]; }
+};
+
+class RomStore {
+ public:
+  void configure(const estimate::RobustStatsConfig& config) noexcept { tables_.configure(config); }
+  estimate::AddResult add_shuffle(int gear, estimate::EventKind kind, double freq_hz, double zeta, double amplitude) noexcept;
+  estimate::AddResult add_lash(int gear, double lash_deg, double k_drive_nm_per_deg, double k_coast_nm_per_deg) noexcept;
+  [[nodiscard]] RomSnapshot snapshot() const noexcept;
+  [[nodiscard]] const estimate::EstimateTables& tables() const noexcept { return tables_; }
+
+ private:
+  estimate::EstimateTables tables_{};
+};
+
+}  // namespace dl::rom
