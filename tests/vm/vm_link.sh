@@ -5,7 +5,7 @@ can_probe link-watch --iface vcan0 --stop-file /tmp/stop --min-downs 2 --min-aft
   --ready /tmp/ready --sender-log /tmp/refused.txt >/tmp/watch.log 2>&1 &
 watch=$!
 wait_for /tmp/ready
-can_probe send --iface vcan0 --pattern seq --count 4000 --gap-us 1000 --tolerate-down --refused-log /tmp/refused.txt >/tmp/send.log 2>&1 &
+can_probe send --iface vcan0 --pattern seq --count 3000 --gap-us 1000 --tolerate-down --refused-log /tmp/refused.txt >/tmp/send.log 2>&1 &
 sender=$!
 sleep 1
 echo "link: vcan0 down"; ip link set vcan0 down
