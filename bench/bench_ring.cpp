@@ -3,7 +3,7 @@
 // The benchmark thread is the producer; a second thread consumes in bulk and checks every
 // frame's sequence number, so a broken ring cannot look fast. The producer retries on a full
 // ring instead of dropping, so the figure is the sustainable rate with nothing lost
-// (frames/s counter). Run:
+// (frames/s counter, wall-clock time). Both sides spin briefly, then yield. Run:
 //   cmake --preset release && cmake --build build/release --target driveline_bench
 //   build/release/bin/driveline_bench --benchmark_filter=ring
 #include <benchmark/benchmark.h>
@@ -19,6 +19,16 @@
 namespace {
 
 using dl::can::CanFrame;
+
+// Spin a little, then give the core away: on a loaded 2-core machine the other side may be
+// waiting for this very core, and pure spinning would measure the scheduler, not the ring.
+inline void backoff(bool idle_now, int& idle) {
+  if (!idle_now) {
+    idle = 0;
+  } else if (++idle > 64) {
+    std::this_thread::yield();
+  }
+}
 
 struct Consumer {
   explicit Consumer(dl::rt::FrameRing& ring) : ring_(ring), thread_([this] { run(); }) {}
@@ -39,8 +49,10 @@ struct Consumer {
     std::array<CanFrame, 256> batch{};
     std::uint64_t expected = 0;
     std::uint64_t bad = 0;
+    int idle = 0;
     while (!stop_.load(std::memory_order_acquire)) {
       const std::size_t n = ring_.pop_bulk(batch);
+      backoff(n == 0, idle);
       for (std::size_t i = 0; i < n; ++i) {
         bad += static_cast<std::uint64_t>(batch[i].timestamp_ns) != expected ? 1U : 0U;
         ++expected;
@@ -79,8 +91,7 @@ void BM_ring_push_single(benchmark::State& state) {
   for (auto _ : state) {
     for (std::size_t i = 0; i < frames_per_iteration; ++i) {
       frame.timestamp_ns = static_cast<std::int64_t>(seq);
-      while (!ring.try_push(frame)) {
-      }
+      for (int idle = 0; !ring.try_push(frame);) backoff(true, idle);
       ++seq;
     }
   }
@@ -99,10 +110,11 @@ void BM_ring_push_bulk32(benchmark::State& state) {
     for (std::size_t i = 0; i < frames_per_iteration; i += batch.size()) {
       for (CanFrame& f : batch) f.timestamp_ns = static_cast<std::int64_t>(seq++);
       std::span<const CanFrame> rest(batch);
-      while (!rest.empty()) {
+      for (int idle = 0; !rest.empty();) {
         // A full ring drops the tail (and counts it); here the tail is offered again.
         const std::size_t pushed = ring.push_bulk(rest);
         rest = rest.subspan(pushed);
+        backoff(pushed == 0, idle);
       }
     }
   }
