@@ -9,7 +9,11 @@
 #include <cmath>
 #include <string>
 
+#include "can/candump.hpp"
+#include "can/dbc.hpp"
 #include "twin/modal.hpp"
+#include "twin/recorder.hpp"
+#include "twin/scenario.hpp"
 #include "twin/simulator.hpp"
 
 namespace {
@@ -55,6 +59,28 @@ void BM_twin_4wd_observed(benchmark::State& state) {
   p.effects.awd_split = true;
   run(state, p, true);
 }
+// The whole `driveline sim` path: scenario, sensors, DBC encoding of ~1670 frames/s and
+// candump formatting and writing (to /dev/null), for a 60 s Table 2 run.
+void BM_twin_recording(benchmark::State& state) {
+  const auto vehicle_params = vehicle();
+  const std::string src = DRIVELINE_SOURCE_DIR;
+  const auto run_spec = dl::twin::load_scenario(src + "/config/scenarios/road_g3_56.yaml", vehicle_params);
+  const auto parsed = dl::can::parse_dbc_file(src + "/dbc/vehicle.dbc");
+  double simulated_s = 0.0;
+  std::uint64_t frames = 0;
+  for (auto _ : state) {
+    dl::twin::Recorder recorder(run_spec, *parsed.database);
+    dl::can::CandumpWriter writer("/dev/null");
+    const auto st = recorder.run([&](const dl::can::CanFrame& f) { writer.write(f, "can0"); });
+    writer.close();
+    simulated_s += st.duration_s;
+    frames += st.frames;
+  }
+  state.counters["rtf"] = benchmark::Counter(simulated_s, benchmark::Counter::kIsRate);
+  state.counters["frames_per_sim_s"] = static_cast<double>(frames) / simulated_s;
+  state.SetLabel("step 0.5 ms, writing the recording");
+}
+
 void BM_twin_modes_one_gear(benchmark::State& state) {
   const auto p = vehicle();
   for (auto _ : state) benchmark::DoNotOptimize(dl::twin::gear_modes(p, 3).ti.damped_freq_hz);
@@ -65,4 +91,5 @@ void BM_twin_modes_one_gear(benchmark::State& state) {
 BENCHMARK(BM_twin_2wd)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_twin_2wd_observed)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_twin_4wd_observed)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_twin_recording)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_twin_modes_one_gear)->Unit(benchmark::kMillisecond);

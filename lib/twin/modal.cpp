@@ -140,17 +140,17 @@ GearModes gear_modes(const VehicleParams& params, int gear, double speed_mps) {
   return g;
 }
 
-nlohmann::json mode_json(const Mode& m, const Model& model) {
-  nlohmann::json shape = nlohmann::json::object();
+nlohmann::ordered_json mode_json(const Mode& m, const Model& model) {
+  nlohmann::ordered_json shape = nlohmann::ordered_json::object();
   for (std::size_t d = 0; d < dof_count; ++d) {
     if (dof_active(model, d) && d != dof_piston) shape[dof_name(d)] = std::round(m.shape[d] * 1e4) / 1e4;
   }
   return {{"freq_hz", m.freq_hz}, {"damped_freq_hz", m.damped_freq_hz}, {"zeta", m.zeta}, {"shape", shape}};
 }
 
-nlohmann::json modes_json(const std::map<int, GearModes>& gears, const Model& reference) {
-  nlohmann::json out = nlohmann::json::object();
-  const auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+nlohmann::ordered_json modes_json(const std::map<int, GearModes>& gears, const Model& reference) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::object();
+  const auto opt = [](const std::optional<double>& v) { return v ? nlohmann::ordered_json(*v) : nlohmann::ordered_json(nullptr); };
   for (const auto& [gear, g] : gears) {
     out[std::to_string(gear)] = {{"ti", mode_json(g.ti, reference)},
                                  {"to", mode_json(g.to, reference)},

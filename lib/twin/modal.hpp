@@ -78,7 +78,7 @@ struct GearModes {
 [[nodiscard]] GearModes gear_modes(const VehicleParams& params, int gear, double speed_mps);
 
 // {"gears": {"3": {"ti": {...}, "to": {...}, "body_hz": ..., "pp_pitch_hz": ..., "diff_pitch_hz": ...}}}
-[[nodiscard]] nlohmann::json modes_json(const std::map<int, GearModes>& gears, const Model& reference);
-[[nodiscard]] nlohmann::json mode_json(const Mode& m, const Model& model);
+[[nodiscard]] nlohmann::ordered_json modes_json(const std::map<int, GearModes>& gears, const Model& reference);
+[[nodiscard]] nlohmann::ordered_json mode_json(const Mode& m, const Model& model);
 
 }  // namespace dl::twin

@@ -228,10 +228,9 @@ void Model::fluid_coupling(double w_pump, double w_turbine, double& t_pump, doub
 
 // First-order tire: the carcass spring (kc, dc) in series with the contact-patch slip, whose
 // damping C_x/|v| falls with speed (linear slip model with relaxation length C_x/kc).
-void Model::tire(double xc, double w_wheel, double v, double& force, double& rate) const noexcept {
+void Model::tire(double xc, double w_wheel, double v, double cs, double& force, double& rate) const noexcept {
   const double v_rel = r_ * w_wheel - v;
   if (slip_) {
-    const double cs = cx_ / std::max(std::abs(v), vmin_);
     rate = (cs * v_rel - kc_ * xc) / (cs + dc_);
   } else {
     rate = v_rel;
@@ -282,9 +281,10 @@ void Model::forces(double t_s, const StateVec& x, const StepInputs& in, StateVec
   f[vel(dof_ring)] = t_df - t_hl - t_hr;
 
   const double v_c = v[dof_chassis];
+  const double cs = slip_ ? cx_ / std::max(std::abs(v_c), vmin_) : 0.0;
   double f_rl = 0.0, f_rr = 0.0;
-  tire(x[st_tire_rl], v[dof_wheel_rl], v_c, f_rl, f[st_tire_rl]);
-  tire(x[st_tire_rr], v[dof_wheel_rr], v_c, f_rr, f[st_tire_rr]);
+  tire(x[st_tire_rl], v[dof_wheel_rl], v_c, cs, f_rl, f[st_tire_rl]);
+  tire(x[st_tire_rr], v[dof_wheel_rr], v_c, cs, f_rr, f[st_tire_rr]);
   f[vel(dof_wheel_rl)] = t_hl - r_ * f_rl;
   f[vel(dof_wheel_rr)] = t_hr - r_ * f_rr;
   double f_tires = f_rl + f_rr;
@@ -298,8 +298,8 @@ void Model::forces(double t_s, const StateVec& x, const StepInputs& in, StateVec
     const double t_fr = k_fhs_ * (q[dof_front_ring] - q[dof_wheel_fr]) + c_fhs_ * (v[dof_front_ring] - v[dof_wheel_fr]);
     f[vel(dof_front_ring)] = t_fd - t_fl - t_fr;
     double f_fl = 0.0, f_fr = 0.0;
-    tire(x[st_tire_fl], v[dof_wheel_fl], v_c, f_fl, f[st_tire_fl]);
-    tire(x[st_tire_fr], v[dof_wheel_fr], v_c, f_fr, f[st_tire_fr]);
+    tire(x[st_tire_fl], v[dof_wheel_fl], v_c, cs, f_fl, f[st_tire_fl]);
+    tire(x[st_tire_fr], v[dof_wheel_fr], v_c, cs, f_fr, f[st_tire_fr]);
     f[vel(dof_wheel_fl)] = t_fl - r_ * f_fl;
     f[vel(dof_wheel_fr)] = t_fr - r_ * f_fr;
     f_tires += f_fl + f_fr;

@@ -164,7 +164,8 @@ class Model {
   void fluid_coupling(double w_pump, double w_turbine, double& t_pump, double& t_turbine) const noexcept;
   [[nodiscard]] double damper_spring(double d) const noexcept;
   [[nodiscard]] double damper_spring_inverse(double torque) const noexcept;
-  void tire(double xc, double w_wheel, double v, double& force, double& rate) const noexcept;
+  // cs: slip damping C_x / max(|v|, v_min) of this evaluation (shared by all tires).
+  void tire(double xc, double w_wheel, double v, double cs, double& force, double& rate) const noexcept;
   void set_inertias();
 
   VehicleParams p_{};

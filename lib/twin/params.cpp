@@ -14,20 +14,6 @@
 
 namespace dl::twin {
 
-double Curve::operator()(double at) const noexcept {
-  if (n == 0) return 0.0;
-  if (at <= x[0]) return y[0];
-  if (at >= x[n - 1]) return y[n - 1];
-  // The twin evaluates its converter curves near speed ratio 1 almost always: look there first.
-  std::size_t i = n - 1;
-  if (at < x[n - 2]) {
-    i = 1;
-    while (i < n - 1 && x[i] < at) ++i;
-  }
-  const double w = (at - x[i - 1]) / (x[i] - x[i - 1]);
-  return y[i - 1] + w * (y[i] - y[i - 1]);
-}
-
 ConfigError::ConfigError(std::vector<std::string> problems)
     : std::runtime_error([&] {
         std::string s;
@@ -257,6 +243,26 @@ std::vector<Spec> make_registry() {
   r.push_back(DL_SCALAR(awd.front_diff_lash_deg, 1.0, 0, 5, "deg", "front differential lash, ring plane"));
   r.push_back(DL_SCALAR(awd.front_half_shaft_stiffness_nm_per_rad, 6000, 4000, 25000, "Nm/rad", "each front CV half shaft"));
   r.push_back(DL_SCALAR(awd.front_wheel_inertia_kgm2, 1.6, 1.2, 2.0, "kg m^2", "each front wheel + tire"));
+
+  const auto teeth = [&r](Spec s) {
+    s.integer = true;
+    r.push_back(s);
+  };
+  teeth(DL_SCALAR(sensors.engine_teeth, 132, 8, 400, "teeth", "flexplate ring gear seen by the engine-speed pickup"));
+  teeth(DL_SCALAR(sensors.tis_teeth, 36, 8, 400, "teeth", "transmission input speed tone wheel"));
+  teeth(DL_SCALAR(sensors.tos_teeth, 48, 8, 400, "teeth", "transmission output speed tone wheel"));
+  teeth(DL_SCALAR(sensors.diff_teeth, 40, 8, 400, "teeth", "differential (ring gear) pickup"));
+  teeth(DL_SCALAR(sensors.wheel_teeth, 50, 8, 400, "teeth", "ABS tone rings"));
+  r.push_back(DL_SCALAR(sensors.timer_resolution_s, 1e-6, 1e-8, 1e-4, "s", "edge time-stamp resolution of the speed inputs"));
+  r.push_back(DL_SCALAR(sensors.tooth_spacing_error, 5e-4, 0, 0.02, "1", "rms tooth-to-tooth pitch error, relative to the pitch"));
+  r.push_back(DL_SCALAR(sensors.prop_torque_noise_nm, 4, 0, 100, "Nm", "rms noise of the prop-shaft strain bridge"));
+  r.push_back(DL_SCALAR(sensors.prop_torque_bandwidth_hz, 40, 1, 1000, "Hz", "strain-bridge telemetry low-pass (first order)"));
+  r.push_back(DL_SCALAR(sensors.prop_torque_resolution_nm, 0.5, 0.01, 20, "Nm", "strain-bridge resolution"));
+  r.push_back(DL_SCALAR(sensors.seat_accel_noise_mps2, 0.03, 0, 2, "m/s^2", "rms noise of the seat-track accelerometer (incl. road input)"));
+  r.push_back(DL_SCALAR(sensors.seat_accel_bandwidth_hz, 100, 1, 1000, "Hz", "accelerometer anti-alias low-pass (first order)"));
+  r.push_back(DL_SCALAR(sensors.seat_accel_resolution_mps2, 0.005, 0.0001, 0.5, "m/s^2", "accelerometer resolution"));
+  r.push_back(DL_SCALAR(sensors.pedal_resolution_pct, 0.4, 0.01, 5, "%", "pedal position resolution"));
+  r.push_back(DL_SCALAR(sensors.bus_jitter_s, 2e-4, 0, 2e-3, "s", "largest transmit delay of a frame after its cycle slot"));
 
   r.push_back(DL_SCALAR(linearisation.speed_kph, 72, 10, 200, "km/h", "vehicle speed of the modal linearisation"));
   r.push_back(DL_SCALAR(linearisation.drive_torque_nm, 150, 5, 800, "Nm", "engine torque of the drive-contact (TI) point"));

@@ -47,7 +47,20 @@ struct Curve {
   std::array<double, capacity> x{};
   std::array<double, capacity> y{};
   std::size_t n = 0;
-  [[nodiscard]] double operator()(double at) const noexcept;
+  // Inline: the converter curves are read several times per integration stage.
+  [[nodiscard]] double operator()(double at) const noexcept {
+    if (n == 0) return 0.0;
+    if (at <= x[0]) return y[0];
+    if (at >= x[n - 1]) return y[n - 1];
+    // The twin evaluates its converter curves near speed ratio 1 almost always: look there first.
+    std::size_t i = n - 1;
+    if (at < x[n - 2]) {
+      i = 1;
+      while (i < n - 1 && x[i] < at) ++i;
+    }
+    const double w = (at - x[i - 1]) / (x[i] - x[i - 1]);
+    return y[i - 1] + w * (y[i] - y[i - 1]);
+  }
 };
 
 struct Effects {
@@ -214,6 +227,26 @@ struct AwdSection {
   double front_wheel_inertia_kgm2;
 };
 
+// The instrumentation: toothed-wheel speed pickups (edge timing), the prop-shaft strain bridge,
+// the seat-track accelerometer, the pedal sensor and the bus. Cycle times come from the DBC.
+struct SensorsSection {
+  double engine_teeth;
+  double tis_teeth;
+  double tos_teeth;
+  double diff_teeth;
+  double wheel_teeth;
+  double timer_resolution_s;
+  double tooth_spacing_error;
+  double prop_torque_noise_nm;
+  double prop_torque_bandwidth_hz;
+  double prop_torque_resolution_nm;
+  double seat_accel_noise_mps2;
+  double seat_accel_bandwidth_hz;
+  double seat_accel_resolution_mps2;
+  double pedal_resolution_pct;
+  double bus_jitter_s;
+};
+
 struct LinearisationSection {
   double speed_kph;
   double drive_torque_nm;
@@ -241,6 +274,7 @@ struct VehicleParams {
   PowerplantSection powerplant;
   PayloadSection payload;
   AwdSection awd;
+  SensorsSection sensors;
   LinearisationSection linearisation;
   IntegrationSection integration;
   Effects effects;

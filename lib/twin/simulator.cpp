@@ -108,6 +108,7 @@ void Simulator::initialise(double speed_mps, double engine_torque_nm) noexcept {
   in_ = StepInputs{};
   in_.cmd_start_nm = engine_torque_nm;
   in_.cmd_t0_s = time_s();
+  tick_countdown_ = 0;
 }
 
 double Simulator::ramp_limit(double request, double dt) noexcept {
@@ -210,7 +211,11 @@ void Simulator::derivative(double t, const StateVec& x, StateVec& dx) const noex
 }
 
 void Simulator::step() noexcept {
-  if (step_index_ % steps_per_tick_ == 0) ecu_tick();
+  if (tick_countdown_ == 0) {  // a countdown, not a modulo: this runs 2000 times per simulated second
+    ecu_tick();
+    tick_countdown_ = steps_per_tick_;
+  }
+  --tick_countdown_;
   in_ = inputs();
   const double t = time_s();
   const double d0 = Model::damper_deflection(x_);

@@ -124,6 +124,7 @@ class Simulator {
   double h_ = 5e-4;
   std::size_t steps_per_tick_ = 20;
   std::uint64_t step_index_ = 0;
+  std::size_t tick_countdown_ = 0;  // steps to the next ECU task
   StateVec x_{};
   StepInputs in_{};
   ClutchMode clutch_ = ClutchMode::locked;

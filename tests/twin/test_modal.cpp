@@ -148,7 +148,7 @@ TEST_CASE("modes JSON has exactly the issue's layout", "[twin][modal]") {
   for (int g = 3; g <= 6; ++g) gears[g] = gear_modes(p, g);
   Model ref;
   ref.configure(p, 3);
-  const nlohmann::json j = modes_json(gears, ref);
+  const nlohmann::ordered_json j = modes_json(gears, ref);
   REQUIRE(j.size() == 1);
   REQUIRE(j.contains("gears"));
   CHECK(j["gears"].size() == 4);

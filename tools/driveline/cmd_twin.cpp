@@ -1,15 +1,20 @@
-// cmd_twin.cpp — `driveline modes` and `driveline calibrate`: the digital twin's modal analysis
-// and the fit of chosen parameters to target frequencies.
+// cmd_twin.cpp — the digital twin's commands: `driveline modes` (modal analysis), `driveline
+// calibrate` (fit parameters to target frequencies) and `driveline sim` (scenario -> candump
+// recording + truth JSON).
 #include <cstdio>
 #include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "can/candump.hpp"
+#include "can/dbc.hpp"
 #include "commands.hpp"
 #include "twin/calibrate.hpp"
 #include "twin/modal.hpp"
 #include "twin/params.hpp"
+#include "twin/recorder.hpp"
+#include "twin/scenario.hpp"
 
 namespace dl::cli {
 namespace {
@@ -129,11 +134,59 @@ void register_calibrate(CLI::App& app) {
   });
 }
 
+can::Database load_dbc(const std::string& path) {
+  can::DbcParseResult parsed = can::parse_dbc_file(path);
+  if (!parsed.ok()) {
+    std::string msg = path + ": DBC does not parse";
+    for (const auto& d : parsed.diagnostics) msg += "\n" + d.to_string();
+    throw std::runtime_error(msg);
+  }
+  return std::move(*parsed.database);
+}
+
+void register_sim(CLI::App& app) {
+  auto* cmd = app.add_subcommand("sim", "Drive a scenario on the twin; write a candump -l recording and its truth JSON");
+  static std::string config, scenario, out, truth, dbc = "dbc/vehicle.dbc", iface = "can0";
+  static double duration_s = 0.0;
+  static std::int64_t seed = -1;
+  cmd->add_option("--config", config, "vehicle YAML (default: built-in defaults)");
+  cmd->add_option("--scenario", scenario, "scenario YAML")->required();
+  cmd->add_option("--out", out, "candump -l log to write ('-' for standard output)")->required();
+  cmd->add_option("--truth", truth, "truth JSON to write");
+  cmd->add_option("--dbc", dbc, "DBC the frames are encoded with")->capture_default_str();
+  cmd->add_option("--iface", iface, "interface name in the log")->capture_default_str();
+  cmd->add_option("--duration-s", duration_s, "override the scenario's duration");
+  cmd->add_option("--seed", seed, "override the scenario's seed");
+  cmd->callback([] {
+    twin::ScenarioRun run = twin::load_scenario(scenario, load_or_default(config));
+    if (duration_s > 0.0) run.scenario.duration_s = duration_s;
+    if (seed >= 0) run.scenario.seed = static_cast<std::uint64_t>(seed);
+    const can::Database db = load_dbc(dbc);
+    twin::Recorder recorder(run, db);
+    can::CandumpWriter writer(out);
+    const twin::RecordingStats st = recorder.run([&](const can::CanFrame& f) { writer.write(f, iface); });
+    writer.close();
+    if (!truth.empty()) {
+      if (FILE* f = std::fopen(truth.c_str(), "w")) {
+        const std::string text = recorder.truth().dump(2) + "\n";
+        std::fwrite(text.data(), 1, text.size(), f);
+        std::fclose(f);
+      } else {
+        throw std::runtime_error(truth + ": cannot write");
+      }
+    }
+    std::fprintf(stderr, "%s: %llu frames in %.1f s (%.0f frames/s), %llu values clamped to their DBC range\n",
+                 out.c_str(), static_cast<unsigned long long>(st.frames), st.duration_s, st.frames_per_s(),
+                 static_cast<unsigned long long>(st.clamped_values));
+  });
+}
+
 }  // namespace
 
 void register_twin_commands(CLI::App& app) {
   register_modes(app);
   register_calibrate(app);
+  register_sim(app);
 }
 
 }  // namespace dl::cli

@@ -1,0 +1,389 @@
+// recorder.cpp — scenario → twin → sensors → DBC codec → time-ordered CAN frames, and the truth.
+#include "twin/recorder.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <queue>
+#include <random>
+#include <string_view>
+
+#include "can/codec.hpp"
+#include "twin/driver.hpp"
+#include "twin/modal.hpp"
+#include "twin/sensors.hpp"
+#include "twin/simulator.hpp"
+
+namespace dl::twin {
+
+namespace {
+
+enum class Source : std::uint8_t {
+  zero, constant, noise, walk, counter, checksum,
+  engine_speed, eng_tq_actual, eng_tq_request, tis_speed, tos_speed, gear, tcc_state, drive_mode, four_wd, tcc_slip,
+  wheel_fl, wheel_fr, wheel_rl, wheel_rr, vehicle_speed, diff_speed, prop_torque, pedal_pct, seat_accel, long_accel,
+  time_ms, odometer_km, fuel_rate, manifold_kpa, throttle_pct,
+};
+
+struct SourceSpec {
+  std::string_view signal;
+  Source source;
+  double a = 0.0;  // constant / base value
+  double b = 0.0;  // noise rms or random-walk step
+};
+
+// The daemon's inputs, then the background traffic. Background values are plausible and change
+// slowly; they only have to look like a vehicle's bus.
+constexpr std::array<SourceSpec, 60> source_table{{
+    {"EngineSpeed", Source::engine_speed}, {"EngineTorqueActual", Source::eng_tq_actual},
+    {"EngineTorqueRequest", Source::eng_tq_request}, {"TransInputSpeed", Source::tis_speed},
+    {"TransOutputSpeed", Source::tos_speed}, {"GearEngaged", Source::gear}, {"TccState", Source::tcc_state},
+    {"DriveMode", Source::drive_mode}, {"FourWheelDrive", Source::four_wd}, {"TccSlipSpeed", Source::tcc_slip},
+    {"WheelSpeedFL", Source::wheel_fl}, {"WheelSpeedFR", Source::wheel_fr}, {"WheelSpeedRL", Source::wheel_rl},
+    {"WheelSpeedRR", Source::wheel_rr}, {"VehicleSpeed", Source::vehicle_speed},
+    {"VehicleSpeedValid", Source::constant, 1}, {"DiffSpeed", Source::diff_speed},
+    {"PropShaftTorque", Source::prop_torque}, {"AccelPedalPosition", Source::pedal_pct},
+    {"SeatTrackAccelX", Source::seat_accel}, {"LongitudinalAccel", Source::long_accel}, {"TimeMs", Source::time_ms},
+    {"Odometer", Source::odometer_km, 48213.7}, {"FuelRate", Source::fuel_rate}, {"ManifoldPressure", Source::manifold_kpa},
+    {"ThrottlePosition", Source::throttle_pct},
+    {"SteeringWheelAngle", Source::walk, 0.0, 0.05}, {"SteeringWheelRate", Source::noise, 0.0, 1.5},
+    {"BrakePressure", Source::constant, 0}, {"BrakePedalApplied", Source::constant, 0},
+    {"YawRate", Source::noise, 0.0, 0.15}, {"LateralAccel", Source::noise, 0.0, 0.04},
+    {"CoolantTemp", Source::walk, 91, 0.02}, {"OilTemp", Source::walk, 98, 0.02}, {"IntakeAirTemp", Source::walk, 29, 0.02},
+    {"TransFluidTemp", Source::walk, 79, 0.01}, {"HeadlampsOn", Source::constant, 1}, {"TurnSignal", Source::constant, 0},
+    {"AmbientLight", Source::walk, 140, 0.5}, {"DoorsOpen", Source::constant, 0}, {"SeatbeltDriver", Source::constant, 1},
+    {"BatteryVoltage", Source::walk, 14.1, 0.01}, {"FuelLevel", Source::constant, 62}, {"CabinTemp", Source::walk, 21.5, 0.01},
+    {"BlowerSpeed", Source::constant, 3}, {"AcCompressorOn", Source::constant, 1}, {"RearDistance", Source::constant, 510},
+    {"FrontDistance", Source::constant, 510}, {"PressureFL", Source::constant, 240}, {"PressureFR", Source::constant, 240},
+    {"PressureRL", Source::constant, 250}, {"PressureRR", Source::constant, 250}, {"Obj1Range", Source::walk, 45, 0.05},
+    {"Obj1RangeRate", Source::noise, 0.0, 0.1}, {"Obj1Angle", Source::walk, 0.5, 0.02}, {"Obj2Range", Source::walk, 82, 0.05},
+    {"Obj2RangeRate", Source::noise, 0.0, 0.1}, {"Obj2Angle", Source::walk, -3.0, 0.02},
+    {"AirbagWarning", Source::constant, 0}, {"PassengerOccupied", Source::constant, 0},
+}};
+
+constexpr std::array<std::string_view, 13> required_signals{
+    "EngineSpeed",     "EngineTorqueActual", "TransInputSpeed", "TransOutputSpeed",   "DiffSpeed",
+    "WheelSpeedRL",    "WheelSpeedRR",       "PropShaftTorque", "SeatTrackAccelX",    "AccelPedalPosition",
+    "GearEngaged",     "TccState",           "VehicleSpeed"};
+
+struct Binding {
+  std::uint32_t signal = 0;
+  Source source = Source::zero;
+  double a = 0.0, b = 0.0;
+  double state = 0.0;  // random walk position
+};
+
+struct TxMessage {
+  const can::MessageCodec* codec = nullptr;
+  double cycle_s = 0.0;
+  double next_s = 0.0;
+  std::vector<Binding> bindings;
+  std::uint64_t counter = 0;
+};
+
+struct Later {
+  bool operator()(const can::CanFrame& a, const can::CanFrame& b) const noexcept { return a.timestamp_ns > b.timestamp_ns; }
+};
+
+// Shafts with a tone wheel, in the order of the sensors array.
+enum Wheel : std::size_t { w_engine, w_tis, w_tos, w_diff, w_rl, w_rr, w_fl, w_fr, wheel_count };
+
+}  // namespace
+
+struct Recorder::Impl {
+  ScenarioRun run;
+  RecorderOptions options;
+  can::Codec codec;
+  std::vector<TxMessage> tx;
+  Simulator sim;
+  Driver driver;
+  Rng rng;
+  std::normal_distribution<double> normal{0.0, 1.0};
+  std::array<ToothedWheel, wheel_count> wheels{};
+  AnalogChannel prop_torque, seat_accel;
+  Observables latest{};
+  std::uint64_t clamped = 0, unbound = 0;
+  bool ran = false;
+
+  Impl(const ScenarioRun& r, const can::Database& db, RecorderOptions o)
+      : run(r), options(o), codec(db), sim(r.params, r.scenario.gear, r.scenario.calibration), driver(r.scenario),
+        rng(r.scenario.seed) {
+    for (int g : run.scenario.gears_used()) {
+      if (g != run.scenario.gear) (void)Simulator(run.params, g);  // throws now, not mid-run, for a bad step
+    }
+    bind(db);
+    const auto& s = run.params.sensors;
+    const std::array<double, wheel_count> teeth{s.engine_teeth, s.tis_teeth, s.tos_teeth, s.diff_teeth,
+                                                s.wheel_teeth,  s.wheel_teeth, s.wheel_teeth, s.wheel_teeth};
+    for (std::size_t i = 0; i < wheel_count; ++i) {
+      wheels[i].configure(static_cast<int>(teeth[i]), s.timer_resolution_s, s.tooth_spacing_error, rng);
+    }
+    prop_torque.configure(s.prop_torque_bandwidth_hz, s.prop_torque_noise_nm, s.prop_torque_resolution_nm);
+    seat_accel.configure(s.seat_accel_bandwidth_hz, s.seat_accel_noise_mps2, s.seat_accel_resolution_mps2);
+  }
+
+  void bind(const can::Database& db) {
+    std::vector<std::string> missing;
+    for (auto name : required_signals) {
+      bool found = false;
+      for (const auto& m : db.messages) found = found || (m.cycle_time_ms > 0 && m.find_signal(name) != nullptr);
+      if (!found) missing.push_back("dbc: no cyclic message carries signal " + std::string(name));
+    }
+    if (!missing.empty()) throw ConfigError(std::move(missing));
+    for (const auto& m : db.messages) {
+      if (m.cycle_time_ms == 0 || m.is_pseudo || m.invalid_id) continue;
+      TxMessage t;
+      t.codec = codec.find(m.id, m.extended);
+      if (t.codec == nullptr) continue;
+      t.cycle_s = m.cycle_time_ms * 1e-3;
+      t.next_s = std::round(rng.uniform() * t.cycle_s * 1e4) * 1e-4;  // each node starts at its own phase
+      for (std::size_t i = 0; i < t.codec->signal_count(); ++i) {
+        Binding b;
+        b.signal = static_cast<std::uint32_t>(i);
+        const std::string& name = t.codec->signal_name(i);
+        const auto it = std::find_if(source_table.begin(), source_table.end(), [&](const SourceSpec& s) { return s.signal == name; });
+        if (it != source_table.end()) {
+          b.source = it->source;
+          b.a = it->a;
+          b.b = it->b;
+          b.state = it->a;
+        } else if (name.size() >= 7 && name.compare(name.size() - 7, 7, "Counter") == 0) {
+          b.source = Source::counter;
+        } else if (name.size() >= 8 && name.compare(name.size() - 8, 8, "Checksum") == 0) {
+          b.source = Source::checksum;
+        } else {
+          ++unbound;
+        }
+        t.bindings.push_back(b);
+      }
+      // Checksums last: they cover the other bytes.
+      std::stable_partition(t.bindings.begin(), t.bindings.end(), [](const Binding& b) { return b.source != Source::checksum; });
+      tx.push_back(std::move(t));
+    }
+  }
+
+  [[nodiscard]] std::array<double, wheel_count> angles() const noexcept {
+    const StateVec& x = sim.state();
+    const double r = sim.model().rolling_radius_m();
+    const bool awd = sim.model().awd();
+    return {x[dof_engine], x[dof_tis], x[dof_tos], x[dof_ring], x[dof_wheel_rl], x[dof_wheel_rr],
+            awd ? x[dof_wheel_fl] : x[dof_chassis] / r, awd ? x[dof_wheel_fr] : x[dof_chassis] / r};
+  }
+
+  [[nodiscard]] double value(Binding& b, TxMessage& m, double t_s, std::array<double, wheel_count>& speeds) noexcept {
+    const Observables& o = latest;
+    const double rpm = rpm_per_rad_s;
+    switch (b.source) {
+      case Source::zero: return 0.0;
+      case Source::constant: return b.a;
+      case Source::noise: return b.a + b.b * normal(rng);
+      case Source::walk: return b.state += b.b * normal(rng) - 0.01 * (b.state - b.a);  // mean-reverting
+      case Source::counter: return static_cast<double>(m.counter);
+      case Source::checksum: return 0.0;
+      case Source::engine_speed: return speeds[w_engine] * rpm;
+      case Source::eng_tq_actual: return o.can_engine_torque_nm;
+      case Source::eng_tq_request: return o.torque_request_nm;
+      case Source::tis_speed: return speeds[w_tis] * rpm;
+      case Source::tos_speed: return speeds[w_tos] * rpm;
+      case Source::gear: return o.gear;
+      case Source::tcc_state:
+        return o.clutch == ClutchMode::locked ? 2.0 : (o.lockup_capacity_nm > 0.0 ? 1.0 : 0.0);
+      case Source::drive_mode: return run.scenario.calibration == CalibrationKind::sport ? 1.0 : 0.0;
+      case Source::four_wd: return run.params.effects.awd_split ? 1.0 : 0.0;
+      case Source::tcc_slip: return o.slip_rpm;
+      case Source::wheel_fl: return speeds[w_fl] * rpm;
+      case Source::wheel_fr: return speeds[w_fr] * rpm;
+      case Source::wheel_rl: return speeds[w_rl] * rpm;
+      case Source::wheel_rr: return speeds[w_rr] * rpm;
+      case Source::vehicle_speed:  // the ABS's reference speed: the undriven (or all) wheels
+        return 3.6 * sim.model().rolling_radius_m() *
+               (run.params.effects.awd_split ? 0.25 * (speeds[w_fl] + speeds[w_fr] + speeds[w_rl] + speeds[w_rr])
+                                             : 0.5 * (speeds[w_fl] + speeds[w_fr]));
+      case Source::diff_speed: return speeds[w_diff] * rpm;
+      case Source::prop_torque: return prop_torque.sample(rng);
+      case Source::pedal_pct: return quantise(100.0 * o.pedal, run.params.sensors.pedal_resolution_pct);
+      case Source::seat_accel: return seat_accel.sample(rng);
+      case Source::long_accel: return o.chassis_accel_mps2 + 0.02 * normal(rng);
+      case Source::time_ms: return std::floor(t_s * 1e3);
+      case Source::odometer_km: return b.a + sim.state()[dof_chassis] * 1e-3;
+      case Source::fuel_rate: return std::max(0.0, o.engine_torque_nm) * o.engine_rpm * 2.2e-5 + 0.8;
+      case Source::manifold_kpa: return 30.0 + 70.0 * std::clamp(o.engine_torque_nm / 600.0, 0.0, 1.0);
+      case Source::throttle_pct: return 100.0 * o.pedal;
+    }
+    return 0.0;
+  }
+
+  void encode(TxMessage& m, double t_s, std::array<double, wheel_count>& speeds, can::CanFrame& frame) noexcept {
+    m.codec->init_frame(frame);
+    for (Binding& b : m.bindings) {
+      const can::SignalLayout& lay = m.codec->layout(b.signal);
+      if (b.source == Source::counter || b.source == Source::checksum) {
+        std::uint64_t raw = m.counter;
+        if (b.source == Source::checksum) {
+          raw = 0;
+          for (std::size_t i = 0; i + 1 < frame.len; ++i) raw += frame.data[i];
+        }
+        (void)m.codec->set_raw(frame, b.signal, raw & ((lay.length >= 64 ? 0ULL : 1ULL << lay.length) - 1ULL));
+        continue;
+      }
+      double v = value(b, m, t_s, speeds);
+      if (lay.has_range && (v < lay.minimum || v > lay.maximum)) {
+        v = std::clamp(v, lay.minimum, lay.maximum);
+        ++clamped;
+      }
+      if (!m.codec->set_physical(frame, b.signal, v).ok()) ++clamped;
+    }
+    ++m.counter;
+  }
+
+  // One sample per message: a tone wheel is read by the one message that carries its speed.
+  void sample_wheels(const TxMessage& m, std::array<double, wheel_count>& speeds) noexcept {
+    for (const Binding& b : m.bindings) {
+      switch (b.source) {
+        case Source::engine_speed: speeds[w_engine] = wheels[w_engine].sample(); break;
+        case Source::tis_speed: speeds[w_tis] = wheels[w_tis].sample(); break;
+        case Source::tos_speed: speeds[w_tos] = wheels[w_tos].sample(); break;
+        case Source::diff_speed: speeds[w_diff] = wheels[w_diff].sample(); break;
+        case Source::wheel_fl: speeds[w_fl] = wheels[w_fl].sample(); break;
+        case Source::wheel_fr: speeds[w_fr] = wheels[w_fr].sample(); break;
+        case Source::wheel_rl: speeds[w_rl] = wheels[w_rl].sample(); break;
+        case Source::wheel_rr: speeds[w_rr] = wheels[w_rr].sample(); break;
+        default: break;
+      }
+    }
+  }
+
+  void start() {
+    const Scenario& s = run.scenario;
+    const double v = s.start_speed_mps();
+    Model m;
+    m.configure(run.params, s.gear);
+    const double engine_rpm = v / m.rolling_radius_m() * m.gear_ratio() * m.final_drive() * rpm_per_rad_s;
+    double torque = m.torque_map_nm(0.0, engine_rpm);
+    if (s.profile) torque = s.profile->torque ? interpolate(s.profile->t_s, s.profile->value, 0.0)
+                                              : m.torque_map_nm(s.profile->value.front(), engine_rpm);
+    sim.initialise(v, torque);
+    const auto a = angles();
+    const StateVec& x = sim.state();
+    const double r = sim.model().rolling_radius_m();
+    const std::array<double, wheel_count> w{x[vel(dof_engine)], x[vel(dof_tis)], x[vel(dof_tos)], x[vel(dof_ring)],
+                                            x[vel(dof_wheel_rl)], x[vel(dof_wheel_rr)], x[vel(dof_chassis)] / r,
+                                            x[vel(dof_chassis)] / r};
+    for (std::size_t i = 0; i < wheel_count; ++i) wheels[i].reset(0.0, a[i], w[i]);
+    latest = sim.observe();
+    prop_torque.reset(latest.prop_torque_nm);
+    seat_accel.reset(latest.seat_accel_mps2);
+  }
+};
+
+Recorder::Recorder(const ScenarioRun& run, const can::Database& dbc, RecorderOptions options)
+    : impl_(std::make_unique<Impl>(run, dbc, options)) {}
+
+Recorder::~Recorder() = default;
+
+RecordingStats Recorder::run(const Sink& sink) {
+  Impl& im = *impl_;
+  im.start();
+  Simulator& sim = im.sim;
+  const double h = sim.step_s();
+  const double ecu_dt = sim.ecu_period_s();
+  const auto steps_per_tick = static_cast<std::uint64_t>(std::llround(ecu_dt / h));
+  const auto steps_per_obs = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(2e-3 / h)));
+  const double obs_dt = static_cast<double>(steps_per_obs) * h;
+  const auto epoch_ns = static_cast<std::int64_t>(std::llround(im.options.epoch_s * 1e9));
+  const double jitter = im.run.params.sensors.bus_jitter_s;
+  std::vector<can::CanFrame> heap_storage;
+  heap_storage.reserve(1024);
+  std::priority_queue<can::CanFrame, std::vector<can::CanFrame>, Later> pending(Later{}, std::move(heap_storage));
+  std::array<double, wheel_count> speeds{};
+  for (std::size_t i = 0; i < wheel_count; ++i) speeds[i] = im.wheels[i].sample();
+  RecordingStats stats;
+  const double x0 = sim.state()[dof_chassis];
+  const auto n_steps = static_cast<std::uint64_t>(std::llround(im.run.scenario.duration_s / h));
+  double next_due_s = 0.0;
+  auto a0 = im.angles();
+  std::uint64_t to_tick = 0, to_obs = steps_per_obs;
+  for (std::uint64_t n = 0; n < n_steps; ++n) {
+    const double t0 = sim.time_s();
+    if (to_tick-- == 0) {
+      to_tick = steps_per_tick - 1;
+      const DriverCommand c = im.driver.update(t0, ecu_dt, sim.state()[vel(dof_chassis)], sim.state()[dof_chassis] - x0);
+      if (c.gear != sim.model().gear()) sim.set_gear(c.gear);
+      if (c.torque_mode) {
+        sim.set_torque_demand(c.torque_nm);
+      } else {
+        sim.set_pedal(c.pedal);
+      }
+      sim.set_grade(c.grade_rad);
+    }
+    sim.step();
+    const double t1 = sim.time_s();
+    const auto a1 = im.angles();
+    for (std::size_t i = 0; i < wheel_count; ++i) im.wheels[i].update(t0, a0[i], t1, a1[i]);
+    a0 = a1;
+    if (--to_obs == 0) {
+      to_obs = steps_per_obs;
+      im.latest = sim.observe();
+      im.prop_torque.update(im.latest.prop_torque_nm, obs_dt);
+      im.seat_accel.update(im.latest.seat_accel_mps2, obs_dt);
+    }
+    if (t1 < next_due_s) continue;
+    next_due_s = 1e300;
+    for (TxMessage& m : im.tx) {
+      while (m.next_s <= t1) {
+        im.sample_wheels(m, speeds);
+        can::CanFrame f;
+        im.encode(m, m.next_s, speeds, f);
+        const double at = m.next_s + jitter * im.rng.uniform();
+        f.timestamp_ns = epoch_ns + static_cast<std::int64_t>(std::llround(at * 1e9));
+        pending.push(f);
+        m.next_s += m.cycle_s;
+      }
+      next_due_s = std::min(next_due_s, m.next_s);
+    }
+    // Nothing earlier than t1 - jitter can still arrive; release what is older.
+    const std::int64_t release_ns = epoch_ns + static_cast<std::int64_t>(std::llround((t1 - jitter - h) * 1e9));
+    while (!pending.empty() && pending.top().timestamp_ns < release_ns) {
+      sink(pending.top());
+      pending.pop();
+      ++stats.frames;
+    }
+  }
+  while (!pending.empty()) {
+    sink(pending.top());
+    pending.pop();
+    ++stats.frames;
+  }
+  im.driver.finish(sim.time_s());
+  stats.duration_s = sim.time_s();
+  stats.clamped_values = im.clamped;
+  stats.unbound_signals = im.unbound;
+  im.ran = true;
+  return stats;
+}
+
+nlohmann::ordered_json Recorder::truth() const {
+  const Impl& im = *impl_;
+  const VehicleParams& p = im.run.params;
+  nlohmann::ordered_json effects = nlohmann::ordered_json::object();
+  Effects fx = p.effects;
+  for (auto name : effect_names()) effects[std::string(name)] = effect_ref(fx, name);
+  nlohmann::ordered_json gears = nlohmann::ordered_json::object();
+  for (int g : im.run.scenario.gears_used()) {
+    const GearModes m = gear_modes(p, g, im.run.scenario.reference_speed_mps());
+    Model model;
+    model.configure(p, g);
+    gears[std::to_string(g)] = {{"ti_freq_hz", m.ti.damped_freq_hz},
+                                {"to_freq_hz", m.to.damped_freq_hz},
+                                {"ti_zeta", m.ti.zeta},
+                                {"to_zeta", m.to.zeta},
+                                {"lash_deg", model.total_lash_tis_rad() / rad_per_deg}};
+  }
+  nlohmann::ordered_json events = nlohmann::ordered_json::array();
+  for (const DriveEvent& e : im.driver.events()) {
+    events.push_back({{"type", event_name(e.type)}, {"t_s", std::round(e.t_s * 1e4) / 1e4}, {"gear", e.gear}});
+  }
+  return {{"vehicle", p.vehicle.name}, {"effects", effects}, {"gears", gears}, {"events", events}};
+}
+
+}  // namespace dl::twin

@@ -1,0 +1,66 @@
+// recorder.hpp — runs a scenario on the twin and turns it into a CAN recording and its truth.
+//
+// Design note. Every message of the DBC with a GenMsgCycleTime is transmitted at that cycle, each
+// node with its own (seeded) phase and a small transmit delay, so the bus interleaves like a
+// vehicle's. The messages the daemon reads carry the sensors (sensors.hpp); the rest is
+// background traffic with plausible, slowly varying contents (steering, yaw, temperatures,
+// odometer, radar targets, network management) so the recording has the frame rate and mix of
+// a real powertrain bus. Signals are bound to sources by name once, at construction; values
+// outside a signal's DBC range are clamped (and counted) before the project's codec encodes
+// them. Frames reach the sink in timestamp order.
+//
+// The truth is what the twin knows and a test wants to compare an analyser against:
+//   {"vehicle": name, "effects": {...}, "gears": {"3": {"ti_freq_hz", "to_freq_hz", "ti_zeta",
+//    "to_zeta", "lash_deg"}}, "events": [{"type": "TI"|"TO"|"SB", "t_s", "gear"}]}
+// with damped frequencies and damping from the linearisation at the scenario's centre speed and
+// the total rear-path lash reflected to the TIS plane. Event times are seconds from the start of
+// the recording (the first frame's timestamp is the epoch).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "can/can_frame.hpp"
+#include "can/dbc.hpp"
+#include "twin/scenario.hpp"
+
+namespace dl::twin {
+
+struct RecorderOptions {
+  double epoch_s = 1700000000.0;  // timestamp of t = 0
+};
+
+struct RecordingStats {
+  std::uint64_t frames = 0;
+  double duration_s = 0.0;
+  std::uint64_t clamped_values = 0;  // values outside a signal's DBC range, clamped before encoding
+  std::uint64_t unbound_signals = 0; // DBC signals the recorder has no source for (sent as 0)
+  [[nodiscard]] double frames_per_s() const noexcept { return duration_s > 0.0 ? static_cast<double>(frames) / duration_s : 0.0; }
+};
+
+class Recorder {
+ public:
+  using Sink = std::function<void(const can::CanFrame&)>;
+  // Throws ConfigError when the DBC lacks a message the recorder needs (named), or when the
+  // scenario's gears cannot be simulated at the configured step.
+  Recorder(const ScenarioRun& run, const can::Database& dbc, RecorderOptions options = {});
+  ~Recorder();
+  Recorder(const Recorder&) = delete;
+  Recorder& operator=(const Recorder&) = delete;
+
+  // Runs the whole scenario. Frames go to `sink` in time order.
+  RecordingStats run(const Sink& sink);
+  // Valid after run(). Computes the linearisation of every gear used.
+  [[nodiscard]] nlohmann::ordered_json truth() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace dl::twin

@@ -1,0 +1,93 @@
+// scenario.hpp — what the twin drives: the road procedure, profiles, grade and vehicle set-up.
+//
+// Design note. A scenario is a YAML file (config/scenarios/*.yaml). Either a `procedure` (the
+// dissertation's road test, Table 2 and Fig. 3-4: in a fixed gear around a centre speed, coast
+// down to centre - band, tip in until centre + band, tip out, coast to the centre, a throttle
+// stab shorter than 1 s, coast again, repeat) or a `profile` (pedal or engine-torque demand
+// against time, piecewise linear). Optional: a gear schedule, a grade profile (percent against
+// time or distance), the calibration (normal/sport), the drive (2wd/4wd), the payload, a seed
+// for sensor noise and bus timing, and `overrides`: any subset of the vehicle file (parameters
+// and effects), validated exactly like the vehicle file. Unknown keys and bad values are errors
+// naming file:line and the key.
+//
+//   name: road_g3_56
+//   duration_s: 60
+//   gear: 3
+//   calibration: normal        # normal | sport
+//   drive: 2wd                 # 2wd | 4wd
+//   payload: false
+//   seed: 1
+//   procedure: {centre_speed_kph: 56, band_kph: 6, tip_in_pedal: 0.35, stab_pedal: 0.5, stab_s: 0.5}
+//   grade: {t_s: [0, 30, 60], percent: [0, 2, 0]}
+//   overrides: {effects: {tc_slip: false}, engine: {torque_delay_s: 0.05}}
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "twin/params.hpp"
+#include "twin/simulator.hpp"
+
+namespace dl::twin {
+
+struct ProcedureSpec {
+  double centre_speed_kph = 56.0;
+  double band_kph = 6.0;
+  double tip_in_pedal = 0.35;
+  double stab_pedal = 0.5;
+  double stab_s = 0.5;
+};
+
+struct ProfileSpec {
+  bool torque = false;  // false: pedal in [0, 1]; true: engine torque demand in Nm
+  std::vector<double> t_s;
+  std::vector<double> value;
+};
+
+struct GradeSpec {
+  bool by_distance = false;
+  std::vector<double> x;  // t_s or distance_m
+  std::vector<double> percent;
+};
+
+struct GearChange {
+  double t_s = 0.0;
+  int gear = 3;
+};
+
+struct Scenario {
+  std::string name;
+  std::string origin;  // file it came from
+  double duration_s = 60.0;
+  int gear = 3;
+  std::vector<GearChange> gear_schedule;  // after t = 0, increasing times
+  CalibrationKind calibration = CalibrationKind::normal;
+  bool awd = false;
+  bool payload = false;
+  std::uint64_t seed = 1;
+  double start_speed_kph = 0.0;  // 0: the procedure's centre speed + band (or 50 km/h)
+  double pedal_rate_per_s = 4.0; // how fast the driver moves the pedal
+  std::optional<ProcedureSpec> procedure;
+  std::optional<ProfileSpec> profile;
+  std::optional<GradeSpec> grade;
+
+  [[nodiscard]] double start_speed_mps() const noexcept;
+  // The speed the truth file's linearisation uses: the centre speed, else the start speed.
+  [[nodiscard]] double reference_speed_mps() const noexcept;
+  [[nodiscard]] std::vector<int> gears_used() const;
+};
+
+struct ScenarioRun {
+  Scenario scenario;
+  VehicleParams params;  // the vehicle with drive, payload and overrides applied
+};
+
+// Loads a scenario over `vehicle`. Throws ConfigError listing every problem ("file:line: key: ...").
+[[nodiscard]] ScenarioRun load_scenario(const std::string& path, const VehicleParams& vehicle);
+[[nodiscard]] ScenarioRun load_scenario_text(const std::string& text, const std::string& origin, const VehicleParams& vehicle);
+// Applies the scenario's drive and payload choice to the vehicle's effects.
+void apply_setup(const Scenario& scenario, VehicleParams& params) noexcept;
+
+}  // namespace dl::twin
