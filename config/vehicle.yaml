@@ -143,6 +143,23 @@ awd:
   front_half_shaft_stiffness_nm_per_rad: 6000  # Nm/rad, [4000, 25000] each front CV half shaft
   front_wheel_inertia_kgm2: 1.6  # kg m^2, [1.2, 2] each front wheel + tire
 
+sensors:
+  engine_teeth: 132  # teeth, [8, 400] flexplate ring gear seen by the engine-speed pickup
+  tis_teeth: 36  # teeth, [8, 400] transmission input speed tone wheel
+  tos_teeth: 48  # teeth, [8, 400] transmission output speed tone wheel
+  diff_teeth: 40  # teeth, [8, 400] differential (ring gear) pickup
+  wheel_teeth: 50  # teeth, [8, 400] ABS tone rings
+  timer_resolution_s: 1e-06  # s, [1e-08, 1e-04] edge time-stamp resolution of the speed inputs
+  tooth_spacing_error: 5e-04  # 1, [0, 0.02] rms tooth-to-tooth pitch error, relative to the pitch
+  prop_torque_noise_nm: 4  # Nm, [0, 100] rms noise of the prop-shaft strain bridge
+  prop_torque_bandwidth_hz: 40  # Hz, [1, 1000] strain-bridge telemetry low-pass (first order)
+  prop_torque_resolution_nm: 0.5  # Nm, [0.01, 20] strain-bridge resolution
+  seat_accel_noise_mps2: 0.03  # m/s^2, [0, 2] rms noise of the seat-track accelerometer (incl. road input)
+  seat_accel_bandwidth_hz: 100  # Hz, [1, 1000] accelerometer anti-alias low-pass (first order)
+  seat_accel_resolution_mps2: 0.005  # m/s^2, [1e-04, 0.5] accelerometer resolution
+  pedal_resolution_pct: 0.4  # %, [0.01, 5] pedal position resolution
+  bus_jitter_s: 2e-04  # s, [0, 0.002] largest transmit delay of a frame after its cycle slot
+
 linearisation:
   speed_kph: 72  # km/h, [10, 200] vehicle speed of the modal linearisation
   drive_torque_nm: 150  # Nm, [5, 800] engine torque of the drive-contact (TI) point
