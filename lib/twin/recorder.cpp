@@ -102,6 +102,8 @@ struct Recorder::Impl {
   std::array<ToothedWheel, wheel_count> wheels{};
   AnalogChannel prop_torque, seat_accel;
   Observables latest{};
+  std::array<double, gear_count> gear_speed_sum{};  // for the truth: mean speed driven per gear
+  std::array<double, gear_count> gear_speed_n{};
   std::uint64_t clamped = 0, unbound = 0;
   bool ran = false;
 
@@ -324,6 +326,9 @@ RecordingStats Recorder::run(const Sink& sink) {
     if (--to_obs == 0) {
       to_obs = steps_per_obs;
       im.latest = sim.observe();
+      const auto g = static_cast<std::size_t>(im.latest.gear - 1);
+      im.gear_speed_sum[g] += im.latest.vehicle_speed_mps;
+      im.gear_speed_n[g] += 1.0;
       im.prop_torque.update(im.latest.prop_torque_nm, obs_dt);
       im.seat_accel.update(im.latest.seat_accel_mps2, obs_dt);
     }
@@ -370,7 +375,10 @@ nlohmann::ordered_json Recorder::truth() const {
   for (auto name : effect_names()) effects[std::string(name)] = effect_ref(fx, name);
   nlohmann::ordered_json gears = nlohmann::ordered_json::object();
   for (int g : im.run.scenario.gears_used()) {
-    const GearModes m = gear_modes(p, g, im.run.scenario.reference_speed_mps());
+    // Linearised at the mean speed driven in that gear (tire slip damping depends on speed).
+    const auto gi = static_cast<std::size_t>(g - 1);
+    const double v = im.gear_speed_n[gi] > 0.0 ? im.gear_speed_sum[gi] / im.gear_speed_n[gi] : im.run.scenario.reference_speed_mps();
+    const GearModes m = gear_modes(p, g, v);
     Model model;
     model.configure(p, g);
     gears[std::to_string(g)] = {{"ti_freq_hz", m.ti.damped_freq_hz},

@@ -12,8 +12,9 @@
 // The truth is what the twin knows and a test wants to compare an analyser against:
 //   {"vehicle": name, "effects": {...}, "gears": {"3": {"ti_freq_hz", "to_freq_hz", "ti_zeta",
 //    "to_zeta", "lash_deg"}}, "events": [{"type": "TI"|"TO"|"SB", "t_s", "gear"}]}
-// with damped frequencies and damping from the linearisation at the scenario's centre speed and
-// the total rear-path lash reflected to the TIS plane. Event times are seconds from the start of
+// with damped frequencies and damping from the linearisation at the mean speed driven in that gear
+// (lock-up locked, params.linearisation torques) and the total rear-path lash reflected to the
+// TIS plane. Event times are seconds from the start of
 // the recording (the first frame's timestamp is the epoch).
 #pragma once
 
