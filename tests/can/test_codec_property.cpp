@@ -48,7 +48,7 @@ Value extract(const CanFrame& f, std::size_t len, const Signal& s) {
   std::uint32_t pos = s.start_bit;
   for (std::uint32_t i = 0; i < s.length; ++i, pos = next_position(s, pos)) {
     if (pos / 8 >= len) return {};
-    const std::uint64_t bit = (f.data[pos / 8] >> (pos % 8)) & 1U;
+    const std::uint64_t bit = (static_cast<std::uint64_t>(f.data[pos / 8]) >> (pos % 8)) & 1U;
     if (s.byte_order == ByteOrder::little_endian) {
       raw |= bit << i;  // Intel: the start bit is the LSB
     } else {
