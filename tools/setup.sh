@@ -12,7 +12,7 @@ packages=(
   # independent numerical references and plotting
   python3 python3-numpy python3-scipy python3-mpmath python3-yaml python3-matplotlib
   # CAN interoperability and the SocketCAN VM harness
-  can-utils qemu-system-x86 linux-image-amd64 busybox-static kmod cpio
+  xz-utils can-utils qemu-system-x86 linux-image-amd64 busybox-static kmod cpio
 )
 
 missing=()
