@@ -5,7 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include <fmt/format.h>
+#include "detect/text_format.hpp"
 
 #include "dsp/iir_design.hpp"
 
@@ -27,12 +27,12 @@ std::int64_t crossing_ns(std::int64_t t0, double v0, std::int64_t t1, double v1,
 
 dsp::SosCoefficients design_or_throw(const dsp::FilterSpec& spec, const char* what) {
   const dsp::DesignResult r = dsp::design_iir(spec);
-  if (!r.ok()) throw std::invalid_argument(fmt::format("detector: {} filter: {}", what, dsp::to_string(r.error)));
+  if (!r.ok()) throw std::invalid_argument(text_format("detector: {} filter: {}", what, dsp::to_string(r.error)));
   return r.sos;
 }
 
 void check_range(std::vector<std::string>& problems, const char* name, double v, double lo, double hi) {
-  if (!(std::isfinite(v) && v >= lo && v <= hi)) problems.push_back(fmt::format("{} = {} is outside [{}, {}]", name, v, lo, hi));
+  if (!(std::isfinite(v) && v >= lo && v <= hi)) problems.push_back(text_format("{} = {} is outside [{}, {}]", name, v, lo, hi));
 }
 
 }  // namespace
@@ -138,13 +138,19 @@ bool EventDetector::process(const DetectorRow& row) noexcept {
 }
 
 void EventDetector::track_gear(const DetectorRow& row) noexcept {
-  int g = 0;
-  const bool channel_ok = row.gear_channel_valid && row.gear_channel >= 1 && row.gear_channel <= max_gears;
-  if (config_.gear_source != GearSource::ratio && channel_ok) {
+  // A gear reported (including 0, neutral) is taken; with no valid source at all the last gear is
+  // held: a data gap is not a shift (a shift across the gap shows as a different gear after it,
+  // or as a ratio mismatch).
+  int g = gear_;
+  const bool channel_ok = row.gear_channel_valid && row.gear_channel >= 0 && row.gear_channel <= max_gears;
+  const bool speeds_ok = row.tos_raw_valid && row.valid[index(WindowSignal::tis_rpm)];
+  if (config_.gear_source != GearSource::ratio && channel_ok && (row.gear_channel > 0 || config_.gear_source == GearSource::channel || !speeds_ok)) {
     g = row.gear_channel;
-  } else if (config_.gear_source != GearSource::channel && row.tos_raw_valid && row.valid[index(WindowSignal::tis_rpm)]) {
+  } else if (config_.gear_source != GearSource::channel && speeds_ok) {
     g = gear_from_speeds(config_.ratios, row.value[index(WindowSignal::tis_rpm)], row.tos_raw_rpm, config_.ratio_tolerance,
                          config_.min_tos_rpm);
+  } else {
+    ++counters_.gear_unknown_rows;
   }
   if (g != gear_) {
     if (gear_ever_) {

@@ -107,6 +107,7 @@ struct DetectorCounters {
   std::uint64_t rejected_busy = 0;       // every capture slot in use
   std::uint64_t rejected_truncated = 0;  // the input ended before the window filled
   std::uint64_t gear_changes = 0;
+  std::uint64_t gear_unknown_rows = 0;    // no valid gear source: the last gear was held
   std::uint64_t windows_with_invalid = 0;  // completed with invalid samples in some signal
   std::uint64_t filter_failures = 0;       // a zero-phase filter refused a window (metric invalid)
 };

@@ -5,9 +5,11 @@
 #include <limits>
 #include <stdexcept>
 
-#include <fmt/format.h>
+#include "detect/text_format.hpp"
 
 namespace dl::estimate {
+
+using detect::text_format;
 namespace {
 
 using dsp::Channel;
@@ -51,10 +53,10 @@ Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : conf
 
   config_.shuffle.sample_rate_hz = fs;
   std::string_view error;
-  if (!shuffle_.configure(config_.shuffle, &error)) throw std::invalid_argument(fmt::format("shuffle: {}", error));
+  if (!shuffle_.configure(config_.shuffle, &error)) throw std::invalid_argument(text_format("shuffle: {}", error));
   d.post_s = std::max(d.post_s, static_cast<double>(shuffle_.min_window_samples() + 1) / fs + 0.5);
   config_.shuffle.max_window_s = std::max(config_.shuffle.max_window_s, d.post_s + d.pre_s);
-  if (!shuffle_.configure(config_.shuffle, &error)) throw std::invalid_argument(fmt::format("shuffle: {}", error));
+  if (!shuffle_.configure(config_.shuffle, &error)) throw std::invalid_argument(text_format("shuffle: {}", error));
   config_.lash.sample_rate_hz = fs;
   config_.lash.max_window_s = std::max(config_.lash.max_window_s, d.pre_s + d.post_s + 0.1);
 #if !DL_PIPELINE_HAS_LASH
@@ -62,10 +64,10 @@ Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : conf
 #endif
   if (config_.lash_enabled) {
 #if DL_PIPELINE_HAS_LASH
-    if (!lash_.configure(config_.lash, &error)) throw std::invalid_argument(fmt::format("lash: {}", error));
+    if (!lash_.configure(config_.lash, &error)) throw std::invalid_argument(text_format("lash: {}", error));
     d.pre_s = std::max(d.pre_s, static_cast<double>(lash_.pre_trigger_samples() + 1) / fs);
     config_.lash.max_window_s = std::max(config_.lash.max_window_s, d.pre_s + d.post_s + 0.1);
-    if (!lash_.configure(config_.lash, &error)) throw std::invalid_argument(fmt::format("lash: {}", error));
+    if (!lash_.configure(config_.lash, &error)) throw std::invalid_argument(text_format("lash: {}", error));
 #endif
   }
 
@@ -105,11 +107,11 @@ void Pipeline::bind(const can::Codec& codec) {
     if (!b) continue;
     const std::string_view name = dsp::channel_name(static_cast<Channel>(c));
     const can::MessageCodec* m = codec.find(b->message);
-    if (m == nullptr) throw std::invalid_argument(fmt::format("channels.{}: message '{}' is not in the DBC", name, b->message));
+    if (m == nullptr) throw std::invalid_argument(text_format("channels.{}: message '{}' is not in the DBC", name, b->message));
     if (m->signal_index(b->signal) == can::no_signal)
-      throw std::invalid_argument(fmt::format("channels.{}: message '{}' has no signal '{}'", name, b->message, b->signal));
+      throw std::invalid_argument(text_format("channels.{}: message '{}' has no signal '{}'", name, b->message, b->signal));
     if (!(std::isfinite(b->scale) && std::isfinite(b->offset) && b->scale != 0.0))
-      throw std::invalid_argument(fmt::format("channels.{}: scale must be finite and non-zero, offset finite", name));
+      throw std::invalid_argument(text_format("channels.{}: scale must be finite and non-zero, offset finite", name));
     refs.push_back({b->message, b->signal});
     slot_channel_.push_back(static_cast<Channel>(c));
     slot_scale_.push_back(b->scale);

@@ -9,12 +9,14 @@
 #include <filesystem>
 #include <numbers>
 
-#include <fmt/format.h>
+#include "detect/text_format.hpp"
 #include <yaml-cpp/yaml.h>
 
 #include "twin/params.hpp"
 
 namespace dl::estimate {
+
+using detect::text_format;
 namespace {
 
 using dsp::Channel;
@@ -133,7 +135,7 @@ std::string lower(std::string_view s) {
 }
 
 std::string where(const std::string& origin, const YAML::Node& node) {
-  return fmt::format("{}:{}", origin, node.Mark().line + 1);
+  return text_format("{}:{}", origin, node.Mark().line + 1);
 }
 
 const Tunable* find_tunable(std::string_view key) noexcept {
@@ -152,7 +154,7 @@ struct Loader {
   bool ratios_given = false;
 
   void problem(const YAML::Node& n, std::string_view key, std::string_view what) {
-    problems.push_back(fmt::format("{}: {}: {}", where(origin, n), key, what));
+    problems.push_back(text_format("{}: {}: {}", where(origin, n), key, what));
   }
   std::string resolve(const std::string& p) const {
     const std::filesystem::path path(p);
@@ -171,7 +173,7 @@ struct Loader {
         if (k == t.choices.size()) {
           std::string list;
           for (const auto c : t.choices) list += (list.empty() ? "" : "|") + std::string(c);
-          return problem(v, t.key, fmt::format("'{}' is not one of {}", name, list));
+          return problem(v, t.key, text_format("'{}' is not one of {}", name, list));
         }
         value = static_cast<double>(k);
       } else {
@@ -181,7 +183,7 @@ struct Loader {
       return problem(v, t.key, "not a value of the right type");
     }
     if (!(std::isfinite(value) && value >= t.min && value <= t.max))
-      return problem(v, t.key, fmt::format("{} is outside [{}, {}] {}", value, t.min, t.max, t.unit));
+      return problem(v, t.key, text_format("{} is outside [{}, {}] {}", value, t.min, t.max, t.unit));
     if (t.kind == TunableKind::integer && value != std::round(value)) return problem(v, t.key, "must be an integer");
     t.set(out.pipeline, value);
   }
@@ -295,7 +297,7 @@ struct Loader {
       for (const auto& d : parsed.diagnostics) {
         if (d.severity == can::Severity::error && shown++ < 5) problem(node, "dbc", d.to_string());
       }
-      if (shown == 0) problem(node, "dbc", fmt::format("cannot parse {}", out.dbc_path));
+      if (shown == 0) problem(node, "dbc", text_format("cannot parse {}", out.dbc_path));
       return;
     }
     out.dbc = std::move(*parsed.database);
@@ -312,7 +314,7 @@ struct Loader {
       const std::string key = "channels." + std::string(dsp::channel_name(ch));
       const can::Message* m = out.dbc.find_message(b->message);
       if (m == nullptr) {
-        problem(channel_nodes[c]["message"], key, fmt::format("message '{}' is not in {}", b->message, out.dbc_given));
+        problem(channel_nodes[c]["message"], key, text_format("message '{}' is not in {}", b->message, out.dbc_given));
         continue;
       }
       const can::Signal* s = nullptr;
@@ -320,7 +322,7 @@ struct Loader {
         if (sig.name == b->signal || sig.short_name == b->signal) s = &sig;
       }
       if (s == nullptr) {
-        problem(channel_nodes[c]["signal"], key, fmt::format("message '{}' has no signal '{}'", b->message, b->signal));
+        problem(channel_nodes[c]["signal"], key, text_format("message '{}' has no signal '{}'", b->message, b->signal));
         continue;
       }
       b->signal = s->name;
@@ -330,7 +332,7 @@ struct Loader {
         if (unit_scale(ch, s->unit, scale)) {
           b->scale = scale;
         } else {
-          out.notes.push_back(fmt::format("{}: {}: DBC unit '{}' taken as the channel's unit", where(origin, channel_nodes[c]), key, s->unit));
+          out.notes.push_back(text_format("{}: {}: DBC unit '{}' taken as the channel's unit", where(origin, channel_nodes[c]), key, s->unit));
         }
       }
       if (m->cycle_time_ms > 0) out.pipeline.bank.channel[c].nominal_cycle_s = m->cycle_time_ms * 1e-3;
@@ -339,7 +341,7 @@ struct Loader {
 
   void load(const YAML::Node& root) {
     if (!root.IsMap()) {
-      problems.push_back(fmt::format("{}: the file must be a mapping", origin));
+      problems.push_back(text_format("{}: the file must be a mapping", origin));
       return;
     }
     for (const auto& kv : root) {
@@ -363,9 +365,9 @@ struct Loader {
         problem(kv.second, key, e.what());
       }
     }
-    if (!root["dbc"]) problems.push_back(fmt::format("{}: dbc: missing (the DBC the channels are bound in)", origin));
-    if (!root["channels"]) problems.push_back(fmt::format("{}: channels: missing", origin));
-    if (!root["vehicle"] && !ratios_given) out.notes.push_back(fmt::format("{}: no vehicle file or ratios: speeds are not projected", origin));
+    if (!root["dbc"]) problems.push_back(text_format("{}: dbc: missing (the DBC the channels are bound in)", origin));
+    if (!root["channels"]) problems.push_back(text_format("{}: channels: missing", origin));
+    if (!root["vehicle"] && !ratios_given) out.notes.push_back(text_format("{}: no vehicle file or ratios: speeds are not projected", origin));
     if (have_dbc) check_bindings();
   }
 };
@@ -418,7 +420,7 @@ AnalyzerConfig load_analyzer_config_text(std::string_view text, const std::strin
   try {
     root = YAML::Load(std::string(text));
   } catch (const YAML::Exception& e) {
-    throw AnalyzerConfigError({fmt::format("{}:{}: {}", origin, e.mark.line + 1, e.msg)});
+    throw AnalyzerConfigError({text_format("{}:{}: {}", origin, e.mark.line + 1, e.msg)});
   }
   l.load(root);
   if (!l.problems.empty()) throw AnalyzerConfigError(std::move(l.problems));
@@ -427,7 +429,7 @@ AnalyzerConfig load_analyzer_config_text(std::string_view text, const std::strin
 
 AnalyzerConfig load_analyzer_config(const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) throw AnalyzerConfigError({fmt::format("{}: cannot open: {}", path, std::strerror(errno))});
+  if (f == nullptr) throw AnalyzerConfigError({text_format("{}: cannot open: {}", path, std::strerror(errno))});
   std::string text;
   char buf[65536];
   std::size_t n = 0;
@@ -440,16 +442,16 @@ AnalyzerConfig load_analyzer_config(const std::string& path) {
 std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view header) {
   std::string s(header);
   if (!s.empty() && s.back() != '\n') s += '\n';
-  s += fmt::format("\ndbc: {}  # DBC the channels are bound in, relative to this file\n", config.dbc_given);
+  s += text_format("\ndbc: {}  # DBC the channels are bound in, relative to this file\n", config.dbc_given);
   if (!config.vehicle_given.empty())
-    s += fmt::format("vehicle: {}  # gear ratios, final drive and tire radius (twin vehicle file)\n", config.vehicle_given);
+    s += text_format("vehicle: {}  # gear ratios, final drive and tire radius (twin vehicle file)\n", config.vehicle_given);
   s += "\n# Logical channel -> DBC message / signal. Optional channels may be left out.\nchannels:\n";
   for (std::size_t c = 0; c < dsp::channel_count; ++c) {
     const auto& b = config.pipeline.channels[c];
     if (!b) continue;
-    s += fmt::format("  {}: {{message: {}, signal: {}", dsp::channel_name(static_cast<Channel>(c)), b->message, b->signal);
-    if (config.explicit_scale[c]) s += fmt::format(", scale: {}", b->scale);
-    if (b->offset != 0.0) s += fmt::format(", offset: {}", b->offset);
+    s += text_format("  {}: {{message: {}, signal: {}", dsp::channel_name(static_cast<Channel>(c)), b->message, b->signal);
+    if (config.explicit_scale[c]) s += text_format(", scale: {}", b->scale);
+    if (b->offset != 0.0) s += text_format(", offset: {}", b->offset);
     s += "}\n";
   }
   std::string current;
@@ -457,7 +459,7 @@ std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view 
     const std::string_view key = t.key;
     const std::string sec(key.substr(0, key.find('.')));
     if (sec != current) {
-      s += fmt::format("\n{}:\n", sec);
+      s += text_format("\n{}:\n", sec);
       current = sec;
     }
     const double v = t.get(config.pipeline);
@@ -470,10 +472,10 @@ std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view 
       value = v != 0.0 ? "true" : "false";
       range = "true|false";
     } else {
-      value = fmt::format("{}", v);
-      range = fmt::format("{}, [{}, {}]", t.unit, t.min, t.max);
+      value = text_format("{}", v);
+      range = text_format("{}, [{}, {}]", t.unit, t.min, t.max);
     }
-    s += fmt::format("  {}: {}  # {} {}\n", key.substr(key.find('.') + 1), value, range, t.help);
+    s += text_format("  {}: {}  # {} {}\n", key.substr(key.find('.') + 1), value, range, t.help);
   }
   return s;
 }

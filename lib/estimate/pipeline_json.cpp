@@ -35,6 +35,7 @@ ordered_json detector_json(const detect::DetectorCounters& c) {
           {"rejected_busy", c.rejected_busy},
           {"rejected_truncated", c.rejected_truncated},
           {"gear_changes", c.gear_changes},
+          {"gear_unknown_rows", c.gear_unknown_rows},
           {"windows_with_invalid", c.windows_with_invalid},
           {"filter_failures", c.filter_failures}};
 }
