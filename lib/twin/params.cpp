@@ -311,6 +311,13 @@ std::string fmt_number(double v) {
   return {buf, res.ptr};
 }
 
+// "a, b, c" built by appending (GCC 12 at -O3 misreports `const char* + std::string` under
+// -Werror=restrict, which the release preset turns into an error).
+void append_item(std::string& list, std::size_t index, const std::string& item) {
+  if (index != 0) list.append(", ");
+  list.append(item);
+}
+
 std::string where(const std::string& origin, const YAML::Node& node) {
   return origin + ":" + std::to_string(node.Mark().line + 1);
 }
@@ -636,7 +643,7 @@ std::string to_yaml(const VehicleParams& params, std::string_view header_comment
       case Kind::gears: {
         out += indent + leaf + ": [";
         const auto& g = s.gears_ref(p);
-        for (std::size_t i = 0; i < gear_count; ++i) out += (i ? ", " : "") + fmt_number(g[i]);
+        for (std::size_t i = 0; i < gear_count; ++i) append_item(out, i, fmt_number(g[i]));
         out += "]" + comment + "each in [" + fmt_number(s.min) + ", " + fmt_number(s.max) + "] " + std::string(s.doc) + "\n";
         break;
       }
@@ -645,8 +652,8 @@ std::string to_yaml(const VehicleParams& params, std::string_view header_comment
         out += indent + leaf + ":  # " + std::string(s.doc) + "\n";
         std::string xs, ys;
         for (std::size_t i = 0; i < c.n; ++i) {
-          xs += (i ? ", " : "") + fmt_number(c.x[i]);
-          ys += (i ? ", " : "") + fmt_number(c.y[i]);
+          append_item(xs, i, fmt_number(c.x[i]));
+          append_item(ys, i, fmt_number(c.y[i]));
         }
         out += indent + "  " + std::string(s.x_name) + ": [" + xs + "]  # " + std::string(s.x_unit) + "\n";
         out += indent + "  " + std::string(s.y_name) + ": [" + ys + "]  # " + std::string(s.unit) + "\n";

@@ -305,6 +305,9 @@ RecordingStats Recorder::run(const Sink& sink) {
   double next_due_s = 0.0;
   auto a0 = im.angles();
   std::uint64_t to_tick = 0, to_obs = steps_per_obs;
+  const auto steps_per_wheel = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(1e-3 / h)));
+  std::uint64_t to_wheel = steps_per_wheel;
+  double t_wheel = sim.time_s();
   for (std::uint64_t n = 0; n < n_steps; ++n) {
     const double t0 = sim.time_s();
     if (to_tick-- == 0) {
@@ -320,9 +323,15 @@ RecordingStats Recorder::run(const Sink& sink) {
     }
     sim.step();
     const double t1 = sim.time_s();
-    const auto a1 = im.angles();
-    for (std::size_t i = 0; i < wheel_count; ++i) im.wheels[i].update(t0, a0[i], t1, a1[i]);
-    a0 = a1;
+    // Tone wheels every `steps_per_wheel` steps: edge times are interpolated in angle, and over
+    // 1 ms a shaft's angle is linear in time to far better than the timer resolution.
+    if (--to_wheel == 0) {
+      to_wheel = steps_per_wheel;
+      const auto a1 = im.angles();
+      for (std::size_t i = 0; i < wheel_count; ++i) im.wheels[i].update(t_wheel, a0[i], t1, a1[i]);
+      a0 = a1;
+      t_wheel = t1;
+    }
     if (--to_obs == 0) {
       to_obs = steps_per_obs;
       im.latest = sim.observe();
