@@ -58,6 +58,9 @@ struct EventWindow {
   std::size_t size = 0;          // samples captured
   std::size_t trigger = 0;       // index of the first sample at or after the trigger time
   std::size_t sb_release = 0;    // SB only: index of the first sample at or after the TO crossing
+  // Where the free decay can begin: the CAN torque has settled (settle_fraction of its change
+  // after the trigger, or after an SB's release) and the lock-up clutch has closed again.
+  std::size_t onset = 0;
   std::array<std::span<const double>, window_signal_count> signal{};
   // Samples that were invalid (stale, no data) on the grid; they hold the last valid value.
   std::array<std::uint32_t, window_signal_count> invalid{};
@@ -78,6 +81,9 @@ struct Event {
   std::int64_t t_ns = 0;        // trigger: the interpolated threshold crossing
   std::int64_t release_ns = 0;  // SB: the TO crossing that made it a stab
   int gear = 0;
+  std::int64_t onset_ns = 0;   // see EventWindow::onset
+  bool relocked = false;       // the lock-up clutch closed again inside the window
+  bool truncated = false;      // the input ended before the window was full
   Metric requested_ramp_nm_s;  // 10-90 % slope of the CAN torque (signed: TI > 0, TO < 0)
   Metric measured_ramp_nm_s;   // same for the prop-shaft torque
   Metric peak_torque_nm;       // prop-shaft extreme after the trigger (max for TI/SB, min for TO)

@@ -65,6 +65,9 @@ std::vector<std::string> validate(const DetectorConfig& c) {
   check_range(p, "min_ramp_delta_nm", c.min_ramp_delta_nm, 0.0, 5000.0);
   check_range(p, "slip_locked_rpm_s", c.slip_locked_rpm_s, 0.0, 1000.0);
   check_range(p, "flare_open_fraction", c.flare_open_fraction, 0.0, 1.0);
+  check_range(p, "settle_fraction", c.settle_fraction, 0.5, 1.0);
+  check_range(p, "lock_flare_rpm", c.lock_flare_rpm, 0.0, 1000.0);
+  check_range(p, "lock_hold_s", c.lock_hold_s, 0.0, 2.0);
   check_range(p, "lash_band_nm", c.lash_band_nm, 0.0, 1000.0);
   check_range(p, "lash_exit_nm", c.lash_exit_nm, c.lash_band_nm, 1000.0);
   check_range(p, "lash_min_flat_s", c.lash_min_flat_s, 0.0, 1.0);
@@ -356,9 +359,11 @@ void EventDetector::append(Capture& c, const DetectorRow& row) noexcept {
   ++c.size;
 }
 
-bool EventDetector::emit_ready() noexcept {
+bool EventDetector::emit_ready(bool partial) noexcept {
   for (Capture& c : captures_) {
-    if (!c.active || !c.settled || c.size < window_samples()) continue;
+    if (!c.active || !c.settled || (c.size < window_samples() && !partial) || c.size <= c.trigger) continue;
+    c.event.truncated = c.size < window_samples();
+    if (c.event.truncated) ++counters_.truncated_events;
     compute_metrics(c);
     completed_ = c.event;
     EventWindow& w = completed_window_;
@@ -367,6 +372,7 @@ bool EventDetector::emit_ready() noexcept {
     w.size = c.size;
     w.trigger = c.trigger;
     w.sb_release = c.release;
+    w.onset = c.onset;
     for (std::size_t s = 0; s < window_signal_count; ++s) {
       w.signal[s] = std::span<const double>(c.data[s].data(), c.size);
       w.invalid[s] = c.invalid[s];
@@ -391,18 +397,17 @@ bool EventDetector::finish() noexcept {
     if (now_ns_ - pending_ns_ >= std::llround(config_.sb_max_s * 1e9)) {
       settle_pending(now_ns_);
     } else {
-      pending_ = false;  // the input ended before the stab rule could decide
-      if (Capture* c = find_capture(pending_id_)) c->settled = true;
+      // The input ended before the stab rule could tell TI from SB: the type is unknown.
+      pending_ = false;
+      if (Capture* c = find_capture(pending_id_)) {
+        ++counters_.rejected_truncated;
+        c->active = false;
+      }
     }
   }
-  if (emit_ready()) return true;
-  for (Capture& c : captures_) {
-    if (c.active) {
-      ++counters_.rejected_truncated;
-      c.active = false;
-    }
-  }
-  return false;
+  // Windows the input cut short are still events: they go out with what they hold (metrics
+  // over the shorter span, estimators may refuse them as too short), flagged truncated.
+  return emit_ready(true);
 }
 
 // ---- metrics ----
@@ -431,6 +436,52 @@ void EventDetector::compute_metrics(Capture& c) noexcept {
   torque_metrics(c, e);
   slip_metrics(c, e);
   lash_metrics(c, e);
+  onset_metric(c);
+}
+
+void EventDetector::onset_metric(Capture& c) noexcept {
+  Event& e = c.event;
+  const bool stab = e.type == EventType::sb && c.release > c.trigger;
+  const std::size_t start = stab ? c.release : c.trigger;
+  const bool falling = e.type != EventType::ti;  // a TO, or an SB after its release
+  std::size_t settle = start;
+  const WindowSignal q = usable(c, WindowSignal::engine_torque_nm) ? WindowSignal::engine_torque_nm : WindowSignal::prop_torque_nm;
+  if (usable(c, q) && zero_phase(lowpass_, c, q)) {
+    const double base = filtered_[start];
+    std::size_t k = start;
+    for (std::size_t i = start; i < c.size; ++i) {
+      if (falling ? filtered_[i] < filtered_[k] : filtered_[i] > filtered_[k]) k = i;
+    }
+    const double delta = filtered_[k] - base;
+    if (std::fabs(delta) >= config_.min_ramp_delta_nm) {
+      settle = k;
+      for (std::size_t i = start; i <= k; ++i) {
+        if ((filtered_[i] - base) / delta >= config_.settle_fraction) {
+          settle = i;
+          break;
+        }
+      }
+    }
+  }
+  // The lash crossing ends the forced part (Ch. 2.3: a TO's second transient is the impact).
+  std::size_t onset = std::max(settle, c.contact);
+  e.relocked = false;
+  if (usable(c, WindowSignal::engine_rpm) && usable(c, WindowSignal::tis_rpm)) {
+    const auto& eng = c.data[index(WindowSignal::engine_rpm)];
+    const auto& tis = c.data[index(WindowSignal::tis_rpm)];
+    const std::size_t hold = std::max<std::size_t>(samples(config_.lock_hold_s, config_.sample_rate_hz), 1);
+    std::size_t run = 0;
+    for (std::size_t i = onset; i < c.size; ++i) {
+      run = std::fabs(eng[i] - tis[i]) < config_.lock_flare_rpm ? run + 1 : 0;
+      if (run >= hold) {
+        onset = i + 1 - hold;
+        e.relocked = true;
+        break;
+      }
+    }
+  }
+  c.onset = onset;
+  e.onset_ns = c.t0_ns + static_cast<std::int64_t>(onset) * period_ns_;
 }
 
 void EventDetector::shuffle_metrics(const Capture& c, Event& e) noexcept {
@@ -538,7 +589,7 @@ void EventDetector::slip_metrics(const Capture& c, Event& e) noexcept {
   if (c.tcc_min == 2) e.tcc = TccClass::locked;
 }
 
-void EventDetector::lash_metrics(const Capture& c, Event& e) noexcept {
+void EventDetector::lash_metrics(Capture& c, Event& e) noexcept {
   e.lash_crossings = e.lash_entries = -1;
   e.impact_side = ImpactSide::unknown;
   if (!usable(c, WindowSignal::prop_torque_nm) || !zero_phase(lowpass_, c, WindowSignal::prop_torque_nm)) return;
@@ -548,6 +599,8 @@ void EventDetector::lash_metrics(const Capture& c, Event& e) noexcept {
   int crossings = 0;
   int entries = 0;
   ImpactSide first = ImpactSide::none;
+  const std::size_t contact_from = e.type == EventType::sb && c.release > c.trigger ? c.release : c.trigger;
+  c.contact = 0;
   for (std::size_t i = 0; i < c.size; ++i) {
     const double q = filtered_[i];
     if (std::fabs(q) < config_.lash_band_nm) ++flat;
@@ -559,6 +612,7 @@ void EventDetector::lash_metrics(const Capture& c, Event& e) noexcept {
       // Fig. 15: coast-to-drive (positive) crossings impact at the differential, drive-to-coast
       // (negative) ones at the transmission.
       if (first == ImpactSide::none) first = now > 0 ? ImpactSide::differential : ImpactSide::transmission;
+      if (c.contact == 0 && i >= contact_from) c.contact = i;
     } else if (side != 0 && now == side && flat >= std::max<std::size_t>(min_flat, 1) && counts) {
       ++entries;  // Fig. 12's fifth region: lash entered, not crossed
     }

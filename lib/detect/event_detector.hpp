@@ -74,6 +74,9 @@ struct DetectorConfig {
   double min_ramp_delta_nm = 10.0;
   double slip_locked_rpm_s = 3.0;       // slip factor (Eq. 10) at most this: locked
   double flare_open_fraction = 0.05;    // peak flare above this fraction of TIS: open (the 5 % agreement)
+  double settle_fraction = 0.97;  // the torque has settled once this fraction of its change is done
+  double lock_flare_rpm = 15.0;   // |engine - TIS| below this ...
+  double lock_hold_s = 0.05;      // ... for this long: the lock-up clutch has closed
   double lash_band_nm = 15.0;   // |prop torque| below this is the flat lash region
   double lash_exit_nm = 25.0;   // a contact side is known once |torque| exceeds this
   double lash_min_flat_s = 0.015;
@@ -105,7 +108,8 @@ struct DetectorCounters {
   std::uint64_t rejected_shift = 0;      // gear change near or inside the window
   std::uint64_t rejected_ratio = 0;      // TIS/TOS left the gear ratio inside the window
   std::uint64_t rejected_busy = 0;       // every capture slot in use
-  std::uint64_t rejected_truncated = 0;  // the input ended before the window filled
+  std::uint64_t rejected_truncated = 0;  // the input ended before a TI/SB could be told apart
+  std::uint64_t truncated_events = 0;    // emitted with a window the input cut short
   std::uint64_t gear_changes = 0;
   std::uint64_t gear_unknown_rows = 0;    // no valid gear source: the last gear was held
   std::uint64_t windows_with_invalid = 0;  // completed with invalid samples in some signal
@@ -119,8 +123,9 @@ class EventDetector {
 
   // One grid row; true when an event completed with it (see event() / window()).
   bool process(const DetectorRow& row) noexcept;
-  // End of input: pending stab classification is settled; unfinished windows are counted as
-  // truncated. True when an event completed (call again until false).
+  // End of input: a TI pending its stab classification for sb_max_s is settled (a shorter one
+  // cannot be classified: dropped, counted); windows cut short are emitted, flagged truncated.
+  // True when an event completed (call again until false).
   bool finish() noexcept;
 
   [[nodiscard]] const Event& event() const noexcept { return completed_; }
@@ -138,6 +143,8 @@ class EventDetector {
     std::size_t size = 0;
     std::size_t trigger = 0;
     std::size_t release = 0;
+    std::size_t onset = 0;
+    std::size_t contact = 0;  // first lash crossing completed after the trigger (SB: release); 0 none
     std::int64_t t0_ns = 0;
     std::size_t mismatch_run = 0;
     int tcc_min = -1;  // least-locked TCM state seen in the window
@@ -156,12 +163,13 @@ class EventDetector {
   void start_capture(EventType type, std::int64_t t_ns, std::uint64_t id) noexcept;
   Capture* find_capture(std::uint64_t id) noexcept;
   void append(Capture& c, const DetectorRow& row) noexcept;
-  bool emit_ready() noexcept;
+  bool emit_ready(bool partial = false) noexcept;
   void compute_metrics(Capture& c) noexcept;
   void shuffle_metrics(const Capture& c, Event& e) noexcept;
   void torque_metrics(const Capture& c, Event& e) noexcept;
   void slip_metrics(const Capture& c, Event& e) noexcept;
-  void lash_metrics(const Capture& c, Event& e) noexcept;
+  void lash_metrics(Capture& c, Event& e) noexcept;
+  void onset_metric(Capture& c) noexcept;
   [[nodiscard]] bool usable(const Capture& c, WindowSignal s) const noexcept;
   [[nodiscard]] std::size_t metric_end(const Capture& c) const noexcept;
   bool zero_phase(const dsp::SosCoefficients& sos, const Capture& c, WindowSignal s) noexcept;

@@ -281,9 +281,11 @@ void Pipeline::run_shuffle(const detect::EventWindow& w, EventResult& r) noexcep
     ++diag_.shuffle_skipped;
     return;
   }
-  // A stab's free decay follows its release, not its tip-in.
-  const std::size_t start = r.event.type == detect::EventType::sb && w.sb_release > w.trigger ? w.sb_release : w.trigger;
-  r.shuffle = shuffle_.estimate(w[s].subspan(start));
+  // The free decay starts once the torque has settled and the lock-up clutch closed again (a
+  // stab's after its release); the detector found that point, so no onset search is needed.
+  const std::span<const double> x = w[s].subspan(w.trigger);
+  r.shuffle = config_.shuffle_onset_from_detector && w.onset >= w.trigger ? shuffle_.estimate(x, w.onset - w.trigger)
+                                                                          : shuffle_.estimate(x);
   r.shuffle_run = true;
   ++diag_.shuffle_status[std::min<std::size_t>(static_cast<std::size_t>(r.shuffle.status), 15)];
 }

@@ -66,6 +66,7 @@ struct PipelineConfig {
   detect::DetectorConfig detector{};
   ShuffleConfig shuffle{};
   ShuffleSignal shuffle_signal = ShuffleSignal::tis;
+  bool shuffle_onset_from_detector = true;  // false: the estimator searches the onset itself
   LashConfig lash{};
   bool lash_enabled = true;
   LashDownstream lash_downstream = LashDownstream::wheel;

@@ -34,6 +34,7 @@ ordered_json detector_json(const detect::DetectorCounters& c) {
           {"rejected_ratio", c.rejected_ratio},
           {"rejected_busy", c.rejected_busy},
           {"rejected_truncated", c.rejected_truncated},
+          {"truncated_events", c.truncated_events},
           {"gear_changes", c.gear_changes},
           {"gear_unknown_rows", c.gear_unknown_rows},
           {"windows_with_invalid", c.windows_with_invalid},

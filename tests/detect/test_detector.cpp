@@ -163,10 +163,18 @@ TEST_CASE("overlapping events beyond the capture slots are rejected as busy, a c
   CHECK(r.counters.rejected_busy == 1);
   REQUIRE(r.events.size() == 1);
   CHECK(r.events[0].type == EventType::ti);
-  s.duration_s = 2.0;
+  s.duration_s = 2.0;  // TI at 1.01 s settled at 2.01 s: after the end, so its type is unknown
   const Run cut = run(s, test_config());
   CHECK(cut.events.empty());
   CHECK(cut.counters.rejected_truncated == 1);
+  s.duration_s = 3.6;  // the TO at 2.58 s is known but its window is cut short: still an event
+  const Run part = run(s, test_config());
+  REQUIRE(part.events.size() == 2);
+  CHECK_FALSE(part.events[0].truncated);
+  CHECK(part.events[1].truncated);
+  CHECK(part.events[1].type == EventType::to);
+  CHECK(part.counters.truncated_events == 1);
+  CHECK(part.tis_windows[1].size() < part.tis_windows[0].size());
 }
 
 TEST_CASE("a gap in the data stops the trigger, and a window with invalid samples is flagged") {
