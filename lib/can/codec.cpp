@@ -279,7 +279,7 @@ void MessageCodec::decode(const CanFrame& frame, std::span<SignalValue> out) con
 void MessageCodec::decode(std::span<const std::uint8_t> payload, std::span<SignalValue> out) const noexcept {
   CanFrame frame;
   frame.len = static_cast<std::uint8_t>(std::min(payload.size(), frame_bytes));
-  std::memcpy(frame.data.data(), payload.data(), frame.len);
+  if (frame.len != 0) std::memcpy(frame.data.data(), payload.data(), frame.len);  // data() may be null
   decode(frame, out);
 }
 
