@@ -59,16 +59,11 @@ Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : conf
   if (!shuffle_.configure(config_.shuffle, &error)) throw std::invalid_argument(text_format("shuffle: {}", error));
   config_.lash.sample_rate_hz = fs;
   config_.lash.max_window_s = std::max(config_.lash.max_window_s, d.pre_s + d.post_s + 0.1);
-#if !DL_PIPELINE_HAS_LASH
-  config_.lash_enabled = false;
-#endif
   if (config_.lash_enabled) {
-#if DL_PIPELINE_HAS_LASH
     if (!lash_.configure(config_.lash, &error)) throw std::invalid_argument(text_format("lash: {}", error));
     d.pre_s = std::max(d.pre_s, static_cast<double>(lash_.pre_trigger_samples() + 1) / fs);
     config_.lash.max_window_s = std::max(config_.lash.max_window_s, d.pre_s + d.post_s + 0.1);
     if (!lash_.configure(config_.lash, &error)) throw std::invalid_argument(text_format("lash: {}", error));
-#endif
   }
 
   std::array<bool, detect::window_signal_count> wp{};
@@ -306,9 +301,7 @@ void Pipeline::run_lash(const detect::EventWindow& w, EventResult& r) noexcept {
   lw.downstream_rpm = w[down];
   lw.torque_nm = std::span<const double>(lash_torque_.data(), w.size);
   lw.trigger = w.trigger;
-#if DL_PIPELINE_HAS_LASH
   r.lash = lash_.estimate(lw);
-#endif
   r.lash_run = true;
   ++diag_.lash_status[std::min<std::size_t>(static_cast<std::size_t>(r.lash.status), 15)];
 }

@@ -40,14 +40,6 @@
 #include "estimate/stats.hpp"
 #include "rom/rom_store.hpp"
 
-// Until lib/estimate/lash.cpp lands (its header came first), the pipeline builds without lash
-// estimation so the tree links; remove this switch once it exists.
-#if __has_include("estimate/lash.cpp")
-#define DL_PIPELINE_HAS_LASH 1
-#else
-#define DL_PIPELINE_HAS_LASH 0
-#endif
-
 namespace dl::estimate {
 
 struct ChannelBinding {
@@ -209,9 +201,7 @@ class Pipeline {
   detect::EventDetector detector_;
   detect::DetectorRow drow_{};
   ShuffleEstimator shuffle_;
-#if DL_PIPELINE_HAS_LASH
   LashEstimator lash_;
-#endif
   rom::RomStore rom_;
   dsp::TwvdvMeter twvdv_;
   dsp::TossdEstimator tossd_;

@@ -118,12 +118,8 @@ ordered_json diagnostics_json(const PipelineDiagnostics& d) {
   j["detector"] = detector_json(d.detector);
   j["shuffle"] = {{"status", status_json<ShuffleStatus>(d.shuffle_status, static_cast<std::size_t>(ShuffleStatus::fit_diverged))},
                   {"skipped", d.shuffle_skipped}};
-#if DL_PIPELINE_HAS_LASH
   j["lash"] = {{"status", status_json<LashStatus>(d.lash_status, static_cast<std::size_t>(LashStatus::bad_order))},
                {"skipped", d.lash_skipped}};
-#else
-  j["lash"] = {{"status", "lash estimator not built yet"}, {"skipped", d.lash_skipped}};
-#endif
   j["rom"] = {{"shuffle_accepted", d.rom_shuffle_accepted}, {"shuffle_rejected", d.rom_shuffle_rejected},
               {"shuffle_pending", d.rom_shuffle_pending},   {"lash_accepted", d.rom_lash_accepted},
               {"lash_rejected", d.rom_lash_rejected},       {"lash_pending", d.rom_lash_pending},
