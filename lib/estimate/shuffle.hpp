@@ -24,8 +24,11 @@
 //    in [band_low_hz, band_high_hz] is the shuffle, and Levenberg–Marquardt (variable projection
 //    over sigma and omega) refines it at the full rate on the model
 //        y(t) = c0 + c1 t + c2 t² + e^{-sigma t} (a cos(omega t) + b sin(omega t)).
-//    The pencil is also run at order M + 2; the relative difference of the two frequencies is the
-//    model-order consistency figure.
+//    The pencil is also run at order M + 2; the relative distance from the order-M shuffle pole
+//    to the nearest order-(M+2) pole is the model-order consistency figure (a real mode survives a
+//    change of order, a pole fitted to the forced response or to noise moves).
+//    Without an onset hint the span start is scanned (onset_step_s) over search_s: see
+//    shuffle_pencil.cpp for the rule (smallest residual among starts their successor reproduces).
 //
 // Real-time contract: configure() sizes every matrix for the largest window and may allocate;
 // estimate() allocates nothing (tests/estimate checks with a counting operator new) and is
@@ -55,6 +58,8 @@ enum class ShuffleStatus : std::uint8_t {
   not_decaying,     // damping ratio <= 0 or >= 1
   out_of_band,      // the final frequency left [band_low_hz, band_high_hz]
   fit_diverged,     // pencil: the refinement produced a non-finite or singular solution
+  too_damped,       // damping ratio above max_zeta: a transient, not a shuffle oscillation
+  inconsistent,     // pencil: orders M and M + 2 disagree on the frequency by more than max_order_spread
 };
 [[nodiscard]] std::string_view to_string(ShuffleStatus s) noexcept;
 
@@ -62,33 +67,36 @@ struct ShuffleConfig {
   double sample_rate_hz = 500.0;  // (0, 20000]
   double max_window_s = 4.0;      // capacity of the windows estimate() accepts, (0, 30]
   ShuffleMethod method = ShuffleMethod::pencil;
-  double band_low_hz = 2.0;   // accepted damped frequency band
+  double band_low_hz = 2.0;  // accepted damped frequency band
   double band_high_hz = 8.0;
-  double search_s = 1.0;      // the onset is looked for in the first search_s after the trigger
+  double search_s = 1.0;       // the onset is looked for in the first search_s after the trigger
+  double onset_step_s = 0.04;  // pencil: spacing of the span starts tried in the search
   // peaks (decfit): the analysed span (proj), peak count and acceptance
   double peaks_span_s = 1.0;
   int peaks_per_envelope = 5;
   double min_r2 = 0.5;
+  double max_zeta = 0.5;           // both methods: a heavier damping is reported too_damped
   double bandpass_low_hz = 1.0;    // frqest: cheby2(5, 20, 1 Hz, 'high')
   double bandpass_high_hz = 12.0;  // frqest: cheby2(5, 20, 12 Hz, 'low')
   // pencil
-  double fit_s = 1.5;          // analysed span of the free decay
-  double pencil_rate_hz = 50.0;  // block-average rate of the pencil stage
-  int model_order = 6;         // M, even, 2..16
-  int refine_iterations = 12;  // Levenberg–Marquardt iterations at most
-  double min_quality = 0.5;    // r² of the model against the detrended span
+  double fit_s = 1.5;              // analysed span of the free decay
+  double pencil_rate_hz = 50.0;    // block-average rate of the pencil stage
+  int model_order = 6;             // M, even, 2..16
+  int refine_iterations = 12;      // Levenberg–Marquardt iterations at most
+  double min_quality = 0.5;        // r² of the model against the detrended span
+  double max_order_spread = 0.05;  // pencil: order_spread accepted
 };
 
 struct ShuffleEstimate {
   ShuffleStatus status = ShuffleStatus::not_configured;
   ShuffleMethod method = ShuffleMethod::pencil;
-  double freq_hz = 0.0;     // damped frequency
-  double zeta = 0.0;        // damping ratio
-  double amplitude = 0.0;   // oscillation amplitude at the start of the span, signal units
-  double r2 = 0.0;          // quality in [0, 1]: pencil, the model's r² on the detrended span;
-                            // peaks, the smaller r² of the accepted envelope lines
+  double freq_hz = 0.0;         // damped frequency
+  double zeta = 0.0;            // damping ratio
+  double amplitude = 0.0;       // oscillation amplitude at the start of the span, signal units
+  double r2 = 0.0;              // quality in [0, 1]: pencil, the model's r² on the detrended span;
+                                // peaks, the smaller r² of the accepted envelope lines
   double residual_ratio = 0.0;  // pencil: rms residual / rms of the detrended span
-  double order_spread = 0.0;    // pencil: |f(M+2) - f(M)| / f(M); peaks: |f_pos - f_neg| / f
+  double order_spread = 0.0;    // pencil: |f(M+2) - f(M)| / f(M), nearest pole; peaks: |f_pos - f_neg| / f
   double start_s = 0.0;         // start of the analysed span, from the window's first sample
   double span_s = 0.0;          // its length
   int envelopes = 0;            // peaks: envelopes accepted (0..2)
@@ -124,7 +132,8 @@ class ShuffleEstimator {
 
  private:
   struct Workspace;
-  ShuffleEstimate run(ShuffleMethod method, std::span<const double> window, std::size_t onset, bool have_onset) noexcept;
+  ShuffleEstimate run(ShuffleMethod method, std::span<const double> window, std::size_t onset,
+                      bool have_onset) noexcept;
   ShuffleConfig config_{};
   bool configured_ = false;
   std::unique_ptr<Workspace> ws_;

@@ -6,8 +6,9 @@
 //
 //   - warm-up: the first `min_count` values are kept in a small fixed array (min_count <= 16).
 //     When it is full they are screened robustly: median m and MAD-based sigma s = 1.4826 MAD;
-//     a value with |x - m| > reject_sigma * s is rejected (counted), the rest seed Welford's
-//     mean/variance. (Without this, one outlier among the first values inflates sigma and the gate
+//     a value with |x - m| > max(reject_sigma, 3.5) * s is rejected (counted; 3.5 is the usual
+//     modified z-score limit, as a MAD of a handful of values is itself noisy), the rest seed
+//     Welford's mean/variance. (Without this, one outlier among the first values inflates sigma and the gate
 //     stays open for it and its kind.)
 //   - afterwards: a new value x is rejected (counted, not added) when
 //         |x - mean| > reject_sigma * sigma_gate,
@@ -50,7 +51,8 @@ class Welford {
 // The P² estimate of one quantile p in (0, 1). Exact (sorted) for the first five values.
 class P2Quantile {
  public:
-  explicit P2Quantile(double p = 0.5) noexcept;
+  P2Quantile() noexcept : P2Quantile(0.5) {}
+  explicit P2Quantile(double p) noexcept;
   void add(double x) noexcept;
   [[nodiscard]] double value() const noexcept;  // 0 when empty
   [[nodiscard]] std::uint64_t count() const noexcept { return n_; }
@@ -58,26 +60,26 @@ class P2Quantile {
  private:
   double p_;
   std::uint64_t n_ = 0;
-  std::array<double, 5> q_{};   // marker heights
-  std::array<double, 5> pos_{}; // actual positions (1-based)
+  std::array<double, 5> q_{};     // marker heights
+  std::array<double, 5> pos_{};   // actual positions (1-based)
   std::array<double, 5> want_{};  // desired positions
   std::array<double, 5> inc_{};   // desired position increments
 };
 
 struct RobustStatsConfig {
-  double reject_sigma = 2.0;     // k of the 2-sigma rule, [1, 10]
-  std::uint32_t min_count = 5;   // warm-up size, [3, 16]
+  double reject_sigma = 2.0;    // k of the 2-sigma rule, [1, 10]
+  std::uint32_t min_count = 5;  // warm-up size, [3, 16]
 };
 
 enum class AddResult : std::uint8_t {
   accepted,
-  pending,    // stored in the warm-up array (not yet screened)
+  pending,    // stored in the warm-up array (screened when it is full)
   rejected,   // outlier by the k-sigma rule
   nonfinite,  // NaN/inf, ignored
 };
 
 struct StatsSummary {
-  std::uint64_t n = 0;         // accepted values
+  std::uint64_t n = 0;  // accepted values
   double mean = 0.0;
   double std = 0.0;            // sample std of the accepted values
   double median = 0.0;         // P² median of the accepted values
@@ -85,34 +87,57 @@ struct StatsSummary {
   std::uint64_t nonfinite = 0;
 };
 
+namespace detail {
+
+// N values per entry; entry component 0 decides acceptance, the others follow it.
+template <std::size_t N>
+class GatedStats {
+ public:
+  using Entry = std::array<double, N>;
+  bool configure(const RobustStatsConfig& c) noexcept;
+  void reset() noexcept;
+  AddResult add(const Entry& x) noexcept;
+  [[nodiscard]] AddResult test(double x0) const noexcept;
+  [[nodiscard]] StatsSummary summary(std::size_t component) const noexcept;
+  [[nodiscard]] double gate_sigma() const noexcept;
+
+ private:
+  void screen_warmup() noexcept;
+  void accept(const Entry& x) noexcept;
+  RobustStatsConfig config_{};
+  double truncation_std_ratio_ = 1.0;  // sqrt(v(k))
+  std::array<Entry, 16> warm_{};
+  std::uint32_t warm_n_ = 0;
+  bool warmed_ = false;
+  std::array<Welford, N> w_{};
+  std::array<P2Quantile, N> median_{};
+  std::uint64_t rejected_ = 0;
+  std::uint64_t nonfinite_ = 0;
+};
+
+extern template class GatedStats<1>;
+extern template class GatedStats<3>;
+
+}  // namespace detail
+
 class RobustStats {
  public:
   RobustStats() noexcept { configure({}); }
   explicit RobustStats(const RobustStatsConfig& c) noexcept { configure(c); }
   // Out-of-range settings are clamped into range (and reported false).
-  bool configure(const RobustStatsConfig& c) noexcept;
-  void reset() noexcept;
+  bool configure(const RobustStatsConfig& c) noexcept { return g_.configure(c); }
+  void reset() noexcept { g_.reset(); }
 
-  AddResult add(double x) noexcept;
-  // Would add() accept x now? (Used to gate companion values on the primary one.)
-  [[nodiscard]] AddResult test(double x) const noexcept;
+  AddResult add(double x) noexcept { return g_.add({x}); }
+  // Would add() accept x now? (pending while warming up.)
+  [[nodiscard]] AddResult test(double x) const noexcept { return g_.test(x); }
 
   // n, mean, std and median include the warm-up values while it is still filling.
-  [[nodiscard]] StatsSummary summary() const noexcept;
-  [[nodiscard]] double gate_sigma() const noexcept;  // the truncation-corrected sigma of the gate
+  [[nodiscard]] StatsSummary summary() const noexcept { return g_.summary(0); }
+  [[nodiscard]] double gate_sigma() const noexcept { return g_.gate_sigma(); }  // truncation-corrected
 
  private:
-  void screen_warmup() noexcept;
-  void accept(double x) noexcept;
-  RobustStatsConfig config_{};
-  double truncation_std_ratio_ = 1.0;  // sqrt(v(k))
-  std::array<double, 16> warm_{};
-  std::uint32_t warm_n_ = 0;
-  bool warmed_ = false;
-  Welford w_{};
-  P2Quantile median_{0.5};
-  std::uint64_t rejected_ = 0;
-  std::uint64_t nonfinite_ = 0;
+  detail::GatedStats<1> g_{};
 };
 
 // ---- per gear and event type ----
@@ -130,12 +155,13 @@ struct ShuffleStatsSummary {
 // Only estimates with status ok should be added (the caller counts the others by status).
 class ShuffleStats {
  public:
-  void configure(const RobustStatsConfig& c) noexcept;
-  AddResult add(double freq_hz, double zeta, double amplitude) noexcept;
-  [[nodiscard]] ShuffleStatsSummary summary() const noexcept;
+  ShuffleStats() noexcept { configure({}); }
+  void configure(const RobustStatsConfig& c) noexcept { g_.configure(c); }
+  AddResult add(double freq_hz, double zeta, double amplitude) noexcept { return g_.add({freq_hz, zeta, amplitude}); }
+  [[nodiscard]] ShuffleStatsSummary summary() const noexcept { return {g_.summary(0), g_.summary(1), g_.summary(2)}; }
 
  private:
-  RobustStats freq_{}, zeta_{}, amp_{};
+  detail::GatedStats<3> g_{};
 };
 
 struct LashStatsSummary {
@@ -146,12 +172,15 @@ struct LashStatsSummary {
 
 class LashStats {
  public:
-  void configure(const RobustStatsConfig& c) noexcept;
-  AddResult add(double lash_deg, double k_drive_nm_per_deg, double k_coast_nm_per_deg) noexcept;
-  [[nodiscard]] LashStatsSummary summary() const noexcept;
+  LashStats() noexcept { configure({}); }
+  void configure(const RobustStatsConfig& c) noexcept { g_.configure(c); }
+  AddResult add(double lash_deg, double k_drive_nm_per_deg, double k_coast_nm_per_deg) noexcept {
+    return g_.add({lash_deg, k_drive_nm_per_deg, k_coast_nm_per_deg});
+  }
+  [[nodiscard]] LashStatsSummary summary() const noexcept { return {g_.summary(0), g_.summary(1), g_.summary(2)}; }
 
  private:
-  RobustStats lash_{}, kd_{}, kc_{};
+  detail::GatedStats<3> g_{};
 };
 
 // The tables the pipeline keeps: shuffle per gear x {TI, TO}, lash per gear (TI events).

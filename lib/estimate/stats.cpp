@@ -1,0 +1,267 @@
+// stats.cpp — Welford, P², the gated k-sigma statistics and the per-gear tables.
+#include "estimate/stats.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace dl::estimate {
+
+// ---- Welford ----
+
+void Welford::add(double x) noexcept {
+  ++n_;
+  const double d = x - mean_;
+  mean_ += d / static_cast<double>(n_);
+  m2_ += d * (x - mean_);
+}
+
+double Welford::variance() const noexcept { return n_ < 2 ? 0.0 : m2_ / static_cast<double>(n_ - 1); }
+double Welford::stddev() const noexcept { return std::sqrt(variance()); }
+
+// ---- P² (Jain & Chlamtac 1985) ----
+
+P2Quantile::P2Quantile(double p) noexcept : p_(std::clamp(p, 1e-6, 1.0 - 1e-6)) {
+  want_ = {1.0, 1.0 + 2.0 * p_, 1.0 + 4.0 * p_, 3.0 + 2.0 * p_, 5.0};
+  inc_ = {0.0, p_ / 2.0, p_, (1.0 + p_) / 2.0, 1.0};
+  pos_ = {1.0, 2.0, 3.0, 4.0, 5.0};
+}
+
+void P2Quantile::add(double x) noexcept {
+  if (n_ < 5) {
+    q_[n_++] = x;
+    if (n_ == 5) std::sort(q_.begin(), q_.end());
+    return;
+  }
+  ++n_;
+  std::size_t k = 0;
+  if (x < q_[0]) {
+    q_[0] = x;
+  } else if (x >= q_[4]) {
+    q_[4] = std::max(q_[4], x);
+    k = 3;
+  } else {
+    while (k < 3 && x >= q_[k + 1]) ++k;
+  }
+  for (std::size_t i = k + 1; i < 5; ++i) pos_[i] += 1.0;
+  for (std::size_t i = 0; i < 5; ++i) want_[i] += inc_[i];
+  for (std::size_t i = 1; i < 4; ++i) {
+    const double d = want_[i] - pos_[i];
+    if ((d >= 1.0 && pos_[i + 1] - pos_[i] > 1.0) || (d <= -1.0 && pos_[i - 1] - pos_[i] < -1.0)) {
+      const double s = d >= 0.0 ? 1.0 : -1.0;
+      // Piecewise-parabolic prediction; linear when it would leave the neighbours' bracket.
+      const double qp = q_[i] + s / (pos_[i + 1] - pos_[i - 1]) *
+                                    ((pos_[i] - pos_[i - 1] + s) * (q_[i + 1] - q_[i]) / (pos_[i + 1] - pos_[i]) +
+                                     (pos_[i + 1] - pos_[i] - s) * (q_[i] - q_[i - 1]) / (pos_[i] - pos_[i - 1]));
+      if (q_[i - 1] < qp && qp < q_[i + 1]) {
+        q_[i] = qp;
+      } else {
+        const std::size_t j = s > 0.0 ? i + 1 : i - 1;
+        q_[i] += s * (q_[j] - q_[i]) / (pos_[j] - pos_[i]);
+      }
+      pos_[i] += s;
+    }
+  }
+}
+
+double P2Quantile::value() const noexcept {
+  if (n_ == 0) return 0.0;
+  if (n_ >= 5) return q_[2];
+  // Exact quantile of the few values (numpy's linear interpolation).
+  std::array<double, 5> v = q_;
+  std::sort(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n_));
+  const double at = p_ * static_cast<double>(n_ - 1);
+  const auto lo = static_cast<std::size_t>(at);
+  const std::size_t hi = std::min<std::size_t>(lo + 1, n_ - 1);
+  return v[lo] + (at - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+// ---- gated statistics ----
+
+namespace detail {
+
+namespace {
+
+// sqrt of the variance ratio of a standard normal truncated to [-k, k].
+double truncated_std_ratio(double k) noexcept {
+  const double phi = std::exp(-0.5 * k * k) / std::sqrt(2.0 * std::numbers::pi);
+  const double mass = std::erf(k / std::numbers::sqrt2);
+  return std::sqrt(std::max(1e-6, 1.0 - 2.0 * k * phi / mass));
+}
+
+template <std::size_t N>
+bool finite(const std::array<double, N>& x) noexcept {
+  return std::all_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); });
+}
+
+double median_of(std::array<double, 16>& v, std::size_t n) noexcept {
+  std::sort(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n));
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
+template <std::size_t N>
+bool GatedStats<N>::configure(const RobustStatsConfig& c) noexcept {
+  config_.reject_sigma = std::clamp(std::isfinite(c.reject_sigma) ? c.reject_sigma : 2.0, 1.0, 10.0);
+  config_.min_count = std::clamp<std::uint32_t>(c.min_count, 3, 16);
+  truncation_std_ratio_ = truncated_std_ratio(config_.reject_sigma);
+  reset();
+  return config_.reject_sigma == c.reject_sigma && config_.min_count == c.min_count;
+}
+
+template <std::size_t N>
+void GatedStats<N>::reset() noexcept {
+  warm_n_ = 0;
+  warmed_ = false;
+  w_ = {};
+  median_.fill(P2Quantile(0.5));
+  rejected_ = 0;
+  nonfinite_ = 0;
+}
+
+template <std::size_t N>
+double GatedStats<N>::gate_sigma() const noexcept {
+  return w_[0].stddev() / truncation_std_ratio_;
+}
+
+template <std::size_t N>
+AddResult GatedStats<N>::test(double x0) const noexcept {
+  if (!std::isfinite(x0)) return AddResult::nonfinite;
+  if (!warmed_) return AddResult::pending;
+  // With every accepted value equal the gate would shut on any other: keep a relative floor.
+  const double sigma = std::max(gate_sigma(), 1e-9 * std::abs(w_[0].mean()));
+  return std::abs(x0 - w_[0].mean()) > config_.reject_sigma * sigma ? AddResult::rejected : AddResult::accepted;
+}
+
+template <std::size_t N>
+void GatedStats<N>::accept(const Entry& x) noexcept {
+  for (std::size_t i = 0; i < N; ++i) {
+    w_[i].add(x[i]);
+    median_[i].add(x[i]);
+  }
+}
+
+// Median and MAD of component 0 over the warm-up entries; entries beyond k robust sigmas are
+// rejected, the rest are accepted in their arrival order.
+template <std::size_t N>
+void GatedStats<N>::screen_warmup() noexcept {
+  const std::size_t n = warm_n_;
+  std::array<double, 16> v{};
+  for (std::size_t i = 0; i < n; ++i) v[i] = warm_[i][0];
+  const double med = median_of(v, n);
+  double mean_abs = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    v[i] = std::abs(warm_[i][0] - med);
+    mean_abs += v[i];
+  }
+  mean_abs /= static_cast<double>(n);
+  double sigma = 1.4826 * median_of(v, n);
+  // Over half the values identical: the MAD is 0; fall back to the mean absolute deviation
+  // (sigma sqrt(2/pi) for a normal sample), which an outlier among equal values still exceeds.
+  if (sigma == 0.0) sigma = 1.2533 * mean_abs;
+  // A MAD from a handful of values is itself noisy: screen at the modified z-score 3.5
+  // (Iglewicz & Hoaglin) unless the configured k is wider.
+  const double k = std::max(config_.reject_sigma, 3.5);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (sigma > 0.0 && std::abs(warm_[i][0] - med) > k * sigma) {
+      ++rejected_;
+    } else {
+      accept(warm_[i]);
+    }
+  }
+  warmed_ = true;
+}
+
+template <std::size_t N>
+AddResult GatedStats<N>::add(const Entry& x) noexcept {
+  if (!finite(x)) {
+    ++nonfinite_;
+    return AddResult::nonfinite;
+  }
+  if (!warmed_) {
+    warm_[warm_n_++] = x;
+    if (warm_n_ >= config_.min_count) screen_warmup();
+    return AddResult::pending;
+  }
+  const AddResult r = test(x[0]);
+  if (r == AddResult::rejected) {
+    ++rejected_;
+  } else {
+    accept(x);
+  }
+  return r;
+}
+
+template <std::size_t N>
+StatsSummary GatedStats<N>::summary(std::size_t component) const noexcept {
+  StatsSummary s;
+  s.rejected = rejected_;
+  s.nonfinite = nonfinite_;
+  if (component >= N) return s;
+  if (warmed_) {
+    s.n = w_[component].count();
+    s.mean = w_[component].mean();
+    s.std = w_[component].stddev();
+    s.median = median_[component].value();
+    return s;
+  }
+  // Still warming up: plain statistics of what is there.
+  Welford w;
+  std::array<double, 16> v{};
+  for (std::size_t i = 0; i < warm_n_; ++i) {
+    w.add(warm_[i][component]);
+    v[i] = warm_[i][component];
+  }
+  s.n = w.count();
+  s.mean = w.mean();
+  s.std = w.stddev();
+  s.median = warm_n_ > 0 ? median_of(v, warm_n_) : 0.0;
+  return s;
+}
+
+template class GatedStats<1>;
+template class GatedStats<3>;
+
+}  // namespace detail
+
+// ---- tables ----
+
+void EstimateTables::configure(const RobustStatsConfig& c) noexcept {
+  for (auto& g : shuffle_) {
+    for (auto& k : g) k.configure(c);
+  }
+  for (auto& l : lash_) l.configure(c);
+}
+
+namespace {
+bool gear_ok(int gear) noexcept { return gear >= 1 && gear <= max_gear; }
+std::size_t slot(int gear) noexcept { return static_cast<std::size_t>(gear - 1); }
+std::size_t slot(EventKind k) noexcept { return k == EventKind::tip_in ? 0 : 1; }
+}  // namespace
+
+bool EstimateTables::add_shuffle(int gear, EventKind kind, double freq_hz, double zeta, double amplitude,
+                                 AddResult* result) noexcept {
+  if (!gear_ok(gear)) return false;
+  const AddResult r = shuffle_[slot(gear)][slot(kind)].add(freq_hz, zeta, amplitude);
+  if (result != nullptr) *result = r;
+  return true;
+}
+
+bool EstimateTables::add_lash(int gear, double lash_deg, double k_drive_nm_per_deg, double k_coast_nm_per_deg,
+                              AddResult* result) noexcept {
+  if (!gear_ok(gear)) return false;
+  const AddResult r = lash_[slot(gear)].add(lash_deg, k_drive_nm_per_deg, k_coast_nm_per_deg);
+  if (result != nullptr) *result = r;
+  return true;
+}
+
+ShuffleStatsSummary EstimateTables::shuffle(int gear, EventKind kind) const noexcept {
+  return gear_ok(gear) ? shuffle_[slot(gear)][slot(kind)].summary() : ShuffleStatsSummary{};
+}
+
+LashStatsSummary EstimateTables::lash(int gear) const noexcept {
+  return gear_ok(gear) ? lash_[slot(gear)].summary() : LashStatsSummary{};
+}
+
+}  // namespace dl::estimate
