@@ -88,7 +88,6 @@ Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : conf
   if (!tossd_.configure(tc)) throw std::invalid_argument("vdv: invalid tire radius or final drive for TOSSd");
 
   rom_.configure(config_.stats);
-  lash_downstream_.assign(detector_.window_samples(), 0.0);
   lash_torque_.assign(detector_.window_samples(), 0.0);
   events_.reserve(config_.event_queue);
   windows_.reserve(config_.window_queue);

@@ -61,7 +61,7 @@ struct PipelineConfig {
   bool shuffle_onset_from_detector = true;  // false: the estimator searches the onset itself
   LashConfig lash{};
   bool lash_enabled = true;
-  LashDownstream lash_downstream = LashDownstream::wheel;
+  LashDownstream lash_downstream = LashDownstream::diff;  // the ring gear: past every rear lash, before the half-shaft wind-up
   RobustStatsConfig stats{};
   dsp::TwvdvConfig twvdv{};
   double tire_radius_m = 0.4;  // TOSSd (Eq. 21) when there is no seat accelerometer
@@ -206,7 +206,6 @@ class Pipeline {
   dsp::TwvdvMeter twvdv_;
   dsp::TossdEstimator tossd_;
   bool seat_for_vdv_ = true;
-  std::vector<double> lash_downstream_;  // scratch: the window's downstream speed
   std::vector<double> lash_torque_;      // scratch: prop torque at the TIS plane
 
   std::array<RecentWindow, 16> recent_{};
