@@ -10,6 +10,7 @@ void register_log_commands(CLI::App& app);     // cmd_log.cpp: log check / log c
 void register_dbc_commands(CLI::App& app);     // cmd_dbc.cpp: dbc check
 void register_decode_commands(CLI::App& app);  // cmd_decode.cpp: decode
 void register_twin_commands(CLI::App& app);    // cmd_twin.cpp: modes / calibrate (digital twin)
+void register_analyze_commands(CLI::App& app); // cmd_analyze.cpp: analyze (the pipeline over a log)
 
 // Exit codes shared by all sub-commands.
 inline constexpr int exit_ok = 0;

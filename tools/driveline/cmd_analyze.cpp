@@ -1,0 +1,194 @@
+// cmd_analyze.cpp — `driveline analyze`: the daemon's pipeline over a candump log, as fast as the
+// CPU allows; a human summary on stdout, the JSON of pipeline_json.hpp in --json, optionally the
+// per-window VDV/TWVDV as CSV.
+#include <chrono>
+#include <cinttypes>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "can/candump.hpp"
+#include "can/codec.hpp"
+#include "commands.hpp"
+#include "estimate/pipeline.hpp"
+#include "estimate/pipeline_config.hpp"
+#include "estimate/pipeline_json.hpp"
+
+namespace dl::cli {
+namespace {
+
+struct AnalyzeOptions {
+  std::string config_path;
+  std::string log_path;
+  std::string json_path;
+  std::string windows_csv;
+  std::string print_config;
+  std::size_t max_errors = 20;
+  bool quiet = false;
+};
+
+std::string fmt_or_dash(const nlohmann::ordered_json& v, const char* spec) {
+  return v.is_number() ? fmt::format(fmt::runtime(spec), v.get<double>()) : std::string("-");
+}
+
+void print_events(const nlohmann::ordered_json& events) {
+  std::printf("%-3s %9s %4s %9s %8s %6s %-15s %7s %7s %4s %-12s %6s %6s %7s\n", "typ", "t_s", "gear", "ramp_Nm/s",
+              "peak_Nm", "slip", "tcc", "pp_rpm", "pp_g", "lash", "impact", "f_Hz", "zeta", "vdv");
+  for (const auto& e : events) {
+    std::printf("%-3s %9.3f %4d %9s %8s %6s %-15s %7s %7s %4s %-12s %6s %6s %7s\n", e["type"].get<std::string>().c_str(),
+                e["t_s"].get<double>(), e["gear"].get<int>(), fmt_or_dash(e["ramp_rate_nm_s"], "{:.0f}").c_str(),
+                fmt_or_dash(e["peak_torque_nm"], "{:.0f}").c_str(), fmt_or_dash(e["slip_factor"], "{:.1f}").c_str(),
+                e["tcc"].get<std::string>().c_str(), fmt_or_dash(e["pp_tiss_rpm"], "{:.1f}").c_str(),
+                fmt_or_dash(e["pp_seat_g"], "{:.3f}").c_str(),
+                e["lash_crossings"].is_null() ? "-" : std::to_string(e["lash_crossings"].get<int>()).c_str(),
+                e["impact_side"].get<std::string>().c_str(), fmt_or_dash(e["freq_hz"], "{:.3f}").c_str(),
+                fmt_or_dash(e["zeta"], "{:.3f}").c_str(), fmt_or_dash(e["vdv"], "{:.3f}").c_str());
+  }
+}
+
+void print_rom(const nlohmann::ordered_json& rom) {
+  std::printf("\n%-4s | %-26s | %-26s | %-22s | %s\n", "gear", "TI f_Hz (std) zeta n", "TO f_Hz (std) zeta n",
+              "lash_deg (std) n", "k_drive/k_coast Nm/deg");
+  for (const auto& [gear, g] : rom.items()) {
+    const auto side = [](const nlohmann::ordered_json& s) {
+      return fmt::format("{} ({}) {} {}", fmt_or_dash(s["freq_hz"], "{:.3f}"), fmt_or_dash(s["std_hz"], "{:.3f}"),
+                         fmt_or_dash(s["zeta"], "{:.3f}"), s["n"].get<std::uint64_t>());
+    };
+    const std::string lash = fmt::format("{} ({}) {}", fmt_or_dash(g["lash_deg"], "{:.2f}"),
+                                         fmt_or_dash(g["lash_std_deg"], "{:.2f}"), g["lash_n"].get<std::uint64_t>());
+    std::printf("%-4s | %-26s | %-26s | %-22s | %s / %s\n", gear.c_str(), side(g["ti"]).c_str(), side(g["to"]).c_str(),
+                lash.c_str(), fmt_or_dash(g["k_drive_nm_deg"], "{:.1f}").c_str(),
+                fmt_or_dash(g["k_coast_nm_deg"], "{:.1f}").c_str());
+  }
+}
+
+void print_diagnostics(const estimate::PipelineDiagnostics& d, double seconds) {
+  const auto& c = d.detector;
+  std::printf("\nframes %" PRIu64 " (unknown ids %" PRIu64 ", decode failures %" PRIu64 ", error %" PRIu64
+              "), grid rows %" PRIu64 ", %.3f s CPU-bound wall time (%.0f frames/s)\n",
+              d.frames, d.unknown_ids, d.decode_failures, d.error_frames, d.rows, seconds,
+              seconds > 0 ? static_cast<double>(d.frames) / seconds : 0.0);
+  std::printf("triggers TI %" PRIu64 " TO %" PRIu64 " SB %" PRIu64 "; events %" PRIu64 "; rejected: no gear %" PRIu64
+              ", shift %" PRIu64 ", ratio %" PRIu64 ", busy %" PRIu64 ", undecided at the end %" PRIu64 ", cut short %" PRIu64 "\n",
+              c.triggers_ti, c.triggers_to, c.triggers_sb, c.events, c.rejected_no_gear, c.rejected_shift, c.rejected_ratio,
+              c.rejected_busy, c.rejected_truncated, c.truncated_events);
+  std::uint64_t gaps = 0;
+  std::uint64_t stale = 0;
+  for (std::size_t i = 0; i < dsp::channel_count; ++i) {
+    gaps += d.channel[i].gaps;
+    stale += d.channel[i].stale_outputs;
+  }
+  std::printf("channel gaps %" PRIu64 ", stale grid values %" PRIu64 "; shuffle skipped %" PRIu64 ", lash skipped %" PRIu64
+              "; ROM outliers rejected: shuffle %" PRIu64 ", lash %" PRIu64 "\n",
+              gaps, stale, d.shuffle_skipped, d.lash_skipped, d.rom_shuffle_rejected, d.rom_lash_rejected);
+}
+
+int run_analyze(const AnalyzeOptions& opt) {
+  estimate::AnalyzerConfig config;
+  try {
+    config = estimate::load_analyzer_config(opt.config_path);
+  } catch (const estimate::AnalyzerConfigError& e) {
+    for (const auto& p : e.problems()) std::fprintf(stderr, "%s\n", p.c_str());
+    return exit_usage;
+  }
+  for (const auto& n : config.notes) std::fprintf(stderr, "note: %s\n", n.c_str());
+  if (!opt.print_config.empty()) {
+    std::ofstream out(opt.print_config);
+    out << estimate::analyzer_config_yaml(config, "# driveline analyze configuration (written by --print-config)");
+    if (!out) {
+      std::fprintf(stderr, "%s: cannot write\n", opt.print_config.c_str());
+      return exit_usage;
+    }
+  }
+  const can::Codec codec(config.dbc);
+  std::unique_ptr<estimate::Pipeline> pipeline;
+  try {
+    pipeline = std::make_unique<estimate::Pipeline>(codec, config.pipeline);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "%s: %s\n", opt.config_path.c_str(), e.what());
+    return exit_usage;
+  }
+  can::CandumpReader reader(opt.log_path);
+  std::size_t shown = 0;
+  reader.on_diagnostic([&](const can::LogDiagnostic& d) {
+    if (shown++ < opt.max_errors) std::fprintf(stderr, "%s\n", d.to_string().c_str());
+  });
+  std::FILE* csv = nullptr;
+  if (!opt.windows_csv.empty()) {
+    csv = std::fopen(opt.windows_csv.c_str(), "w");
+    if (csv == nullptr) {
+      std::fprintf(stderr, "%s: cannot write\n", opt.windows_csv.c_str());
+      return exit_usage;
+    }
+    std::fprintf(csv, "t_start_s,t_end_s,accel,vdv_accel,vdv_torque,twvdv_product,twvdv_geometric,valid\n");
+  }
+  std::vector<estimate::EventResult> events;
+  estimate::EventResult r;
+  estimate::VdvWindowResult w;
+  const auto drain = [&] {
+    while (pipeline->pop_event(r)) events.push_back(r);
+    while (pipeline->pop_window(w)) {
+      if (csv == nullptr) continue;
+      const auto origin = pipeline->first_frame_ns();
+      std::fprintf(csv, "%.4f,%.4f,%s,%.6g,%.6g,%.6g,%.6g,%d\n", static_cast<double>(w.t_start_ns - origin) * 1e-9,
+                   static_cast<double>(w.t_end_ns - origin) * 1e-9, w.seat ? "seat" : "tossd", w.window.vdv_accel,
+                   w.window.vdv_torque, w.window.twvdv_product, w.window.twvdv_geometric, w.window.valid ? 1 : 0);
+    }
+  };
+  const auto start = std::chrono::steady_clock::now();
+  can::CanFrame frame;
+  while (reader.next(frame)) {
+    pipeline->push(frame);
+    drain();
+  }
+  pipeline->finish();
+  drain();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (csv != nullptr) std::fclose(csv);
+
+  nlohmann::ordered_json out;
+  out["events"] = nlohmann::ordered_json::array();
+  for (const auto& e : events) out["events"].push_back(estimate::event_json(e, pipeline->first_frame_ns()));
+  out["rom"] = estimate::rom_json(pipeline->rom());
+  out["diagnostics"] = estimate::diagnostics_json(pipeline->diagnostics());
+  out["diagnostics"]["log"] = {{"file", reader.path()}, {"lines", reader.line_number()}, {"malformed_lines", reader.error_count()}};
+  if (!opt.json_path.empty()) {
+    std::ofstream json(opt.json_path);
+    json << out.dump(2) << '\n';
+    if (!json) {
+      std::fprintf(stderr, "%s: cannot write\n", opt.json_path.c_str());
+      return exit_usage;
+    }
+  }
+  if (!opt.quiet) {
+    print_events(out["events"]);
+    print_rom(out["rom"]);
+    print_diagnostics(pipeline->diagnostics(), seconds);
+  }
+  if (shown > opt.max_errors) std::fprintf(stderr, "%s: ... %zu more malformed lines not shown\n", reader.path().c_str(), shown - opt.max_errors);
+  return reader.error_count() == 0 ? exit_ok : exit_failed;
+}
+
+}  // namespace
+
+void register_analyze_commands(CLI::App& app) {
+  auto* cmd = app.add_subcommand("analyze", "Run the analysis pipeline over a candump log: events, shuffle, lash, VDV, ROM per gear");
+  static AnalyzeOptions opt;
+  cmd->add_option("--config", opt.config_path, "analyzer YAML (DBC, vehicle file, channel map, tunables)")->required();
+  cmd->add_option("--log", opt.log_path, "candump -l log ('-' for standard input)")->required();
+  cmd->add_option("--json", opt.json_path, "write the results as JSON here");
+  cmd->add_option("--windows-csv", opt.windows_csv, "write every VDV/TWVDV window as CSV here");
+  cmd->add_option("--print-config", opt.print_config, "write the complete configuration (every tunable) as YAML here");
+  cmd->add_option("--max-errors", opt.max_errors, "malformed log lines to print")->capture_default_str();
+  cmd->add_flag("-q,--quiet", opt.quiet, "no summary on standard output");
+  cmd->callback([] {
+    const int rc = run_analyze(opt);
+    if (rc != exit_ok) throw CLI::RuntimeError(rc);
+  });
+}
+
+}  // namespace dl::cli
