@@ -68,6 +68,7 @@ std::vector<std::string> validate(const DetectorConfig& c) {
   check_range(p, "settle_fraction", c.settle_fraction, 0.5, 1.0);
   check_range(p, "lock_flare_rpm", c.lock_flare_rpm, 0.0, 1000.0);
   check_range(p, "lock_hold_s", c.lock_hold_s, 0.0, 2.0);
+  check_range(p, "onset_delay_s", c.onset_delay_s, 0.0, 2.0);
   check_range(p, "lash_band_nm", c.lash_band_nm, 0.0, 1000.0);
   check_range(p, "lash_exit_nm", c.lash_exit_nm, c.lash_band_nm, 1000.0);
   check_range(p, "lash_min_flat_s", c.lash_min_flat_s, 0.0, 1.0);
@@ -480,8 +481,8 @@ void EventDetector::onset_metric(Capture& c) noexcept {
       }
     }
   }
-  c.onset = onset;
-  e.onset_ns = c.t0_ns + static_cast<std::int64_t>(onset) * period_ns_;
+  c.onset = std::min(onset + samples(config_.onset_delay_s, config_.sample_rate_hz), c.size);
+  e.onset_ns = c.t0_ns + static_cast<std::int64_t>(c.onset) * period_ns_;
 }
 
 void EventDetector::shuffle_metrics(const Capture& c, Event& e) noexcept {

@@ -77,6 +77,7 @@ struct DetectorConfig {
   double settle_fraction = 0.97;  // the torque has settled once this fraction of its change is done
   double lock_flare_rpm = 15.0;   // |engine - TIS| below this ...
   double lock_hold_s = 0.05;      // ... for this long: the lock-up clutch has closed
+  double onset_delay_s = 0.0;     // added to the onset (skips what follows an impact)
   double lash_band_nm = 15.0;   // |prop torque| below this is the flat lash region
   double lash_exit_nm = 25.0;   // a contact side is known once |torque| exceeds this
   double lash_min_flat_s = 0.015;

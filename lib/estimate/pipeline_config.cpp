@@ -96,6 +96,7 @@ const std::array registry{
     DL_REAL("detector.settle_fraction", detector.settle_fraction, 0.5, 1.0, "1", "the torque has settled once this fraction of its change is done"),
     DL_REAL("detector.lock_flare_rpm", detector.lock_flare_rpm, 0.0, 1000.0, "rpm", "|engine - TIS| below this (for lock_hold_s): clutch locked again"),
     DL_REAL("detector.lock_hold_s", detector.lock_hold_s, 0.0, 2.0, "s", "how long the flare must stay small"),
+    DL_REAL("detector.onset_delay_s", detector.onset_delay_s, 0.0, 2.0, "s", "added to the free-decay onset handed to the shuffle estimator"),
     DL_REAL("detector.lash_band_nm", detector.lash_band_nm, 0.0, 1000.0, "Nm", "|prop torque| below this is a flat lash region (Fig. 12)"),
     DL_REAL("detector.lash_exit_nm", detector.lash_exit_nm, 0.0, 1000.0, "Nm", "|prop torque| above this is contact on one side (>= band)"),
     DL_REAL("detector.lash_min_flat_s", detector.lash_min_flat_s, 0.0, 1.0, "s", "shortest flat region counted as a lash entry"),

@@ -41,10 +41,11 @@ ordered_json detector_json(const detect::DetectorCounters& c) {
           {"filter_failures", c.filter_failures}};
 }
 
+// Every status with a count, named by the estimator's own to_string (so new statuses show up).
 template <class Status, std::size_t N>
-ordered_json status_json(const std::array<std::uint64_t, N>& counts, std::size_t last) {
+ordered_json status_json(const std::array<std::uint64_t, N>& counts) {
   ordered_json j = ordered_json::object();
-  for (std::size_t s = 0; s <= last && s < N; ++s) {
+  for (std::size_t s = 0; s < N; ++s) {
     if (counts[s] != 0) j[std::string(to_string(static_cast<Status>(s)))] = counts[s];
   }
   return j;
@@ -116,9 +117,9 @@ ordered_json diagnostics_json(const PipelineDiagnostics& d) {
   j["channels"] = channels;
   j["absent_channels"] = absent;
   j["detector"] = detector_json(d.detector);
-  j["shuffle"] = {{"status", status_json<ShuffleStatus>(d.shuffle_status, static_cast<std::size_t>(ShuffleStatus::fit_diverged))},
+  j["shuffle"] = {{"status", status_json<ShuffleStatus>(d.shuffle_status)},
                   {"skipped", d.shuffle_skipped}};
-  j["lash"] = {{"status", status_json<LashStatus>(d.lash_status, static_cast<std::size_t>(LashStatus::bad_order))},
+  j["lash"] = {{"status", status_json<LashStatus>(d.lash_status)},
                {"skipped", d.lash_skipped}};
   j["rom"] = {{"shuffle_accepted", d.rom_shuffle_accepted}, {"shuffle_rejected", d.rom_shuffle_rejected},
               {"shuffle_pending", d.rom_shuffle_pending},   {"lash_accepted", d.rom_lash_accepted},
