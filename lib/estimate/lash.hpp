@@ -6,30 +6,39 @@
 // speed times gear ratio times final drive, Eq. 2–5; the caller projects), and the torque between
 // them (prop-shaft torque; reflect it to the TIS plane by dividing by the gear ratio if the
 // stiffness is wanted at the TIS plane — the estimator takes the torque as given). The window must
-// start at least `range_pre_s` + `bias_s` before the trigger (the pipeline keeps that history).
+// start at least `range_pre_s` + `bias_s` before the torque reversal.
 //
-// Steps, after lashest:
+// Steps, after lashest / lashestimator:
 //  1. zero-phase low-pass of all three signals with one filter (lashest: cheby2(5, 20, 32 Hz);
 //     it filters the speeds but takes the torque unfiltered and causal filter() for the speeds,
 //     which shifts torque against displacement — we filter all three alike, forward-backward);
-//  2. relative speed up − down (rad/s) minus its mean over the `bias_s` before the range (the
+//  2. the torque reversal: the first upward crossing of crossing_torque_nm after the trigger
+//     (lashest's torqtrig with its threshold ttrig); the pipeline's trigger is the pedal's, which
+//     can lead the torque by a few hundred ms;
+//  3. relative speed up − down (deg/s) minus its mean over the `bias_s` before the range (the
 //     steady pre-event relative speed is a sensor or slip bias, and integrated it is windup);
-//  3. reset integration (Eq. 19): trapezoidal, reset to zero at the start of the range, in deg,
+//  4. reset integration (Eq. 19): trapezoidal, reset to zero at the start of the range, in deg,
 //     positive when the upstream side advances (drive);
-//  4. the range (lashestimator): from range_pre_s before the trigger to the first local maximum
-//     of the displacement after it (the first shuffle overshoot), within range_max_s;
-//  5. the coast-contact line from the start of the range forward and the drive-contact line from
-//     its end backward, found with lashleadlag's grow/reset search: a segment of segment_s is
-//     fitted (displacement vs torque, least squares); it qualifies when the slope is positive
-//     (our sign), the stiffness 1/slope is within [k_min, k_max] and r² > r2_grow; a qualifying
-//     segment grows by grow_s (at most max_grows times, or until r² > r2_done); one that never
-//     qualified is shifted by shift_s inward (at most max_resets times); one that qualified and
-//     then failed keeps its last qualifying extent;
-//  6. the free-play region is what lies between them; its mean torque is the torque offset
-//     (lashestimator's tqadj: a bridge offset or a 4WD split) and is removed before the final
-//     fits; lash = drive intercept − coast intercept at zero torque (lashestimator: the absolute
-//     difference; we require the order, as lashleadlag does), stiffnesses = 1/slope;
-//  7. accepted when both lines have r² >= r2_accept (lashestimator: 0.2).
+//  5. the range (lashestimator): from range_pre_s before the reversal to the first maximum of the
+//     displacement after it (the first shuffle overshoot), within range_max_s — or the first
+//     maximum of the torque if that comes first (a slipping converter damps the overshoot away,
+//     and past the torque peak the unloading branch would join the drive line);
+//  6. the regions. lashestimator takes its knee points from outside (`indic`, picked by hand
+//     against flexplate data) and lashleadlag's grow/reset search is commented out of lashest,
+//     so the regions are chosen by torque level, relative to the steady torque before the event
+//     T0 (< 0: coast contact) and the torque at the overshoot Tp (> 0: drive contact):
+//       coast contact: before the reversal, torque rising from coast_from * T0 to coast_to * T0;
+//       drive contact: after the reversal up to the overshoot, torque above drive_from * Tp;
+//       free play: between the two, the middle half of the displacement travelled there;
+//  7. the free-play mean torque is the torque offset (lashestimator's tqadj: a bridge offset or a
+//     4WD split) and is removed; a least-squares line displacement = slope * torque + intercept is
+//     fitted to each contact region (polyfit); lash = drive intercept − coast intercept
+//     (lashestimator: the absolute difference; we require the order, as lashleadlag does),
+//     stiffness = 1 / slope;
+//  8. accepted when both lines have r² >= r2_accept (lashestimator: 0.2) and both stiffnesses
+//     are within [k_min, k_max] (lashleadlag: positive slope and 10–1000 Nm/deg for its torque;
+//     our default floor is 2 Nm/deg because the pipeline passes the torque at the TIS plane, where
+//     a low gear's series stiffness is near 10 Nm/deg).
 //
 // configure() allocates the window-sized buffers; estimate() allocates nothing and is noexcept.
 #pragma once
@@ -45,37 +54,35 @@ namespace dl::estimate {
 enum class LashStatus : std::uint8_t {
   ok,
   not_configured,
-  size_mismatch,     // the three windows differ in length
-  too_short,         // not enough history before the trigger, or no samples after it
+  size_mismatch,  // the three windows differ in length
+  too_short,      // not enough history before the reversal, or too few samples after it
   nonfinite_input,
-  no_overshoot,      // no displacement rise after the trigger (no lash crossing seen)
-  no_coast_contact,  // the coast-contact line search failed
-  no_drive_contact,  // the drive-contact line search failed
-  regions_overlap,   // the two lines overlap: no free-play between them
-  poor_fit,          // a line's r² below r2_accept
-  bad_order,         // drive intercept not above the coast intercept
+  no_reversal,             // the torque does not cross crossing_torque_nm upward after the trigger
+  no_overshoot,            // no displacement maximum after the reversal within range_max_s
+  no_coast_contact,        // no coast torque before the event, or too few samples in the coast band
+  no_drive_contact,        // no drive torque at the overshoot, or too few samples in the drive band
+  poor_fit,                // a line's r² below r2_accept
+  stiffness_out_of_range,  // a contact stiffness outside [k_min, k_max] (or a negative slope)
+  bad_order,               // drive intercept not above the coast intercept
 };
 [[nodiscard]] std::string_view to_string(LashStatus s) noexcept;
 
 struct LashConfig {
   double sample_rate_hz = 500.0;
   double max_window_s = 4.0;
-  double lowpass_hz = 32.0;        // Chebyshev II stop-band edge (lashest: 32 Hz)
+  double lowpass_hz = 32.0;  // Chebyshev II stop-band edge (lashest: 32 Hz)
   int lowpass_order = 5;
   double lowpass_atten_db = 20.0;
-  double bias_s = 0.2;             // relative-speed bias averaged over this span before the range
-  double range_pre_s = 0.25;       // lashestimator: lshlow = trigger - 0.25 s
-  double range_max_s = 1.0;        // the first displacement maximum is looked for within this
-  // lashleadlag's search (its sample counts at 1024 Hz: rstrng 20, rstmv 10, growrt 10)
-  double segment_s = 20.0 / 1024.0;
-  double shift_s = 10.0 / 1024.0;
-  double grow_s = 10.0 / 1024.0;
-  int max_grows = 5;
-  int max_resets = 10;
-  double k_min_nm_per_deg = 10.0;
+  double crossing_torque_nm = 0.0;  // torqtrig's ttrig: the upward crossing that marks the reversal
+  double bias_s = 0.2;              // relative-speed bias averaged over this span before the range
+  double range_pre_s = 0.25;        // lashestimator: lshlow = trigger - 0.25 s
+  double range_max_s = 1.0;         // the first displacement maximum is looked for within this
+  double coast_from = 0.9;          // coast region: torque from coast_from * T0 ...
+  double coast_to = 0.2;            // ... to coast_to * T0 (fractions of the pre-event torque)
+  double drive_from = 0.5;          // drive region: torque above drive_from * Tp
+  int min_region_samples = 5;
+  double k_min_nm_per_deg = 2.0;
   double k_max_nm_per_deg = 1000.0;
-  double r2_grow = 0.6;
-  double r2_done = 0.9;
   double r2_accept = 0.2;
 };
 
@@ -90,14 +97,17 @@ struct LashRegion {
 
 struct LashEstimate {
   LashStatus status = LashStatus::not_configured;
-  double lash_deg = 0.0;             // at the plane of the speeds (TIS)
-  double k_drive_nm_per_deg = 0.0;   // torque as given per displacement degree
+  double lash_deg = 0.0;            // at the plane of the speeds (TIS)
+  double k_drive_nm_per_deg = 0.0;  // torque as given per displacement degree
   double k_coast_nm_per_deg = 0.0;
-  double torque_offset_nm = 0.0;     // mean torque in the free-play region (removed)
+  double torque_offset_nm = 0.0;  // mean torque in the free-play region (removed)
   LashRegion coast{};
   LashRegion drive{};
-  std::size_t range_begin = 0;       // window indices of the analysed range
+  std::size_t reversal = 0;     // window index of the torque reversal
+  std::size_t range_begin = 0;  // window indices of the analysed range
   std::size_t range_end = 0;
+  double pre_torque_nm = 0.0;   // T0, the steady torque before the event
+  double peak_torque_nm = 0.0;  // Tp, at the overshoot
   [[nodiscard]] bool ok() const noexcept { return status == LashStatus::ok; }
 };
 
@@ -105,7 +115,7 @@ struct LashWindow {
   std::span<const double> upstream_rpm;    // TIS speed
   std::span<const double> downstream_rpm;  // projected to the TIS plane
   std::span<const double> torque_nm;
-  std::size_t trigger = 0;                 // index of the TI trigger in the window
+  std::size_t trigger = 0;  // index of the TI trigger in the window
 };
 
 class LashEstimator {
@@ -129,11 +139,16 @@ class LashEstimator {
   [[nodiscard]] std::span<const double> displacement_deg() const noexcept;
   [[nodiscard]] std::span<const double> filtered_torque_nm() const noexcept;
 
-  // Samples of history the window must hold before the trigger.
+  // Samples of history the window must hold before the torque reversal (the pipeline keeps at
+  // least this much before its trigger, which comes earlier).
   [[nodiscard]] std::size_t pre_trigger_samples() const noexcept;
 
  private:
   struct Workspace;
+  void integrate(std::size_t begin) noexcept;
+  [[nodiscard]] static std::size_t overshoot(std::span<const double> x, std::size_t reversal,
+                                             std::size_t last) noexcept;
+  void fit_regions(LashEstimate& e) const noexcept;
   LashConfig config_{};
   bool configured_ = false;
   std::unique_ptr<Workspace> ws_;

@@ -162,12 +162,17 @@ ShuffleEstimate ShuffleEstimator::run(ShuffleMethod method, std::span<const doub
   e.method = method;
   if (!configured_) return e;
   if (window.size() > ws_->n_max) window = window.first(ws_->n_max);
+  // An onset moves the origin of the search: the estimator never looks before it.
+  const std::size_t shift = have_onset ? std::min(onset, window.size()) : 0;
+  window = window.subspan(shift);
   if (std::any_of(window.begin(), window.end(), [](double v) { return !std::isfinite(v); })) {
     e.status = ShuffleStatus::nonfinite_input;
     return e;
   }
-  return method == ShuffleMethod::peaks ? detail::run_peaks(config_, *ws_, window, onset, have_onset)
-                                        : detail::run_pencil(config_, *ws_, window, onset, have_onset);
+  e = method == ShuffleMethod::peaks ? detail::run_peaks(config_, *ws_, window)
+                                     : detail::run_pencil(config_, *ws_, window);
+  e.start_s += static_cast<double>(shift) / config_.sample_rate_hz;
+  return e;
 }
 
 namespace detail {
@@ -282,27 +287,23 @@ std::size_t scaled(double samples_at_1024, double fs) noexcept {
 
 }  // namespace
 
-ShuffleEstimate run_peaks(const ShuffleConfig& c, ShuffleWorkspace& ws, std::span<const double> window,
-                          std::size_t onset, bool have_onset) noexcept {
+ShuffleEstimate run_peaks(const ShuffleConfig& c, ShuffleWorkspace& ws, std::span<const double> window) noexcept {
   ShuffleEstimate e;
   e.method = ShuffleMethod::peaks;
   const double fs = c.sample_rate_hz;
   const auto proj = static_cast<std::size_t>(std::lround(c.peaks_span_s * fs));
   const auto search = static_cast<std::size_t>(std::lround(c.search_s * fs));
   const std::size_t n = window.size();
-  if (n < (have_onset ? onset : search) + proj + 1 || !bandpass(ws, window)) {
+  if (n < search + proj + 1 || !bandpass(ws, window)) {
     e.status = ShuffleStatus::too_short;
     return e;
   }
   const std::span<const double> band(ws.band.data(), n);
-  std::size_t start = onset;
-  if (!have_onset) {
-    // decfit: the largest value within proj of the trigger; the span starts 25 samples earlier.
-    const auto top = static_cast<std::size_t>(
-        std::max_element(band.begin(), band.begin() + static_cast<std::ptrdiff_t>(search)) - band.begin());
-    const std::size_t back = scaled(25.0, fs);
-    start = top > back ? top - back : 0;
-  }
+  // decfit: the largest value within proj of the trigger; the span starts 25 samples earlier.
+  const auto top = static_cast<std::size_t>(
+      std::max_element(band.begin(), band.begin() + static_cast<std::ptrdiff_t>(search)) - band.begin());
+  const std::size_t back = scaled(25.0, fs);
+  const std::size_t start = top > back ? top - back : 0;
   const std::span<const double> span = band.subspan(start, proj + 1);
   e.start_s = static_cast<double>(start) / fs;
   e.span_s = static_cast<double>(proj) / fs;

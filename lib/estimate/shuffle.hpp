@@ -120,8 +120,9 @@ class ShuffleEstimator {
   [[nodiscard]] bool configured() const noexcept { return configured_; }
 
   // `window` starts at the event's trigger. A window longer than max_window_s is used up to that
-  // length. `onset` (samples from the window start), when given, replaces the onset search: the
-  // caller knows where the torque settled.
+  // length. `onset` (samples from the window start), when given, is where the search for the
+  // free decay begins instead of the trigger (the caller knows the torque has settled by then, so
+  // nothing before it is looked at); start_s stays measured from the window's first sample.
   [[nodiscard]] ShuffleEstimate estimate(std::span<const double> window) noexcept;
   [[nodiscard]] ShuffleEstimate estimate(std::span<const double> window, std::size_t onset) noexcept;
   // The same window with the other method (for comparisons); same real-time contract.

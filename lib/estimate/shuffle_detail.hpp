@@ -78,10 +78,9 @@ struct ShuffleWorkspace {
 // window is too short for the filters' padding.
 bool bandpass(ShuffleWorkspace& ws, std::span<const double> window) noexcept;
 
-ShuffleEstimate run_peaks(const ShuffleConfig& c, ShuffleWorkspace& ws, std::span<const double> window,
-                          std::size_t onset, bool have_onset) noexcept;
-ShuffleEstimate run_pencil(const ShuffleConfig& c, ShuffleWorkspace& ws, std::span<const double> window,
-                           std::size_t onset, bool have_onset) noexcept;
+// The window starts at the origin of the onset search (the trigger or the caller's onset).
+ShuffleEstimate run_peaks(const ShuffleConfig& c, ShuffleWorkspace& ws, std::span<const double> window) noexcept;
+ShuffleEstimate run_pencil(const ShuffleConfig& c, ShuffleWorkspace& ws, std::span<const double> window) noexcept;
 
 // The pencil stage alone on a decimated span (exposed for the consistency run and tests).
 PencilPoles pencil_poles(const ShuffleConfig& c, PencilWorkspace& pw, std::span<const double> z, double rate_hz,

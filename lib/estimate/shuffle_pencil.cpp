@@ -470,9 +470,7 @@ bool agree(const ShuffleEstimate& a, const ShuffleEstimate& b) noexcept {
 // ratio among those whose estimate its successor reproduces (the plateau); failing any such pair,
 // the smallest residual ratio overall. The scan stops early once, 0.2 s past the best start, the
 // ratio has doubled.
-ShuffleEstimate run_pencil(const ShuffleConfig& c, ShuffleWorkspace& ws, std::span<const double> window,
-                           std::size_t onset, bool have_onset) noexcept {
-  if (have_onset) return fit_at(c, ws, window, onset, true);
+ShuffleEstimate run_pencil(const ShuffleConfig& c, ShuffleWorkspace& ws, std::span<const double> window) noexcept {
   const double fs = c.sample_rate_hz;
   const auto search_n = static_cast<std::size_t>(std::lround(c.search_s * fs));
   const auto step = static_cast<std::size_t>(std::max(1L, std::lround(c.onset_step_s * fs)));

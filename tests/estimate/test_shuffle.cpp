@@ -129,6 +129,11 @@ TEST_CASE("both methods recover a clean damped sinusoid on a trend", "[estimate]
               .epsilon(0.05));
     CHECK(p.start_s >= d.t0_s - 0.005);  // the scan found the free decay, not the ramp
     CHECK(p.order_spread < 0.01);
+    // An onset hint moves the origin of the search; nothing before it is used.
+    const ShuffleEstimate h = est.estimate(w, 150);
+    REQUIRE(h.ok());
+    CHECK(h.start_s >= 0.3);
+    CHECK(h.freq_hz == Approx(f).epsilon(0.002));
   }
 }
 

@@ -48,6 +48,9 @@ struct TipRun {
   std::size_t trigger = 0;  // grid index of the torque demand step
   Channels exact, measured;
   double lash_tis_deg = 0.0;  // twin total lash reflected to the TIS plane
+  // Static series stiffness TIS -> ring of the contact elements (transmission, spline + prop
+  // shaft, hypoid, axle wind-up), torque and angle at the TIS plane, drive and coast sides.
+  double k_drive_tis_nm_per_deg = 0.0, k_coast_tis_nm_per_deg = 0.0;
   // Downstream speed (ring) projected to the TIS plane.
   [[nodiscard]] std::vector<double> diff_at_tis(const Channels& c) const {
     std::vector<double> v(c.diff_rpm.size());
@@ -158,6 +161,20 @@ inline TipRun tip(const dl::twin::VehicleParams& p, int gear, bool tip_in, std::
   run.ratio = p.transmission.ratios[static_cast<std::size_t>(gear - 1)];
   run.final_drive = p.differential.ratio;
   run.lash_tis_deg = sim.model().total_lash_tis_rad() * 180.0 / 3.14159265358979323846;
+  {
+    const Model& m = sim.model();
+    const double ig = m.gear_ratio(), ifd = m.final_drive(), rad_per_deg = 3.14159265358979323846 / 180.0;
+    const auto series = [&](bool drive) {
+      const auto k = [&](std::size_t id) { return drive ? m.lash(id).k_drive : m.lash(id).k_coast; };
+      // The transmission element sits at the output plane, the hypoid at the ring; the axle
+      // housing's wind-up is in series with the hypoid (the ring speed is absolute).
+      const double windup = m.body_coupling() ? 1.0 / m.params().axle.windup_stiffness_nm_per_rad : 0.0;
+      return rad_per_deg /
+             (ig * ig / k(lash_trans) + ig * ig / k(lash_spline) + ig * ig * ifd * ifd * (1.0 / k(lash_diff) + windup));
+    };
+    run.k_drive_tis_nm_per_deg = series(true);
+    run.k_coast_tis_nm_per_deg = series(false);
+  }
   std::mt19937_64 rng(seed);
   // DBC resolutions: TransInputSpeed / TransOutputSpeed 0.25 rpm, DiffSpeed 0.1 rpm, PropShaftTorque 0.2 Nm.
   ToneWheel tis(sensors.tis_teeth, sensors.timer_s, sensors.pitch_error, 0.25, rng),
