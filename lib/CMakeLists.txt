@@ -19,5 +19,5 @@ add_library(driveline STATIC ${driveline_sources})
 target_include_directories(driveline PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(driveline
   PUBLIC Eigen3::Eigen Boost::headers yaml-cpp nlohmann_json::nlohmann_json
-  PRIVATE driveline_warnings)
+  PRIVATE driveline_warnings PkgConfig::FFTW3)  # FFTW: estimate/frf.cpp only (the offline FRF)
 set_target_properties(driveline PROPERTIES POSITION_INDEPENDENT_CODE ON)

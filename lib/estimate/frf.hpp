@@ -15,8 +15,16 @@
 // windows the segments of all of them are averaged (scipy on one window is the golden test).
 // A window shorter than a segment adds nothing (counted); a window with a non-finite sample adds
 // nothing (counted). Offline: configure() and add() may allocate; not for the real-time path.
+// Where Pxx (for H1) or Pxx·Pyy (for the coherence) is zero the value is reported as 0.
+//
+// Threads: FFTW's planner is not thread-safe, so configure(), the destructor and move-assignment
+// (which create or destroy a plan) must not run concurrently with any other FFTW planning or plan
+// destruction in the process. add() only executes the accumulator's own plan on its own
+// buffers, so different accumulators may add() from different threads; one accumulator is
+// single-threaded. Plans are made with FFTW_ESTIMATE (deterministic, no wisdom, no timing).
 #pragma once
 
+#include <array>
 #include <complex>
 #include <cstddef>
 #include <cstdint>
@@ -32,6 +40,11 @@ struct FrfConfig {
   std::size_t segment_length = 512;  // nperseg, >= 8
   std::size_t overlap_samples = 256; // noverlap, < segment_length
 };
+
+// Why add() refused a window (each cause is counted).
+enum class FrfReject : std::uint8_t { none, not_configured, mismatched, too_short, nonfinite };
+inline constexpr std::size_t frf_reject_count = 5;
+[[nodiscard]] std::string_view to_string(FrfReject r) noexcept;  // "none", "not configured", ...
 
 struct FrfResult {
   std::vector<double> freq_hz;  // segment_length / 2 + 1 bins
@@ -61,6 +74,10 @@ class FrfAccumulator {
   void reset();
 
   [[nodiscard]] std::uint64_t rejected_windows() const noexcept { return rejected_; }
+  [[nodiscard]] std::uint64_t rejected(FrfReject why) const noexcept { return rejected_by_[static_cast<std::size_t>(why)]; }
+  [[nodiscard]] FrfReject last_reject() const noexcept { return last_reject_; }  // of the latest add()
+  [[nodiscard]] std::uint64_t windows() const noexcept { return windows_; }
+  [[nodiscard]] std::uint64_t segments() const noexcept { return segments_; }
   [[nodiscard]] const FrfConfig& config() const noexcept { return config_; }
 
  private:
@@ -72,18 +89,27 @@ class FrfAccumulator {
   std::uint64_t segments_ = 0;
   std::uint64_t windows_ = 0;
   std::uint64_t rejected_ = 0;
+  std::array<std::uint64_t, frf_reject_count> rejected_by_{};
+  FrfReject last_reject_ = FrfReject::none;
+
+  FrfReject check(std::span<const double> x, std::span<const double> y) const noexcept;
 };
 
 // Per gear (1..10): one accumulator each, same configuration.
 class FrfTable {
  public:
   bool configure(const FrfConfig& config, std::string_view* error = nullptr);
-  // 0 for a gear outside 1..10.
+  // 0 for a gear outside 1..10 (counted) or a window the gear's accumulator refused.
   std::size_t add(int gear, std::span<const double> torque_nm, std::span<const double> accel);
+  // nullptr for a gear outside 1..10 or before configure().
   [[nodiscard]] const FrfAccumulator* gear(int gear) const noexcept;
+  [[nodiscard]] std::uint64_t rejected_gear() const noexcept { return rejected_gear_; }
+
+  static constexpr int max_gear = 10;
 
  private:
   std::vector<FrfAccumulator> gears_;
+  std::uint64_t rejected_gear_ = 0;
 };
 
 }  // namespace dl::estimate
