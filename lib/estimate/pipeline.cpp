@@ -266,6 +266,7 @@ void Pipeline::handle_event() noexcept {
     if (r.rom_lash == AddResult::rejected) ++diag_.rom_lash_rejected;
     if (r.rom_lash == AddResult::pending) ++diag_.rom_lash_pending;
   }
+  if (observer_ != nullptr) observer_(observer_context_, r, w);
   if (!events_.push(r)) ++diag_.events_dropped;
 }
 

@@ -146,6 +146,12 @@ class OutputRing {
   std::size_t tail_ = 0;
 };
 
+// Offline consumers that need an event's raw samples (the FRF) observe each analysed event with
+// its captured window; the window is valid only during the call. The observer runs inside push()
+// and finish(), so it must not throw; it may allocate, which keeps it off the daemon's real-time
+// path. Off by default: then the cost is one null test per event, nothing per frame.
+using EventWindowObserver = void (*)(void* context, const EventResult& result, const detect::EventWindow& window) noexcept;
+
 class Pipeline {
  public:
   // Compiles the binding against `codec` (which must outlive the pipeline) and configures every
@@ -158,6 +164,11 @@ class Pipeline {
   void push(const can::CanFrame& frame) noexcept;
   // End of input: releases the remaining grid rows and settles the last events.
   void finish() noexcept;
+
+  void set_event_window_observer(EventWindowObserver observer, void* context) noexcept {
+    observer_ = observer;
+    observer_context_ = context;
+  }
 
   bool pop_event(EventResult& out) noexcept { return events_.pop(out); }
   bool pop_window(VdvWindowResult& out) noexcept { return windows_.pop(out); }
@@ -215,6 +226,9 @@ class Pipeline {
   std::int64_t newest_frame_ns_ = 0;
   std::int64_t first_frame_ns_ = 0;
   bool have_frame_ = false;
+
+  EventWindowObserver observer_ = nullptr;
+  void* observer_context_ = nullptr;
 
   OutputRing<EventResult> events_;
   OutputRing<VdvWindowResult> windows_;

@@ -1,7 +1,9 @@
 // cmd_analyze.cpp — `driveline analyze`: the daemon's pipeline over a candump log, as fast as the
 // CPU allows; a human summary on stdout, the JSON of pipeline_json.hpp in --json, optionally the
-// per-window VDV/TWVDV as CSV.
+// per-window VDV/TWVDV as CSV, and the per-gear averaged H1 FRF over the TI windows (--frf).
 #include <chrono>
+#include <cmath>
+#include <numbers>
 #include <cinttypes>
 #include <cstdio>
 #include <fstream>
@@ -14,6 +16,7 @@
 #include "can/candump.hpp"
 #include "can/codec.hpp"
 #include "commands.hpp"
+#include "estimate/frf.hpp"
 #include "estimate/pipeline.hpp"
 #include "estimate/pipeline_config.hpp"
 #include "estimate/pipeline_json.hpp"
@@ -27,6 +30,8 @@ struct AnalyzeOptions {
   std::string json_path;
   std::string windows_csv;
   std::string print_config;
+  std::string frf_csv;
+  std::size_t frf_segment = 1024;
   std::size_t max_errors = 20;
   bool quiet = false;
 };
@@ -87,6 +92,64 @@ void print_diagnostics(const estimate::PipelineDiagnostics& d, double seconds) {
               gaps, stale, d.shuffle_skipped, d.lash_skipped, d.rom_shuffle_rejected, d.rom_lash_rejected);
 }
 
+// The FRF of Fig. 38: seat acceleration (g) over prop-shaft torque (Nm), Welch-averaged per gear
+// over every clean TI window the pipeline analysed (the whole captured window, pre-trigger part
+// included). Fed from the pipeline's event-window observer, so nothing is copied or stored.
+struct FrfCollector {
+  estimate::FrfTable table;
+  std::uint64_t ti_windows = 0;
+  std::uint64_t unclean = 0;    // prop torque or seat acceleration absent or invalid in the window
+  std::uint64_t truncated = 0;  // cut short by the end of the log
+  std::uint64_t refused = 0;    // the accumulator's refusals (too short, gear outside 1..10)
+};
+
+void collect_frf(void* context, const estimate::EventResult& r, const detect::EventWindow& w) noexcept {
+  auto& c = *static_cast<FrfCollector*>(context);
+  if (r.event.type != detect::EventType::ti) return;
+  ++c.ti_windows;
+  if (r.event.truncated) {
+    ++c.truncated;
+    return;
+  }
+  if (!w.clean(detect::WindowSignal::prop_torque_nm) || !w.clean(detect::WindowSignal::seat_g)) {
+    ++c.unclean;
+    return;
+  }
+  if (c.table.add(r.event.gear, w[detect::WindowSignal::prop_torque_nm], w[detect::WindowSignal::seat_g]) == 0) ++c.refused;
+}
+
+bool write_frf(const std::string& path, const FrfCollector& c) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return false;
+  std::fprintf(f, "gear,f_hz,h1_mag_g_per_nm,h1_phase_deg,coherence,windows,segments\n");
+  for (int g = 1; g <= estimate::FrfTable::max_gear; ++g) {
+    const estimate::FrfResult r = c.table.gear(g)->result();
+    if (r.segments == 0) continue;
+    for (std::size_t k = 0; k < r.freq_hz.size(); ++k) {
+      std::fprintf(f, "%d,%.6g,%.6g,%.3f,%.6f,%" PRIu64 ",%" PRIu64 "\n", g, r.freq_hz[k], std::abs(r.h1[k]),
+                   std::arg(r.h1[k]) * 180.0 / std::numbers::pi, r.coherence[k], r.windows, r.segments);
+    }
+  }
+  return std::fclose(f) == 0;
+}
+
+void print_frf(const FrfCollector& c) {
+  std::printf("\nFRF seat/prop torque over %" PRIu64 " TI windows (skipped: %" PRIu64 " unclean, %" PRIu64
+              " cut short, %" PRIu64 " refused)\n", c.ti_windows, c.unclean, c.truncated, c.refused);
+  for (int g = 1; g <= estimate::FrfTable::max_gear; ++g) {
+    const estimate::FrfResult r = c.table.gear(g)->result();
+    if (r.segments == 0) continue;
+    // The shuffle band of the brief (2-10 Hz): where |H1| peaks and how coherent it is there.
+    std::size_t peak = 0;
+    for (std::size_t k = 0; k < r.freq_hz.size(); ++k) {
+      if (r.freq_hz[k] < 2.0 || r.freq_hz[k] > 10.0) continue;
+      if (peak == 0 || std::abs(r.h1[k]) > std::abs(r.h1[peak])) peak = k;
+    }
+    std::printf("gear %d: %" PRIu64 " windows, %" PRIu64 " segments; |H1| peak in 2-10 Hz at %.2f Hz: %.3g g/Nm, coherence %.2f\n",
+                g, r.windows, r.segments, r.freq_hz[peak], std::abs(r.h1[peak]), r.coherence[peak]);
+  }
+}
+
 int run_analyze(const AnalyzeOptions& opt) {
   estimate::AnalyzerConfig config;
   try {
@@ -111,6 +174,19 @@ int run_analyze(const AnalyzeOptions& opt) {
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "%s: %s\n", opt.config_path.c_str(), e.what());
     return exit_usage;
+  }
+  FrfCollector frf;
+  if (!opt.frf_csv.empty()) {
+    estimate::FrfConfig fc;
+    fc.sample_rate_hz = pipeline->config().detector.sample_rate_hz;
+    fc.segment_length = opt.frf_segment;
+    fc.overlap_samples = opt.frf_segment / 2;
+    std::string_view error;
+    if (!frf.table.configure(fc, &error)) {
+      std::fprintf(stderr, "--frf-segment %zu: %.*s\n", opt.frf_segment, static_cast<int>(error.size()), error.data());
+      return exit_usage;
+    }
+    pipeline->set_event_window_observer(&collect_frf, &frf);
   }
   can::CandumpReader reader(opt.log_path);
   std::size_t shown = 0;
@@ -164,9 +240,14 @@ int run_analyze(const AnalyzeOptions& opt) {
       return exit_usage;
     }
   }
+  if (!opt.frf_csv.empty() && !write_frf(opt.frf_csv, frf)) {
+    std::fprintf(stderr, "%s: cannot write\n", opt.frf_csv.c_str());
+    return exit_usage;
+  }
   if (!opt.quiet) {
     print_events(out["events"]);
     print_rom(out["rom"]);
+    if (!opt.frf_csv.empty()) print_frf(frf);
     print_diagnostics(pipeline->diagnostics(), seconds);
   }
   if (shown > opt.max_errors) std::fprintf(stderr, "%s: ... %zu more malformed lines not shown\n", reader.path().c_str(), shown - opt.max_errors);
@@ -182,6 +263,9 @@ void register_analyze_commands(CLI::App& app) {
   cmd->add_option("--log", opt.log_path, "candump -l log ('-' for standard input)")->required();
   cmd->add_option("--json", opt.json_path, "write the results as JSON here");
   cmd->add_option("--windows-csv", opt.windows_csv, "write every VDV/TWVDV window as CSV here");
+  cmd->add_option("--frf", opt.frf_csv,
+                  "write per gear the averaged H1 FRF (seat accel g / prop torque Nm) and coherence over the TI windows as CSV here");
+  cmd->add_option("--frf-segment", opt.frf_segment, "FRF Welch segment length in grid samples (half overlap, Hann)")->capture_default_str();
   cmd->add_option("--print-config", opt.print_config, "write the complete configuration (every tunable) as YAML here");
   cmd->add_option("--max-errors", opt.max_errors, "malformed log lines to print")->capture_default_str();
   cmd->add_flag("-q,--quiet", opt.quiet, "no summary on standard output");
