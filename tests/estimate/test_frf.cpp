@@ -72,9 +72,10 @@ FrfConfig golden_config() {
 
 bool close(std::complex<double> a, std::complex<double> b, double rel) { return std::abs(a - b) <= rel * std::abs(b); }
 
-// Every bin of `r` equals scipy's golden spectra to `rel`, relative.
-void check_against_scipy(const FrfResult& r, double rel) {
-  const auto& s = golden().spectra;
+// Every bin of `r` equals scipy's golden spectra (rows f, pxx, pyy, pxy_re, pxy_im, cxy, h1_re,
+// h1_im) to `rel`, relative; by default the whole-signal ones.
+void check_against_scipy(const FrfResult& r, double rel, const std::vector<std::vector<double>>* spectra = nullptr) {
+  const auto& s = spectra != nullptr ? *spectra : golden().spectra;
   REQUIRE(r.freq_hz.size() == s.size());
   double worst = 0.0;
   for (std::size_t k = 0; k < s.size(); ++k) {
@@ -187,6 +188,19 @@ TEST_CASE("frf: pooled windows average their segments, weighted by segment count
     const double weighted = (8.0 * ra.pxx[k] + 7.0 * rb.pxx[k]) / 15.0;
     CHECK(pooled.pxx[k] == Approx(weighted).epsilon(1e-12));
   }
+}
+
+TEST_CASE("frf: two unequal windows off the segment grid equal scipy's per-window results pooled by segment count", "[frf]") {
+  // frf_pooled.csv: scipy on [0, 1500) (4 segments) and [1700, 4096) (8 segments) separately,
+  // combined as (4 P_a + 8 P_b) / 12 in numpy (see make_golden.py).
+  const Golden& g = golden();
+  const auto pooled = read_csv(golden_dir + "frf_pooled.csv");
+  const std::span<const double> x(g.x), y(g.y);
+  FrfAccumulator acc;
+  REQUIRE(acc.configure(golden_config()));
+  CHECK(acc.add(x.subspan(0, 1500), y.subspan(0, 1500)) == 4);
+  CHECK(acc.add(x.subspan(1700), y.subspan(1700)) == 8);
+  check_against_scipy(acc.result(), 1e-6, &pooled);
 }
 
 TEST_CASE("frf: a second-order system driven by noise gives its closed-form response", "[frf]") {

@@ -9,7 +9,13 @@ It rewrites, next to itself:
                    4096 samples, fixed seed;
   frf_spectra.csv  scipy.signal.welch (Pxx, Pyy), csd (Pxy = conj(X) Y, real and imaginary),
                    coherence (Cxy) of those signals and H1 = Pxy / Pxx, with nperseg 512,
-                   noverlap 256, window 'hann', detrend 'constant', scaling 'density'.
+                   noverlap 256, window 'hann', detrend 'constant', scaling 'density';
+  frf_pooled.csv   two TI-like windows of those signals, [0, 1500) and [1700, 4096) (unequal,
+                   not on the whole signal's segment grid): each window's scipy welch/csd, pooled
+                   as the segment-count-weighted mean (S_a P_a + S_b P_b) / (S_a + S_b), which is
+                   the mean over every segment of both; the segment counts S come from
+                   scipy.signal.spectrogram (one column per segment), coherence and H1 from the
+                   pooled densities.
 """
 import os
 
@@ -55,6 +61,35 @@ def main():
     with open(os.path.join(HERE, 'frf_spectra.csv'), 'w') as fh:
         fh.write(f'# scipy.signal welch/csd/coherence, fs {FS}, nperseg {NPERSEG}, noverlap {NOVERLAP}, hann, '
                  f'detrend constant, density; scipy {scipy.__version__}\n')
+        fh.write('f_hz,pxx,pyy,pxy_re,pxy_im,cxy,h1_re,h1_im\n')
+        for row in zip(f, pxx, pyy, pxy.real, pxy.imag, cxy, h1.real, h1.imag):
+            fh.write(','.join(repr(float(v)) for v in row) + '\n')
+
+    write_pooled(x, y, kw)
+
+
+POOLED_WINDOWS = ((0, 1500), (1700, 4096))
+
+
+def write_pooled(x, y, kw):
+    total = None
+    count = 0
+    for a, b in POOLED_WINDOWS:
+        xa, ya = x[a:b], y[a:b]
+        f, pxx = ss.welch(xa, **kw)
+        _, pyy = ss.welch(ya, **kw)
+        _, pxy = ss.csd(xa, ya, **kw)
+        _, seg_t, _ = ss.spectrogram(xa, fs=FS, window='hann', nperseg=NPERSEG, noverlap=NOVERLAP, mode='psd')
+        s = len(seg_t)
+        part = np.array([pxx, pyy, pxy.real, pxy.imag]) * s
+        total = part if total is None else total + part
+        count += s
+    pxx, pyy, pxy = total[0] / count, total[1] / count, (total[2] + 1j * total[3]) / count
+    cxy = np.abs(pxy) ** 2 / (pxx * pyy)
+    h1 = pxy / pxx
+    with open(os.path.join(HERE, 'frf_pooled.csv'), 'w') as fh:
+        fh.write(f'# windows {list(POOLED_WINDOWS)} of frf_signals.csv, {count} segments in all; scipy welch/csd per window, '
+                 f'pooled by segment count; scipy {scipy.__version__}\n')
         fh.write('f_hz,pxx,pyy,pxy_re,pxy_im,cxy,h1_re,h1_im\n')
         for row in zip(f, pxx, pyy, pxy.real, pxy.imag, cxy, h1.real, h1.imag):
             fh.write(','.join(repr(float(v)) for v in row) + '\n')
