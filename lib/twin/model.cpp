@@ -56,6 +56,7 @@ void Model::configure(const VehicleParams& params, int gear) {
   ifd_f_ = p_.awd.front_diff_ratio;
   inv_ifd_f_ = 1.0 / ifd_f_;
   r_ = p_.tire.rolling_radius_m;
+  tis_ref_ = 0.0;
   awd_ = fx.awd_split;
   body_ = fx.body_coupling;
   slip_ = fx.tire_slip;
@@ -263,7 +264,8 @@ void Model::forces(double t_s, const StateVec& x, const StepInputs& in, StateVec
     f[vel(dof_piston)] = in.clutch_torque_nm - t_dmp;
   }
 
-  const double t_tr = contact_torque(lash_[lash_trans], q[dof_tis] * inv_ig_ - q[dof_tos], v[dof_tis] * inv_ig_ - v[dof_tos]);
+  const double t_tr =
+      contact_torque(lash_[lash_trans], (q[dof_tis] - tis_ref_) * inv_ig_ - q[dof_tos], v[dof_tis] * inv_ig_ - v[dof_tos]);
   f[vel(dof_tis)] = t_dmp + t_turb - t_tr * inv_ig_ - drag_in_ * v[dof_tis];
   const double t_sp = contact_torque(lash_[lash_spline], q[dof_tos] - q[dof_prop], v[dof_tos] - v[dof_prop]);
   const double t_ch =
@@ -362,7 +364,7 @@ void Model::lash_deflection(std::size_t id, const StateVec& x, double& d, double
   const double* v = x.data() + dof_count;
   switch (id) {
     case lash_trans:
-      d = q[dof_tis] * inv_ig_ - q[dof_tos];
+      d = (q[dof_tis] - tis_ref_) * inv_ig_ - q[dof_tos];
       w = v[dof_tis] * inv_ig_ - v[dof_tos];
       break;
     case lash_spline:
@@ -441,7 +443,7 @@ StateVec Model::quasi_static(double speed_mps, double engine_torque_nm) const no
   q[dof_pp_pitch] = body_ ? nose_ * t_ring / k_pp_ : 0.0;
   q[dof_prop] = ifd_ * (static_deflection(lash_[lash_diff], t_ring) + q[dof_ring] - housing);
   q[dof_tos] = q[dof_prop] + static_deflection(lash_[lash_spline], t_spline);
-  q[dof_tis] = ig_ * (static_deflection(lash_[lash_trans], t_out) + q[dof_tos]);
+  q[dof_tis] = tis_ref_ + ig_ * (static_deflection(lash_[lash_trans], t_out) + q[dof_tos]);
   q[dof_piston] = q[dof_tis] + damper_spring_inverse(engine_torque_nm);
   q[dof_engine] = q[dof_piston];
   x[st_tire_rl] = x[st_tire_rr] = f_rear / kc_;

@@ -133,6 +133,13 @@ class Model {
   // `speed_mps`, quasi-statically (every element at its static deflection, no acceleration).
   [[nodiscard]] StateVec quasi_static(double speed_mps, double engine_torque_nm) const noexcept;
 
+  // Turbine angle (TIS plane, rad) at which the gear train of the current gear sits at its gap
+  // centre with the output shaft at zero. A shift re-meshes the gear train without moving the
+  // turbine: the turbine angle stays continuous (its tone wheel counts the teeth that really
+  // pass), only this reference moves. configure() resets it to 0.
+  void set_trans_reference(double tis_rad) noexcept { tis_ref_ = tis_rad; }
+  [[nodiscard]] double trans_reference() const noexcept { return tis_ref_; }
+
   // Relative angle and rate across a lash element (its own plane).
   void lash_deflection(std::size_t id, const StateVec& x, double& d, double& w) const noexcept;
   [[nodiscard]] const LashElement& lash(std::size_t id) const noexcept { return lash_[id]; }
@@ -172,6 +179,7 @@ class Model {
   int gear_ = 3;
   double ig_ = 1.0, inv_ig_ = 1.0, ifd_ = 1.0, inv_ifd_ = 1.0, ifd_f_ = 1.0, inv_ifd_f_ = 1.0;
   double r_ = 0.4;
+  double tis_ref_ = 0.0;
   bool awd_ = false, body_ = true, slip_ = true, torque_lag_ = true;
   double inv_lag_s_ = 0.0;
   std::array<LashElement, lash_count> lash_{};

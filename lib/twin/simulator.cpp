@@ -67,10 +67,12 @@ void Simulator::set_gear(int gear) {
     d_new = d_old / old_lash.half_gap_rad * nl.half_gap_rad;
   }
   const double ig = model_.gear_ratio();
-  const double damper = Model::damper_deflection(x_);
-  x_[dof_tis] = ig * (d_new + x_[dof_tos]);
+  // The turbine keeps its angle (so do the piston and the damper's wind-up): the new gear train
+  // meshes where the turbine is. Moving the turbine to ig * (d + TOS) instead would make it jump
+  // by (ig_new - ig_old) * TOS angle, hundreds of radians into a drive, which its tone wheel
+  // sees as a backward turn it must wait out (the frozen TIS after every upshift).
+  model_.set_trans_reference(x_[dof_tis] - ig * (d_new + x_[dof_tos]));
   x_[vel(dof_tis)] = ig * x_[vel(dof_tos)];
-  x_[dof_piston] = x_[dof_tis] + damper;
   x_[vel(dof_piston)] = x_[vel(dof_tis)];
   if (params_.effects.tc_slip) {
     clutch_ = ClutchMode::slipping;
