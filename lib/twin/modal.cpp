@@ -28,6 +28,22 @@ Linearisation linearise(const VehicleParams& params, int gear, double speed_mps,
   StepInputs in;
   in.cmd_start_nm = engine_torque_nm;
   in.clutch = ClutchMode::locked;
+  // The simulator integrates the damper's friction as a torque it updates between steps by the
+  // Dahl law dT/dθ = σ (1 - T/T_max sgn dθ). A small oscillation settles into a loop centred on
+  // T = 0 (from any start, the loop's centre decays by e^(-2σa/T_max) per half cycle), where the
+  // tangent is σ in both directions: the friction is a spring σ in parallel with the damper.
+  // Its loop area grows as a³, faster than the elastic energy (a²), so at small amplitude it
+  // adds no equivalent viscous damping. The tangent enters through the very force function.
+  const auto& dmp = params.torque_converter.damper;
+  const double sigma_nm_per_rad = params.effects.damper_hysteresis && dmp.hysteresis_torque_nm > 0.0
+                                      ? dmp.hysteresis_stiffness_nm_per_deg / rad_per_deg
+                                      : 0.0;
+  const double damper0 = Model::damper_deflection(lin.x0);
+  const auto forces_at = [&](const StateVec& x, StateVec& f) {
+    StepInputs at = in;
+    at.hysteresis_nm = sigma_nm_per_rad * (Model::damper_deflection(x) - damper0);
+    lin.model.forces(0.0, x, at, f, nullptr);
+  };
   const auto n = static_cast<Eigen::Index>(state_count);
   lin.a.resize(n, n);
   lin.e = Eigen::MatrixXd::Zero(n, n);
@@ -40,8 +56,8 @@ Linearisation linearise(const VehicleParams& params, int gear, double speed_mps,
     const double h = 1e-7 * std::max(1.0, std::abs(lin.x0[j]));
     xp[j] += h;
     xm[j] -= h;
-    lin.model.forces(0.0, xp, in, fp, nullptr);
-    lin.model.forces(0.0, xm, in, fm, nullptr);
+    forces_at(xp, fp);
+    forces_at(xm, fm);
     for (std::size_t i = 0; i < state_count; ++i) {
       lin.a(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = (fp[i] - fm[i]) / (2.0 * h);
     }

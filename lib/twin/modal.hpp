@@ -8,8 +8,12 @@
 // Eigen's GeneralizedEigenSolver solves (A, E); each complex pair λ gives
 //   natural frequency |λ|/2π, damping ratio -Re λ/|λ|, damped frequency Im λ/2π,
 // and a mode shape from the position part of the eigenvector, reflected to the TIS plane and
-// normalised to a largest component of +1. Held states (the damper's friction, the engine torque
-// command) enter as constants: their linearisation is undefined (Coulomb friction) or an input.
+// normalised to a largest component of +1. The engine torque command is an input and enters as
+// a constant. The damper's friction (effect damper_hysteresis), which the simulator holds over a
+// step and updates by the Dahl law, enters with its small-amplitude tangent: a spring of the Dahl
+// stiffness σ (hysteresis_stiffness_nm_per_deg) in parallel with the damper, and no damping (see
+// linearise()). Leaving it out made the truth a vehicle the simulator does not integrate: the
+// shuffle it recorded ran 1.5-4.5 % above its own linearisation.
 //
 // Mode identification uses each mode's kinetic-energy distribution: the body-on-frame mode is
 // the one whose energy sits mostly in the body, the pitch modes in their pitching assembly, and
