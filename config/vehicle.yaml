@@ -1,4 +1,4 @@
-# Digital-twin vehicle. Written by `driveline calibrate`; fitted: transmission.stiffness_nm_per_deg[3] transmission.stiffness_nm_per_deg[4] transmission.stiffness_nm_per_deg[5] transmission.stiffness_nm_per_deg[6] differential.coast_stiffness_ratio body.mount_stiffness_n_per_m powerplant.mount_stiffness_nm_per_rad axle.windup_stiffness_nm_per_rad
+# Digital-twin vehicle. Written by `driveline calibrate`; fitted: transmission.stiffness_nm_per_deg[3] transmission.stiffness_nm_per_deg[4] transmission.stiffness_nm_per_deg[5] transmission.stiffness_nm_per_deg[6] body.mount_stiffness_n_per_m powerplant.mount_stiffness_nm_per_rad axle.windup_stiffness_nm_per_rad
 # Targets: 3:ti:3.42 4:ti:4.34 5:ti:4.90 6:ti:5.51 3:to:3.38 4:to:4.33 5:to:4.94 6:to:5.49 body:1.1 pp_pitch:11 diff_pitch:41
 # Regenerate with tools/twin/calibrate_vehicle.sh; edit the script, not this file.
 
@@ -75,7 +75,7 @@ torque_converter:
 
 transmission:
   ratios: [4.696, 2.985, 2.146, 1.769, 1.52, 1.275, 1, 0.854, 0.689, 0.636]  # 1, each in [0.3, 8] gear ratios 1..10
-  stiffness_nm_per_deg: [150, 150, 17.984131679337036, 180.26850670792157, 380.7675032775969, 141.74173516543476, 150, 150, 150, 150]  # Nm/deg, each in [5, 1500] equivalent torsional stiffness per gear, TIS plane
+  stiffness_nm_per_deg: [150, 150, 17.324415118129334, 99.64509802101313, 119.04458863689138, 72.99096854058547, 150, 150, 150, 150]  # Nm/deg, each in [5, 1500] equivalent torsional stiffness per gear, TIS plane
   lash_deg: [7, 4.6, 3.3, 2.7, 2.3, 1.95, 1.5, 1.3, 1.05, 0.95]  # deg, each in [0, 30] gear-train lash per gear, TIS plane
   damping_ratio: 0.1  # 1, [0, 1] damping ratio of the gear train's local mode (in contact)
   output_inertia_kgm2: 0.04  # kg m^2, [0.02, 0.08] output shaft and output-side parts (TOS plane)
@@ -93,7 +93,7 @@ differential:
   ratio: 3.55  # 1, [2.5, 5] final drive ratio
   ring_inertia_kgm2: 0.15  # kg m^2, [0.05, 0.5] ring gear, carrier, side gears (axle plane)
   stiffness_nm_per_rad: 125000  # Nm/rad, [20000, 1e+06] hypoid mesh + pinion drive-side stiffness, ring plane
-  coast_stiffness_ratio: 0.9657135610868794  # 1, [0.7, 1] coast-side / drive-side hypoid stiffness (stiffness_asymmetry)
+  coast_stiffness_ratio: 0.63  # 1, [0.5, 1] coast-side / drive-side hypoid mesh + pinion support stiffness (stiffness_asymmetry)
   lash_deg: 1  # deg, [0, 5] ring-pinion and side-gear lash, ring plane
   damping_ratio: 0.1  # 1, [0, 1] damping ratio of the mesh's local mode (also the front axle)
 
@@ -113,18 +113,18 @@ tire:
 
 body:
   mass_kg: 900  # kg, [200, 2000] cab and bed on the body mounts (part of vehicle.mass_kg)
-  mount_stiffness_n_per_m: 29870.650610238845  # N/m, [1000, 1e+06] longitudinal body-on-frame stiffness (~1.1 Hz mode)
+  mount_stiffness_n_per_m: 29868.397517936904  # N/m, [1000, 1e+06] longitudinal body-on-frame stiffness (~1.1 Hz mode)
   mount_damping_ns_per_m: 1500  # N s/m, [0, 50000] longitudinal body-on-frame damping
 
 axle:
   pitch_inertia_kgm2: 6  # kg m^2, [1, 40] rear axle housing about the axle (differential pitch)
-  windup_stiffness_nm_per_rad: 400441.41600935126  # Nm/rad, [10000, 5e+06] leaf-spring wind-up (~41 Hz mode)
+  windup_stiffness_nm_per_rad: 421103.4313169356  # Nm/rad, [10000, 5e+06] leaf-spring wind-up (~41 Hz mode)
   windup_damping_nms_per_rad: 300  # Nm s/rad, [0, 20000] wind-up damping
   lever_arm_m: 0.3  # m, [0.05, 1] pitch centre to suspension plane (Eq. 12)
 
 powerplant:
   pitch_inertia_kgm2: 30  # kg m^2, [5, 100] engine + transmission about the pitch axis
-  mount_stiffness_nm_per_rad: 143589.3859764289  # Nm/rad, [1000, 2e+06] mount pitch stiffness (~11 Hz mode)
+  mount_stiffness_nm_per_rad: 143550.755995893  # Nm/rad, [1000, 2e+06] mount pitch stiffness (~11 Hz mode)
   mount_damping_nms_per_rad: 400  # Nm s/rad, [0, 20000] mount pitch damping
   lever_arm_m: 0.35  # m, [0.05, 1.5] output spline to upper mount (Eq. 13 l_Trns)
   nose_lever_ratio: 0.5  # 1, [0, 5] l_Tnose / l_Dnose of Eq. 13

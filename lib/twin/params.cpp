@@ -207,7 +207,9 @@ std::vector<Spec> make_registry() {
   r.push_back(DL_SCALAR(differential.ratio, 3.55, 2.5, 5.0, "1", "final drive ratio"));
   r.push_back(DL_SCALAR(differential.ring_inertia_kgm2, 0.15, 0.05, 0.5, "kg m^2", "ring gear, carrier, side gears (axle plane)"));
   r.push_back(DL_SCALAR(differential.stiffness_nm_per_rad, 125000, 20000, 1000000, "Nm/rad", "hypoid mesh + pinion drive-side stiffness, ring plane"));
-  r.push_back(DL_SCALAR(differential.coast_stiffness_ratio, 0.95, 0.7, 1.0, "1", "coast-side / drive-side hypoid stiffness (stiffness_asymmetry)"));
+  // 0.63, not fitted (tools/twin/calibrate_vehicle.sh says why): the ring-plane element lumps the
+  // mesh with the pinion's support, and coast loads the convex flank and the smaller tail bearing.
+  r.push_back(DL_SCALAR(differential.coast_stiffness_ratio, 0.63, 0.5, 1.0, "1", "coast-side / drive-side hypoid mesh + pinion support stiffness (stiffness_asymmetry)"));
   r.push_back(DL_SCALAR(differential.lash_deg, 1.0, 0, 5, "deg", "ring-pinion and side-gear lash, ring plane"));
   r.push_back(DL_SCALAR(differential.damping_ratio, 0.1, 0, 1, "1", "damping ratio of the mesh's local mode (also the front axle)"));
 
