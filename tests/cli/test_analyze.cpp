@@ -2,8 +2,8 @@
 // (data/recordings, made by tools/twin/make_recordings.sh), scored against their truth JSON with
 // the accuracy criteria of issue 4. Needs the driveline binary (target driveline_cli).
 //
-// Criteria that the current code does not meet are marked [!mayfail]: they still run and print
-// their figures, and the failure is reported, not hidden (see the issue-4 report for why).
+// Every criterion must pass: the twin's truth is the linearisation of what it integrates (damper
+// friction included) and its shifts keep the turbine's tone wheel honest.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -219,10 +219,9 @@ TEST_CASE("events on the bundled road runs: precision and recall >= 0.98, trigge
   CHECK(recall >= 0.98);
 }
 
-TEST_CASE("events on the bundled mixed drive (gear changes): precision and recall >= 0.98", "[analyze][accuracy][!mayfail]") {
-  // Fails on the twin's recording, not on the detector: after every gear change the recorded TIS
-  // stays frozen for seconds (e.g. 2247 rpm from 20 s to ~25 s) while TOS moves, so TIS/TOS leaves
-  // the gear ratio and the tip-ins in 4th, 5th and 6th are rejected (rejected_ratio).
+TEST_CASE("events on the bundled mixed drive (gear changes): precision and recall >= 0.98", "[analyze][accuracy]") {
+  // Until the twin's shift kept the turbine angle, the recorded TIS stood still for seconds after
+  // every upshift and the tip-ins in 4th-6th were rejected (rejected_ratio).
   const Result& r = analysed("mixed_drive");
   const Score s = score(r.out["events"], r.truth["events"]);
   INFO("tp " << s.tp << " fp " << s.fp << " fn " << s.fn << "; rejected_ratio "
@@ -251,10 +250,9 @@ TEST_CASE("shuffle per gear 3-6: per-event std <= 5 % and damping within 25 % of
   }
 }
 
-TEST_CASE("shuffle per gear 3-6: |median - truth| <= 2 % for TI and TO", "[analyze][accuracy][!mayfail]") {
-  // Measured +1.5 % (3rd) to +4.5 % (6th TO). The bias disappears (+0.07 %) with the twin's
-  // damper_hysteresis effect off: the truth is the linearisation without the lock-up damper's
-  // friction, whose Dahl stiffness the small shuffle oscillation sees.
+TEST_CASE("shuffle per gear 3-6: |median - truth| <= 2 % for TI and TO", "[analyze][accuracy]") {
+  // Was +1.5 % (3rd) to +4.5 % (6th TO) while the truth left out the lock-up damper's friction,
+  // whose Dahl stiffness the small shuffle oscillation sees.
   for (const auto& name : road_runs) {
     const Result& r = analysed(name);
     for (const auto& [gear, t] : r.truth["gears"].items()) {
@@ -270,9 +268,9 @@ TEST_CASE("shuffle per gear 3-6: |median - truth| <= 2 % for TI and TO", "[analy
   }
 }
 
-TEST_CASE("shuffle: the TI/TO frequency order of the truth is recovered in every gear", "[analyze][accuracy][!mayfail]") {
-  // The calibrated vehicle's asymmetry is small (truth TI - TO = 0.2 %); with the hysteresis bias
-  // above the measured order flips in 3rd, 5th and 6th.
+TEST_CASE("shuffle: the TI/TO frequency order of the truth is recovered in every gear", "[analyze][accuracy]") {
+  // The twin's hypoid coast ratio puts TO about 3 % below TI (tools/twin/calibrate_vehicle.sh);
+  // with a fitted ratio it was 0.2 % and the order flipped in 3rd, 5th and 6th.
   for (const auto& name : road_runs) {
     const Result& r = analysed(name);
     for (const auto& [gear, t] : r.truth["gears"].items()) {
