@@ -5,6 +5,11 @@ include(Catch)
 add_library(driveline_catch_main OBJECT catch_main.cpp)
 target_link_libraries(driveline_catch_main PUBLIC Catch2::Catch2)
 
+# A counting global operator new for the executables whose tests assert "allocates nothing".
+add_library(driveline_counting_new OBJECT common/counting_new.cpp)
+target_include_directories(driveline_counting_new PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/common")
+target_link_libraries(driveline_counting_new PRIVATE driveline_warnings)
+
 # driveline_test(NAME folder): builds tests/<folder>/*.cpp into test_<folder>.
 function(driveline_test folder)
   file(GLOB test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp")
@@ -24,9 +29,9 @@ endfunction()
 driveline_test(can)
 driveline_test(rt)
 driveline_test(dsp)
-driveline_test(detect)
+driveline_test(detect driveline_counting_new)
 driveline_test(estimate)
-driveline_test(twin)
+driveline_test(twin driveline_counting_new)
 driveline_test(cli)
 
 # Tests that boot a Debian kernel under qemu for a real SocketCAN stack (see tests/vm/README.md).

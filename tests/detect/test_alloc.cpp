@@ -1,23 +1,10 @@
-// The detector's process() and finish() allocate nothing (STYLE habit 4): a counting global
-// operator new, armed only around the calls under test.
+// The detector's process() and finish() allocate nothing (STYLE habit 4): the counting global
+// operator new of tests/common, armed only around the calls under test.
 #include <catch2/catch.hpp>
-#include <cstdlib>
-#include <new>
 
 #include "detect_helpers.hpp"
 
-namespace {
-bool armed = false;
-std::size_t allocations = 0;
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (armed) ++allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "counting_new.hpp"
 
 using namespace dl::detect;
 using namespace dl::detect::test;
@@ -33,10 +20,10 @@ TEST_CASE("process() and finish() allocate nothing over TI, TO and SB events") {
   std::vector<DetectorRow> rows;
   for (int i = 0; i < 6000; ++i) rows.push_back(row_at(s, i / fs_hz));
   std::size_t events = 0;
-  armed = true;
+  counting_new::arm(true);
   for (const auto& r : rows) events += d.process(r) ? 1U : 0U;
   while (d.finish()) ++events;
-  armed = false;
+  counting_new::arm(false);
   CHECK(events == 3);
-  CHECK(allocations == 0);
+  CHECK(counting_new::count() == 0);
 }

@@ -3,27 +3,13 @@
 // and an allocation-free step.
 #include <catch2/catch.hpp>
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 
+#include "counting_new.hpp"
 #include "twin/modal.hpp"
 #include "twin_helpers.hpp"
 
 using namespace dl::twin;
-
-// Counts every heap allocation in this test executable.
-namespace {
-std::atomic<long> g_allocations{0};
-}
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 
@@ -254,7 +240,7 @@ TEST_CASE("step() allocates nothing and stays finite through TI, TO and stabs", 
   p.effects.awd_split = true;
   Simulator sim(p, 3, CalibrationKind::sport);
   sim.initialise(56.0 / 3.6, -30.0);
-  const long before = g_allocations.load();
+  counting_new::arm(true);
   for (int i = 0; i < 40000; ++i) {  // 20 s
     const double t = sim.time_s();
     const double phase = std::fmod(t, 5.0);
@@ -262,7 +248,8 @@ TEST_CASE("step() allocates nothing and stays finite through TI, TO and stabs", 
     sim.set_grade(0.02 * std::sin(0.3 * t));
     sim.step();
   }
-  CHECK(g_allocations.load() == before);
+  counting_new::arm(false);
+  CHECK(counting_new::count() == 0);
   const Observables o = sim.observe();
   for (double v : {o.engine_rpm, o.tis_rpm, o.vehicle_speed_mps, o.seat_accel_mps2, o.prop_torque_nm}) CHECK(std::isfinite(v));
   CHECK(o.vehicle_speed_mps > 5.0);
