@@ -8,13 +8,19 @@ set_target_properties(can_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BIN
 
 set(DRIVELINE_VM_RUNNER "${CMAKE_CURRENT_SOURCE_DIR}/run-in-vm.sh")
 
-# driveline_vm_test(NAME SCRIPT): boot, run SCRIPT inside with can_probe, fail on non-zero.
+# driveline_vm_test(NAME SCRIPT [FILE...]): boot, run SCRIPT inside with can_probe and the FILEs
+# under /data, fail on non-zero.
 function(driveline_vm_test name script)
+  set(extra_files)
+  foreach(f IN LISTS ARGN)
+    list(APPEND extra_files --file "${f}")
+  endforeach()
   add_test(NAME "vm: ${name}"
     COMMAND "${DRIVELINE_VM_RUNNER}"
       --bin "$<TARGET_FILE:can_probe>"
       --script "${CMAKE_CURRENT_SOURCE_DIR}/${script}"
       --file "${CMAKE_CURRENT_SOURCE_DIR}/vm_lib.sh"
+      ${extra_files}
       --workdir "${CMAKE_CURRENT_BINARY_DIR}/vm-${name}"
       --out "${CMAKE_CURRENT_BINARY_DIR}/vm-${name}/out"
       --timeout 150)
@@ -27,6 +33,7 @@ driveline_vm_test(writer vm_writer.sh)
 driveline_vm_test(socket vm_socket.sh)
 driveline_vm_test(link vm_link.sh)
 driveline_vm_test(canplayer vm_canplayer.sh)
+driveline_vm_test(replay vm_replay.sh "${CMAKE_SOURCE_DIR}/data/recordings/road_g3_56.log.xz")
 
 # The harness must fail, loudly, when it cannot boot: here with a kernel that does not exist.
 add_test(NAME "vm: harness refuses a missing kernel"
