@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job on the bundled default: install, build, then process the bundled recording
 # (a digital-twin mixed drive, data/recordings/mixed_drive.log.xz, encoded through dbc/vehicle.dbc).
-# Until the daemon lands this checks the log, decodes it through the DBC and shows the twin's modes.
+# Until the daemon lands this checks the log, runs the daemon's analysis pipeline over it
+# (driveline analyze: events, shuffle, lash, VDV/TWVDV, ROM per gear) and shows the twin's modes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
@@ -14,7 +15,6 @@ mkdir -p "$out"
 xz -dc "$rec.log.xz" > "$out/mixed_drive.log"
 "$bin" dbc check dbc/vehicle.dbc
 "$bin" log check "$out/mixed_drive.log"
-"$bin" decode --dbc dbc/vehicle.dbc --log "$out/mixed_drive.log" > "$out/mixed_drive.jsonl"
-echo "decoded $(wc -l < "$out/mixed_drive.jsonl") frames to $out/mixed_drive.jsonl; the first three:"
-head -3 "$out/mixed_drive.jsonl"
+"$bin" analyze --config config/analyzer.yaml --log "$out/mixed_drive.log" --json "$out/mixed_drive.analysis.json"
+echo "analysis JSON: $out/mixed_drive.analysis.json (truth: $rec.truth.json)"
 "$bin" modes --config config/vehicle.yaml
