@@ -85,6 +85,19 @@ struct Later {
   bool operator()(const can::CanFrame& a, const can::CanFrame& b) const noexcept { return a.timestamp_ns > b.timestamp_ns; }
 };
 
+// The earliest next transmission time. Four independent minima: this runs every few steps, and a
+// single running minimum kept across the encode calls is a chain of dependent loads and compares
+// (it was the recorder's hottest loop).
+double earliest_due(const std::vector<TxMessage>& tx) noexcept {
+  std::array<double, 4> m{1e300, 1e300, 1e300, 1e300};
+  std::size_t i = 0;
+  for (; i + 4 <= tx.size(); i += 4) {
+    for (std::size_t k = 0; k < 4; ++k) m[k] = std::min(m[k], tx[i + k].next_s);
+  }
+  for (; i < tx.size(); ++i) m[0] = std::min(m[0], tx[i].next_s);
+  return std::min(std::min(m[0], m[1]), std::min(m[2], m[3]));
+}
+
 // Shafts with a tone wheel, in the order of the sensors array.
 enum Wheel : std::size_t { w_engine, w_tis, w_tos, w_diff, w_rl, w_rr, w_fl, w_fr, wheel_count };
 
@@ -342,7 +355,6 @@ RecordingStats Recorder::run(const Sink& sink) {
       im.seat_accel.update(im.latest.seat_accel_mps2, obs_dt);
     }
     if (t1 < next_due_s) continue;
-    next_due_s = 1e300;
     for (TxMessage& m : im.tx) {
       while (m.next_s <= t1) {
         im.sample_wheels(m, speeds);
@@ -353,8 +365,8 @@ RecordingStats Recorder::run(const Sink& sink) {
         pending.push(f);
         m.next_s += m.cycle_s;
       }
-      next_due_s = std::min(next_due_s, m.next_s);
     }
+    next_due_s = earliest_due(im.tx);
     // Nothing earlier than t1 - jitter can still arrive; release what is older.
     const std::int64_t release_ns = epoch_ns + static_cast<std::int64_t>(std::llround((t1 - jitter - h) * 1e9));
     while (!pending.empty() && pending.top().timestamp_ns < release_ns) {
