@@ -12,3 +12,9 @@ if(DRIVELINE_WERROR)
     target_compile_options(driveline_warnings INTERFACE -Wno-error=restrict)
   endif()
 endif()
+if(CMAKE_INTERPROCEDURAL_OPTIMIZATION AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # With LTO (release preset) GCC 12 re-runs its middle-end warnings at link time across
+  # translation units and reports -Wstringop-overflow inside libstdc++'s char_traits::copy with an
+  # impossible bound (GCC bug 105651 family); our code is checked by the non-LTO builds.
+  target_link_options(driveline_warnings INTERFACE -Wno-stringop-overflow)
+endif()
