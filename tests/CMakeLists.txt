@@ -18,6 +18,7 @@ function(driveline_test folder)
   endif()
   add_executable(test_${folder} ${test_sources} $<TARGET_OBJECTS:driveline_catch_main>)
   target_link_libraries(test_${folder} PRIVATE driveline Catch2::Catch2 driveline_warnings ${ARGN})
+  target_include_directories(test_${folder} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/common")
   target_compile_definitions(test_${folder} PRIVATE
     DRIVELINE_SHARED_DIR="${DRIVELINE_SHARED_DIR}"
     DRIVELINE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

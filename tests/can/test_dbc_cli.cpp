@@ -13,43 +13,15 @@
 #include <unistd.h>
 #include <vector>
 
+#include "run_tool.hpp"
 #include "test_dbc_corpus.hpp"
 
 namespace {
 
-struct Run {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("dl_dbc_cli_" + std::to_string(::getpid()) + "_" + name)).string();
-}
-
-Run driveline(const std::string& args) {
-  const std::string bin = std::string(DRIVELINE_BIN_DIR) + "/driveline";
-  // A missing binary is a failure that says what to build, not a skipped test.
-  INFO("build the driveline_cli target first: " << bin);
-  REQUIRE(std::filesystem::exists(bin));
-  const std::string out = temp_path("out");
-  const std::string err = temp_path("err");
-  const int status = std::system((bin + " " + args + " >" + out + " 2>" + err).c_str());
-  Run r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = read_file(out);
-  r.err = read_file(err);
-  std::filesystem::remove(out);
-  std::filesystem::remove(err);
-  return r;
-}
+using run_tool::driveline;
+using run_tool::read_file;
+using run_tool::Run;
+using run_tool::temp_path;
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> lines;

@@ -20,6 +20,8 @@
 #include <unistd.h>
 #include <vector>
 
+#include "run_tool.hpp"
+
 namespace {
 
 using json = nlohmann::ordered_json;  // keeps the file's key order
@@ -27,40 +29,10 @@ using json = nlohmann::ordered_json;  // keeps the file's key order
 const std::string source_dir = DRIVELINE_SOURCE_DIR;
 const std::string config = source_dir + "/config/analyzer.yaml";
 
-struct Run {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("dl_analyze_" + std::to_string(::getpid()) + "_" + name)).string();
-}
-
-// `input` (optional) is a shell command whose output becomes standard input.
-Run driveline(const std::string& args, const std::string& input = "") {
-  const std::string bin = std::string(DRIVELINE_BIN_DIR) + "/driveline";
-  INFO("build the driveline_cli target first: " << bin);
-  REQUIRE(std::filesystem::exists(bin));
-  const std::string out = temp_path("out");
-  const std::string err = temp_path("err");
-  const std::string cmd = (input.empty() ? "" : input + " | ") + bin + " " + args + " >" + out + " 2>" + err;
-  const int status = std::system(cmd.c_str());
-  Run r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = read_file(out);
-  r.err = read_file(err);
-  std::filesystem::remove(out);
-  std::filesystem::remove(err);
-  return r;
-}
+using run_tool::driveline;
+using run_tool::read_file;
+using run_tool::Run;
+using run_tool::temp_path;
 
 struct Result {
   json out;

@@ -18,41 +18,15 @@
 #include <vector>
 #include <yaml-cpp/yaml.h>
 
+#include "run_tool.hpp"
+
 namespace {
 
+using run_tool::driveline;
+using run_tool::Run;
+using run_tool::temp_path;
+
 const std::string source_dir = DRIVELINE_SOURCE_DIR;
-const std::string bin = std::string(DRIVELINE_BIN_DIR) + "/driveline";
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string temp(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("dl_frf_" + std::to_string(::getpid()) + "_" + name)).string();
-}
-
-struct Run {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-Run driveline(const std::string& args, const std::string& input = "") {
-  INFO("build the driveline_cli target first: " << bin);
-  REQUIRE(std::filesystem::exists(bin));
-  const std::string out = temp("out"), err = temp("err");
-  const std::string cmd = (input.empty() ? "" : input + " | ") + bin + " " + args + " >" + out + " 2>" + err;
-  const int status = std::system(cmd.c_str());
-  Run r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  std::filesystem::remove(out);
-  std::filesystem::remove(err);
-  return r;
-}
 
 struct Row {
   int gear;
@@ -67,7 +41,7 @@ struct FrfRun {
 };
 
 FrfRun analyse(const std::string& recording) {
-  const std::string csv = temp(recording + ".frf.csv"), json = temp(recording + ".json");
+  const std::string csv = temp_path(recording + ".frf.csv"), json = temp_path(recording + ".json");
   const Run r = driveline("analyze --config " + source_dir + "/config/analyzer.yaml --log - -q --json " + json + " --frf " + csv,
                           "xz -dc " + source_dir + "/data/recordings/" + recording + ".log.xz");
   INFO(r.err);
@@ -86,7 +60,7 @@ FrfRun analyse(const std::string& recording) {
     REQUIRE(!s.fail());
     out.gears[row.gear].push_back(row);
   }
-  out.events = nlohmann::json::parse(slurp(json))["events"];
+  out.events = nlohmann::json::parse(run_tool::read_file(json))["events"];
   std::filesystem::remove(csv);
   std::filesystem::remove(json);
   return out;
@@ -158,12 +132,12 @@ TEST_CASE("analyze --frf: per-gear H1 over the TI windows, with the twin's body 
 TEST_CASE("analyze --frf: a bad segment length or an unwritable file is an error, exit 2", "[analyze][cli][frf]") {
   const std::string log = source_dir + "/data/recordings/road_g3_56.log.xz";
   const Run bad = driveline("analyze --config " + source_dir + "/config/analyzer.yaml --log /dev/null -q --frf " +
-                            temp("x.csv") + " --frf-segment 4");
+                            temp_path("x.csv") + " --frf-segment 4");
   CHECK(bad.exit_code == 2);
   CHECK(bad.err.find("--frf-segment 4: frf: segment length must be at least 8 samples") != std::string::npos);
   const Run unwritable = driveline("analyze --config " + source_dir + "/config/analyzer.yaml --log - -q --frf /nonexistent/frf.csv",
                                    "xz -dc " + log + " | head -2000");
   CHECK(unwritable.exit_code == 2);
   CHECK(unwritable.err.find("/nonexistent/frf.csv: cannot write") != std::string::npos);
-  std::filesystem::remove(temp("x.csv"));
+  std::filesystem::remove(temp_path("x.csv"));
 }

@@ -12,43 +12,17 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "run_tool.hpp"
+
 namespace {
+
+using run_tool::driveline;
+using run_tool::Run;
+using run_tool::temp_path;
 
 const std::string source_dir = DRIVELINE_SOURCE_DIR;
 const std::string vehicle = source_dir + "/config/vehicle.yaml";
 const std::string damper_k = "torque_converter.damper.stage1_stiffness_nm_per_deg";
-
-struct Run {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("dl_sweep_" + std::to_string(::getpid()) + "_" + name)).string();
-}
-
-Run driveline(const std::string& args) {
-  const std::string bin = std::string(DRIVELINE_BIN_DIR) + "/driveline";
-  INFO("build the driveline_cli target first: " << bin);
-  REQUIRE(std::filesystem::exists(bin));
-  const std::string out = temp_path("out"), err = temp_path("err");
-  const int status = std::system((bin + " " + args + " >" + out + " 2>" + err).c_str());
-  Run r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  std::filesystem::remove(out);
-  std::filesystem::remove(err);
-  return r;
-}
 
 }  // namespace
 
@@ -60,7 +34,7 @@ TEST_CASE("driveline sweep: table and JSON of a damper stiffness sweep", "[cli][
   CHECK(r.out.find("parameter") != std::string::npos);
   CHECK(r.out.find("dTWVDV%") != std::string::npos);
   CHECK(r.out.find(damper_k + " ") != std::string::npos);
-  const auto j = nlohmann::json::parse(slurp(json_path));
+  const auto j = nlohmann::json::parse(run_tool::read_file(json_path));
   std::filesystem::remove(json_path);
   CHECK(j["baseline"]["to_events"] == 1);
   CHECK(j["baseline"]["twvdv"].get<double>() > 0.0);
@@ -88,7 +62,7 @@ TEST_CASE("driveline sweep: a scenario maneuver averages its tip-outs", "[cli][s
   INFO(r.out << r.err);
   std::filesystem::remove(scen);
   REQUIRE(r.exit_code == 0);
-  const auto j = nlohmann::json::parse(slurp(json_path));
+  const auto j = nlohmann::json::parse(run_tool::read_file(json_path));
   std::filesystem::remove(json_path);
   CHECK(j["baseline"]["to_events"] == 2);
   REQUIRE(j["rows"].size() == 1);

@@ -1,0 +1,55 @@
+// run_tool.hpp — run the `driveline` binary as a person runs it, for the CLI tests: arguments,
+// optional standard input from a shell command, exit code, standard output and error.
+// Needs the driveline_cli target built into DRIVELINE_BIN_DIR.
+#pragma once
+
+#include <catch2/catch.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace run_tool {
+
+struct Run {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+inline std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A per-process path in the temporary directory (test executables may run in parallel).
+inline std::string temp_path(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("dl_test_" + std::to_string(::getpid()) + "_" + name)).string();
+}
+
+// `input` (optional) is a shell command whose output becomes standard input.
+inline Run driveline(const std::string& args, const std::string& input = "") {
+  const std::string bin = std::string(DRIVELINE_BIN_DIR) + "/driveline";
+  // A missing binary is a failure that says what to build, not a skipped test.
+  INFO("build the driveline_cli target first: " << bin);
+  REQUIRE(std::filesystem::exists(bin));
+  const std::string out = temp_path("run.out");
+  const std::string err = temp_path("run.err");
+  const std::string cmd = (input.empty() ? "" : input + " | ") + bin + " " + args + " >" + out + " 2>" + err;
+  const int status = std::system(cmd.c_str());
+  Run r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = read_file(out);
+  r.err = read_file(err);
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+  return r;
+}
+
+}  // namespace run_tool
