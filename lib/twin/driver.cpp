@@ -114,4 +114,14 @@ DriverCommand Driver::update(double t_s, double dt_s, double speed_mps, double d
   return c;
 }
 
+void apply_command(Simulator& sim, const DriverCommand& c) {
+  if (c.gear != sim.model().gear()) sim.set_gear(c.gear);
+  if (c.torque_mode) {
+    sim.set_torque_demand(c.torque_nm);
+  } else {
+    sim.set_pedal(c.pedal);
+  }
+  sim.set_grade(c.grade_rad);
+}
+
 }  // namespace dl::twin

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "twin/scenario.hpp"
+#include "twin/simulator.hpp"
 
 namespace dl::twin {
 
@@ -62,5 +63,8 @@ class Driver {
 };
 
 [[nodiscard]] double interpolate(const std::vector<double>& x, const std::vector<double>& y, double at) noexcept;
+
+// Applies one ECU period's command to the simulator: gear, pedal or torque demand, grade.
+void apply_command(Simulator& sim, const DriverCommand& c);
 
 }  // namespace dl::twin

@@ -326,13 +326,7 @@ RecordingStats Recorder::run(const Sink& sink) {
     if (to_tick-- == 0) {
       to_tick = steps_per_tick - 1;
       const DriverCommand c = im.driver.update(t0, ecu_dt, sim.state()[vel(dof_chassis)], sim.state()[dof_chassis] - x0);
-      if (c.gear != sim.model().gear()) sim.set_gear(c.gear);
-      if (c.torque_mode) {
-        sim.set_torque_demand(c.torque_nm);
-      } else {
-        sim.set_pedal(c.pedal);
-      }
-      sim.set_grade(c.grade_rad);
+      apply_command(sim, c);
     }
     sim.step();
     const double t1 = sim.time_s();

@@ -195,13 +195,7 @@ RunSamples simulate(const ScenarioRun& run, const SweepOptions& o, const Observa
     if (n % per_tick == 0) {
       const DriverCommand c = driver.update(sim.time_s(), sim.ecu_period_s(), sim.state()[vel(dof_chassis)],
                                             sim.state()[dof_chassis] - x0);
-      if (c.gear != sim.model().gear()) sim.set_gear(c.gear);
-      if (c.torque_mode) {
-        sim.set_torque_demand(c.torque_nm);
-      } else {
-        sim.set_pedal(c.pedal);
-      }
-      sim.set_grade(c.grade_rad);
+      apply_command(sim, c);
     }
     sim.step();
     const bool grid = (n + 1) % per_grid == 0;
