@@ -17,18 +17,7 @@ TEST_CASE("with damper friction on, the time-domain shuffle matches the modal so
   p.effects.tc_slip = false;
   REQUIRE(p.effects.damper_hysteresis);
   REQUIRE(p.torque_converter.damper.hysteresis_torque_nm > 0.0);
-  for (int gear = 3; gear <= 6; ++gear) {
-    const GearModes modal = gear_modes(p, gear);
-    for (bool tip_in : {true, false}) {
-      INFO("gear " << gear << (tip_in ? " TI" : " TO"));
-      const Oscillation m = twin_test::shuffle_of(twin_test::tip(p, gear, tip_in));
-      const Mode& mode = tip_in ? modal.ti : modal.to;
-      REQUIRE(m.ok);
-      INFO("time domain " << m.freq_hz << " Hz, modal " << mode.damped_freq_hz << " Hz");
-      CHECK(std::abs(m.freq_hz / mode.damped_freq_hz - 1.0) < 0.02);
-      CHECK(std::abs(m.zeta - mode.zeta) < 0.03);
-    }
-  }
+  twin_test::check_time_response_matches_modal(p);
 }
 
 TEST_CASE("the damper friction stiffens the linearised shuffle only when it is on", "[twin][modal][hysteresis]") {

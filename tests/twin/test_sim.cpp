@@ -44,21 +44,11 @@ TEST_CASE("halving the step changes a recorded shuffle frequency by less than 0.
 
 TEST_CASE("the shuffle measured from the time response matches the modal solution", "[twin][sim][modal]") {
   // Independent of the eigen-solution: zero crossings of the TIS-plane relative speed after a
-  // torque step. The clutch stays locked and the damper friction is off, as in the linearisation.
+  // torque step, with the clutch locked and the damper friction off (test_hysteresis.cpp: on).
   VehicleParams p = twin_test::vehicle();
   p.effects.tc_slip = false;
   p.effects.damper_hysteresis = false;
-  for (int gear = 3; gear <= 6; ++gear) {
-    const GearModes modal = gear_modes(p, gear);
-    for (bool tip_in : {true, false}) {
-      INFO("gear " << gear << (tip_in ? " TI" : " TO"));
-      const Oscillation m = twin_test::shuffle_of(twin_test::tip(p, gear, tip_in));
-      const Mode& mode = tip_in ? modal.ti : modal.to;
-      REQUIRE(m.ok);
-      CHECK(std::abs(m.freq_hz / mode.damped_freq_hz - 1.0) < 0.02);
-      CHECK(std::abs(m.zeta - mode.zeta) < 0.03);
-    }
-  }
+  twin_test::check_time_response_matches_modal(p);
 }
 
 TEST_CASE("lash closes transmission, spline, differential on TI and the reverse on TO", "[twin][sim][lash]") {

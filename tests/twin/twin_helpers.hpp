@@ -1,10 +1,13 @@
 // Shared helpers of the twin tests: the committed vehicle, tip-in/tip-out runs, a band-pass.
 #pragma once
 
+#include <catch2/catch.hpp>
+
 #include <cmath>
 #include <string>
 #include <vector>
 
+#include "twin/modal.hpp"
 #include "twin/params.hpp"
 #include "twin/response.hpp"
 #include "twin/simulator.hpp"
@@ -57,6 +60,23 @@ inline Trace tip(dl::twin::VehicleParams p, int gear, bool tip_in, double until_
 inline dl::twin::Oscillation shuffle_of(const Trace& tr) {
   const double start = std::max(1.4, tr.relock_s + 0.02);
   return dl::twin::measure_oscillation(tr.t_s, tr.twist_rate, start, start + 3.0, 0.1);
+}
+
+// Gears 3-6, TI and TO: the shuffle measured from the time response of a torque step (zero
+// crossings, independent of the eigen-solution) against the linearisation of the same vehicle.
+inline void check_time_response_matches_modal(const dl::twin::VehicleParams& p) {
+  for (int gear = 3; gear <= 6; ++gear) {
+    const dl::twin::GearModes modal = dl::twin::gear_modes(p, gear);
+    for (bool tip_in : {true, false}) {
+      INFO("gear " << gear << (tip_in ? " TI" : " TO"));
+      const dl::twin::Oscillation m = shuffle_of(tip(p, gear, tip_in));
+      const dl::twin::Mode& mode = tip_in ? modal.ti : modal.to;
+      REQUIRE(m.ok);
+      INFO("time domain " << m.freq_hz << " Hz, modal " << mode.damped_freq_hz << " Hz");
+      CHECK(std::abs(m.freq_hz / mode.damped_freq_hz - 1.0) < 0.02);
+      CHECK(std::abs(m.zeta - mode.zeta) < 0.03);
+    }
+  }
 }
 
 // Second-order Butterworth sections (RBJ cookbook), direct form II transposed.
