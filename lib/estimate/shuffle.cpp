@@ -287,6 +287,13 @@ std::size_t scaled(double samples_at_1024, double fs) noexcept {
 
 }  // namespace
 
+ShuffleStatus physical_status(const ShuffleConfig& c, const ShuffleEstimate& e) noexcept {
+  if (!(e.zeta > 0.0 && e.zeta < 1.0)) return ShuffleStatus::not_decaying;
+  if (e.zeta > c.max_zeta) return ShuffleStatus::too_damped;
+  if (e.freq_hz < c.band_low_hz || e.freq_hz > c.band_high_hz) return ShuffleStatus::out_of_band;
+  return ShuffleStatus::ok;
+}
+
 ShuffleEstimate run_peaks(const ShuffleConfig& c, ShuffleWorkspace& ws, std::span<const double> window) noexcept {
   ShuffleEstimate e;
   e.method = ShuffleMethod::peaks;
@@ -340,15 +347,7 @@ ShuffleEstimate run_peaks(const ShuffleConfig& c, ShuffleWorkspace& ws, std::spa
   e.amplitude = a / k;
   e.r2 = r2;
   e.order_spread = e.envelopes == 2 ? std::abs(pos.freq_hz - neg.freq_hz) / e.freq_hz : 0.0;
-  if (!(e.zeta > 0.0 && e.zeta < 1.0)) {
-    e.status = ShuffleStatus::not_decaying;
-  } else if (e.zeta > c.max_zeta) {
-    e.status = ShuffleStatus::too_damped;
-  } else if (e.freq_hz < c.band_low_hz || e.freq_hz > c.band_high_hz) {
-    e.status = ShuffleStatus::out_of_band;
-  } else {
-    e.status = ShuffleStatus::ok;
-  }
+  e.status = physical_status(c, e);
   return e;
 }
 

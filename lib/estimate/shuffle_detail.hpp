@@ -79,6 +79,10 @@ struct ShuffleWorkspace {
 bool bandpass(ShuffleWorkspace& ws, std::span<const double> window) noexcept;
 
 // The window starts at the origin of the onset search (the trigger or the caller's onset).
+// The checks both methods share, on a filled-in estimate: a decaying oscillation (0 < zeta < 1),
+// no more damped than max_zeta, its frequency in the band. ok when all hold.
+ShuffleStatus physical_status(const ShuffleConfig& c, const ShuffleEstimate& e) noexcept;
+
 ShuffleEstimate run_peaks(const ShuffleConfig& c, ShuffleWorkspace& ws, std::span<const double> window) noexcept;
 ShuffleEstimate run_pencil(const ShuffleConfig& c, ShuffleWorkspace& ws, std::span<const double> window) noexcept;
 

@@ -434,18 +434,10 @@ ShuffleEstimate fit_at(const ShuffleConfig& c, ShuffleWorkspace& ws, std::span<c
   e.amplitude = r.amplitude * rms;
   e.r2 = r.r2;
   e.residual_ratio = r.residual_ratio;
-  if (!(e.zeta > 0.0 && e.zeta < 1.0)) {
-    e.status = ShuffleStatus::not_decaying;
-  } else if (e.zeta > c.max_zeta) {
-    e.status = ShuffleStatus::too_damped;
-  } else if (e.freq_hz < c.band_low_hz || e.freq_hz > c.band_high_hz) {
-    e.status = ShuffleStatus::out_of_band;
-  } else if (e.r2 < c.min_quality) {
-    e.status = ShuffleStatus::poor_fit;
-  } else if (full && e.order_spread > c.max_order_spread) {
+  e.status = physical_status(c, e);
+  if (e.status == ShuffleStatus::ok && e.r2 < c.min_quality) e.status = ShuffleStatus::poor_fit;
+  if (e.status == ShuffleStatus::ok && full && e.order_spread > c.max_order_spread) {
     e.status = ShuffleStatus::inconsistent;
-  } else {
-    e.status = ShuffleStatus::ok;
   }
   return e;
 }
