@@ -62,6 +62,14 @@ void report(benchmark::State& state, const dl::estimate::PipelineDiagnostics& d,
   state.counters["events"] = static_cast<double>(d.detector.events);
 }
 
+// One frame in, and whatever it completed drained out, as the daemon's processing thread does.
+void feed(dl::estimate::Pipeline& p, const dl::can::CanFrame& fr, dl::estimate::EventResult& e,
+          dl::estimate::VdvWindowResult& w) {
+  p.push(fr);
+  while (p.pop_event(e)) benchmark::DoNotOptimize(e.shuffle.freq_hz);
+  while (p.pop_window(w)) benchmark::DoNotOptimize(w.window.twvdv);
+}
+
 void bm_pipeline_frames(benchmark::State& state) {
   const Fixture& f = fixture();
   const dl::can::Codec codec(f.config.dbc);
@@ -72,9 +80,7 @@ void bm_pipeline_frames(benchmark::State& state) {
     dl::estimate::EventResult e;
     dl::estimate::VdvWindowResult w;
     for (const auto& fr : f.frames) {
-      p.push(fr);
-      while (p.pop_event(e)) benchmark::DoNotOptimize(e.shuffle.freq_hz);
-      while (p.pop_window(w)) benchmark::DoNotOptimize(w.window.twvdv);
+      feed(p, fr, e, w);
     }
     p.finish();
     d = p.diagnostics();
@@ -96,9 +102,7 @@ void bm_analyze_log(benchmark::State& state) {
     dl::estimate::EventResult e;
     dl::estimate::VdvWindowResult w;
     while (reader.next(fr)) {
-      p.push(fr);
-      while (p.pop_event(e)) benchmark::DoNotOptimize(e.shuffle.freq_hz);
-      while (p.pop_window(w)) benchmark::DoNotOptimize(w.window.twvdv);
+      feed(p, fr, e, w);
     }
     p.finish();
     d = p.diagnostics();
