@@ -15,8 +15,8 @@
 
 #include "can/candump.hpp"
 #include "can/codec.hpp"
-#include "estimate/pipeline.hpp"
-#include "estimate/pipeline_config.hpp"
+#include "pipeline/pipeline.hpp"
+#include "pipeline/pipeline_config.hpp"
 #include "twin/recorder.hpp"
 #include "twin/scenario.hpp"
 
@@ -25,7 +25,7 @@ namespace {
 constexpr double recording_s = 600.0;
 
 struct Fixture {
-  dl::estimate::AnalyzerConfig config;
+  dl::pipeline::AnalyzerConfig config;
   std::vector<dl::can::CanFrame> frames;
   std::string log_path;
   std::uint64_t values = 0;  // decoded channel values in one pass
@@ -35,7 +35,7 @@ const Fixture& fixture() {
   static const Fixture f = [] {
     Fixture x;
     const std::string src = DRIVELINE_SOURCE_DIR;
-    x.config = dl::estimate::load_analyzer_config(src + "/config/analyzer.yaml");
+    x.config = dl::pipeline::load_analyzer_config(src + "/config/analyzer.yaml");
     const auto vehicle = dl::twin::load_vehicle_yaml(src + "/config/vehicle.yaml");
     dl::twin::ScenarioRun run = dl::twin::load_scenario(src + "/config/scenarios/road_g3_56.yaml", vehicle);
     run.scenario.duration_s = recording_s;
@@ -50,7 +50,7 @@ const Fixture& fixture() {
   return f;
 }
 
-void report(benchmark::State& state, const dl::estimate::PipelineDiagnostics& d, std::uint64_t passes) {
+void report(benchmark::State& state, const dl::pipeline::PipelineDiagnostics& d, std::uint64_t passes) {
   std::uint64_t values = 0;
   for (const auto& c : d.channel) values += c.accepted;
   const double n = static_cast<double>(passes);
@@ -63,8 +63,8 @@ void report(benchmark::State& state, const dl::estimate::PipelineDiagnostics& d,
 }
 
 // One frame in, and whatever it completed drained out, as the daemon's processing thread does.
-void feed(dl::estimate::Pipeline& p, const dl::can::CanFrame& fr, dl::estimate::EventResult& e,
-          dl::estimate::VdvWindowResult& w) {
+void feed(dl::pipeline::Pipeline& p, const dl::can::CanFrame& fr, dl::pipeline::EventResult& e,
+          dl::pipeline::VdvWindowResult& w) {
   p.push(fr);
   while (p.pop_event(e)) benchmark::DoNotOptimize(e.shuffle.freq_hz);
   while (p.pop_window(w)) benchmark::DoNotOptimize(w.window.twvdv);
@@ -73,12 +73,12 @@ void feed(dl::estimate::Pipeline& p, const dl::can::CanFrame& fr, dl::estimate::
 void bm_pipeline_frames(benchmark::State& state) {
   const Fixture& f = fixture();
   const dl::can::Codec codec(f.config.dbc);
-  dl::estimate::PipelineDiagnostics d;
+  dl::pipeline::PipelineDiagnostics d;
   std::uint64_t passes = 0;
   for (auto _ : state) {
-    dl::estimate::Pipeline p(codec, f.config.pipeline);
-    dl::estimate::EventResult e;
-    dl::estimate::VdvWindowResult w;
+    dl::pipeline::Pipeline p(codec, f.config.pipeline);
+    dl::pipeline::EventResult e;
+    dl::pipeline::VdvWindowResult w;
     for (const auto& fr : f.frames) {
       feed(p, fr, e, w);
     }
@@ -93,14 +93,14 @@ BENCHMARK(bm_pipeline_frames)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 void bm_analyze_log(benchmark::State& state) {
   const Fixture& f = fixture();
   const dl::can::Codec codec(f.config.dbc);
-  dl::estimate::PipelineDiagnostics d;
+  dl::pipeline::PipelineDiagnostics d;
   std::uint64_t passes = 0;
   for (auto _ : state) {
-    dl::estimate::Pipeline p(codec, f.config.pipeline);
+    dl::pipeline::Pipeline p(codec, f.config.pipeline);
     dl::can::CandumpReader reader(f.log_path);
     dl::can::CanFrame fr;
-    dl::estimate::EventResult e;
-    dl::estimate::VdvWindowResult w;
+    dl::pipeline::EventResult e;
+    dl::pipeline::VdvWindowResult w;
     while (reader.next(fr)) {
       feed(p, fr, e, w);
     }

@@ -1,4 +1,4 @@
-// Ring throughput: CanFrames through dl::rt::FrameRing between two threads (target >= 20 M/s).
+// Ring throughput: CanFrames through dl::daemon::FrameRing between two threads (target >= 20 M/s).
 //
 // The benchmark thread is the producer; a second thread consumes in bulk and checks every
 // frame's sequence number, so a broken ring cannot look fast. The producer retries on a full
@@ -14,7 +14,7 @@
 #include <span>
 #include <thread>
 
-#include "rt/frame_ring.hpp"
+#include "daemon/frame_ring.hpp"
 
 namespace {
 
@@ -31,7 +31,7 @@ inline void backoff(bool idle_now, int& idle) {
 }
 
 struct Consumer {
-  explicit Consumer(dl::rt::FrameRing& ring) : ring_(ring), thread_([this] { run(); }) {}
+  explicit Consumer(dl::daemon::FrameRing& ring) : ring_(ring), thread_([this] { run(); }) {}
   ~Consumer() {
     stop_.store(true, std::memory_order_release);
     thread_.join();
@@ -64,7 +64,7 @@ struct Consumer {
     }
   }
 
-  dl::rt::FrameRing& ring_;
+  dl::daemon::FrameRing& ring_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> consumed_{0};
   std::atomic<std::uint64_t> out_of_order_{0};
@@ -82,7 +82,7 @@ void report(benchmark::State& state, std::uint64_t frames, const Consumer& consu
 
 // Producer pushes one frame at a time (as a reader doing recvmsg would).
 void BM_ring_push_single(benchmark::State& state) {
-  dl::rt::FrameRing ring(static_cast<std::size_t>(state.range(0)));
+  dl::daemon::FrameRing ring(static_cast<std::size_t>(state.range(0)));
   Consumer consumer(ring);
   CanFrame frame{};
   frame.id = 0x123;
@@ -101,7 +101,7 @@ void BM_ring_push_single(benchmark::State& state) {
 
 // Producer pushes batches of 32 (as SocketCanReader does with one recvmmsg batch).
 void BM_ring_push_bulk32(benchmark::State& state) {
-  dl::rt::FrameRing ring(static_cast<std::size_t>(state.range(0)));
+  dl::daemon::FrameRing ring(static_cast<std::size_t>(state.range(0)));
   Consumer consumer(ring);
   std::array<CanFrame, 32> batch{};
   for (CanFrame& f : batch) f.len = 8;
@@ -125,7 +125,7 @@ void BM_ring_push_bulk32(benchmark::State& state) {
 // Reference, not the target: one thread pushes 256 then pops 256 — the ring's own cost per
 // frame with no second core involved (no cache-line transfer, no scheduling).
 void BM_ring_one_thread(benchmark::State& state) {
-  dl::rt::FrameRing ring(1024);
+  dl::daemon::FrameRing ring(1024);
   std::array<CanFrame, 256> out{};
   CanFrame frame{};
   frame.len = 8;

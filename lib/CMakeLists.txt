@@ -1,23 +1,52 @@
-# The driveline library: one folder per pipeline stage, in data-flow order.
+# The driveline library: one CMake target per folder, in data-flow order, each linking only the
+# stages below it (PRIVATE where a dependency does not show in its headers). A forbidden include
+# then fails the link as well as tests/arch's include-rule test.
+#
+#   config/   configuration plumbing shared by the analyzer and the twin: the parameter table,
+#             ConfigError, YAML and file helpers
 #   can/      CAN frames, candump logs, DBC parser and codec, SocketCAN
-#   rt/       real-time plumbing: the SPSC ring between reader and processing threads
-#   dsp/      resampling, IIR filters, ISO 2631-1 weightings
+#   rt/       real-time plumbing: the SPSC ring (generic, knows nothing of CAN)
+#   dsp/      resampling, IIR filters, ISO 2631-1 weightings, VDV
 #   detect/   tip-in / tip-out / stab event detector
-#   estimate/ shuffle, lash and VDV estimators
-#   rom/      reduced-order-model parameter store and its CAN publication
-#   twin/     lumped-parameter driveline digital twin and its modal analysis
+#   estimate/ shuffle, lash and FRF estimators, incremental statistics
+#   rom/      reduced-order-model parameter store
+#   pipeline/ the wiring: CAN frames -> channels -> detector -> estimators -> ROM, its config and JSON
+#   twin/     lumped-parameter driveline digital twin and its modal analysis (beside, never below)
 #   explain/  the mismatch explainer
-# Each stage's sources are picked up by folder, so adding a file needs no edit here.
-set(DRIVELINE_STAGES can rt dsp detect estimate rom twin explain)
-set(driveline_sources "")
-foreach(stage IN LISTS DRIVELINE_STAGES)
-  file(GLOB stage_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${stage}/*.cpp")
-  list(APPEND driveline_sources ${stage_sources})
-endforeach()
+# Each folder's sources are picked up by glob, so adding a file needs no edit here.
 
-add_library(driveline STATIC ${driveline_sources})
-target_include_directories(driveline PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(driveline
-  PUBLIC Eigen3::Eigen Boost::headers yaml-cpp nlohmann_json::nlohmann_json
-  PRIVATE driveline_warnings PkgConfig::FFTW3)  # FFTW: estimate/frf.cpp only (the offline FRF)
-set_target_properties(driveline PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# driveline_stage(NAME [PUBLIC deps...] [PRIVATE deps...]): lib/NAME/*.cpp as driveline_NAME
+# (header-only folders become INTERFACE targets).
+function(driveline_stage name)
+  cmake_parse_arguments(ARG "" "" "PUBLIC;PRIVATE" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp")
+  set(target driveline_${name})
+  if(sources)
+    add_library(${target} STATIC ${sources})
+    target_include_directories(${target} PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+    target_link_libraries(${target} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE} driveline_warnings)
+    set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  else()
+    add_library(${target} INTERFACE)
+    target_include_directories(${target} INTERFACE "${CMAKE_CURRENT_SOURCE_DIR}")
+    target_link_libraries(${target} INTERFACE ${ARG_PUBLIC} ${ARG_PRIVATE})
+  endif()
+endfunction()
+
+driveline_stage(config PUBLIC yaml-cpp)
+driveline_stage(can)
+driveline_stage(rt PUBLIC Boost::headers)
+driveline_stage(dsp PUBLIC Eigen3::Eigen)
+driveline_stage(detect PUBLIC driveline_dsp)
+driveline_stage(estimate PUBLIC driveline_dsp PRIVATE PkgConfig::FFTW3)  # FFTW: the offline FRF only
+driveline_stage(rom PUBLIC driveline_estimate)
+driveline_stage(pipeline PUBLIC driveline_can driveline_detect driveline_estimate driveline_rom driveline_config
+                PRIVATE nlohmann_json::nlohmann_json)
+driveline_stage(twin PUBLIC driveline_can driveline_dsp driveline_config Eigen3::Eigen nlohmann_json::nlohmann_json)
+driveline_stage(explain PUBLIC driveline_pipeline driveline_twin)
+
+# Everything, for the tools, benchmarks and tests.
+add_library(driveline INTERFACE)
+target_link_libraries(driveline INTERFACE
+  driveline_config driveline_can driveline_rt driveline_dsp driveline_detect driveline_estimate
+  driveline_rom driveline_pipeline driveline_twin driveline_explain nlohmann_json::nlohmann_json)

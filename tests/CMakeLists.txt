@@ -32,6 +32,7 @@ driveline_test(rt)
 driveline_test(dsp)
 driveline_test(detect driveline_counting_new)
 driveline_test(estimate)
+driveline_test(pipeline driveline_counting_new)
 driveline_test(twin driveline_counting_new)
 driveline_test(cli)
 

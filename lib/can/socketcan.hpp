@@ -30,7 +30,7 @@
 // software stamp and is counted (hw_stamp_missing).
 //
 // Threads: a SocketCan/CanLink is used by one thread at a time (the reader's); counters() copies
-// are for that thread, SocketCanReader (socketcan_reader.hpp) publishes them to others.
+// are for that thread, the daemon's SocketCanReader (daemon/socketcan_reader.hpp) publishes them to others.
 #pragma once
 
 #include <linux/can.h>

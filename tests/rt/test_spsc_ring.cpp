@@ -10,7 +10,7 @@
 #include <thread>
 #include <vector>
 
-#include "rt/frame_ring.hpp"
+#include "can/can_frame.hpp"
 #include "rt/spsc_ring.hpp"
 
 using dl::rt::SpscRing;
@@ -85,7 +85,7 @@ TEST_CASE("the ring wraps around its end many times without losing order", "[rt]
 
 TEST_CASE("two threads: every frame arrives once and in order; drops are counted, not lost", "[rt][threads]") {
   constexpr std::uint64_t total = 2'000'000;
-  dl::rt::FrameRing ring(1024);
+  dl::rt::SpscRing<dl::can::CanFrame> ring(1024);
   std::vector<std::uint64_t> dropped_seqs;  // written by the producer only, read after join
 
   std::thread producer([&] {

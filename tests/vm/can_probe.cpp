@@ -19,10 +19,12 @@
 
 #include "can/candump.hpp"
 #include "can/socketcan.hpp"
-#include "can/socketcan_reader.hpp"
-#include "rt/frame_ring.hpp"
+#include "daemon/socketcan_reader.hpp"
+#include "daemon/frame_ring.hpp"
 
 using namespace dl::can;
+using dl::daemon::ReaderStats;
+using dl::daemon::SocketCanReader;
 using Clock = std::chrono::steady_clock;
 
 namespace {
@@ -155,7 +157,7 @@ SocketCanOptions options_for(const std::string& iface, bool fd) {
 
 int cmd_recv_seq(const std::string& iface, std::uint32_t id, std::uint64_t count, double timeout_s,
                  const std::string& ready, std::size_t ring_capacity) {
-  dl::rt::FrameRing ring(ring_capacity);
+  dl::daemon::FrameRing ring(ring_capacity);
   SocketCanOptions o = options_for(iface, false);
   o.ids = {CanId{id, false}};
   o.receive_buffer_bytes = 32 << 20;  // ~35 000 frames of slack, as a logger would configure
@@ -447,7 +449,7 @@ void account_for_frames(const std::vector<std::uint64_t>& seqs, const std::strin
 
 int cmd_link_watch(const std::string& iface, const std::string& stop_file, std::uint64_t min_downs,
                    std::uint64_t min_after, double timeout_s, const std::string& ready, const std::string& sender_log) {
-  dl::rt::FrameRing ring(1 << 16);
+  dl::daemon::FrameRing ring(1 << 16);
   SocketCanOptions o = options_for(iface, false);
   o.ids = {CanId{0x42, false}};
   SocketCanReader reader(o, ring, LinkBackoff{5'000'000, 200'000'000}, 20);

@@ -17,9 +17,9 @@
 #include "can/codec.hpp"
 #include "commands.hpp"
 #include "estimate/frf.hpp"
-#include "estimate/pipeline.hpp"
-#include "estimate/pipeline_config.hpp"
-#include "estimate/pipeline_json.hpp"
+#include "pipeline/pipeline.hpp"
+#include "pipeline/pipeline_config.hpp"
+#include "pipeline/pipeline_json.hpp"
 
 namespace dl::cli {
 namespace {
@@ -71,7 +71,7 @@ void print_rom(const nlohmann::ordered_json& rom) {
   }
 }
 
-void print_diagnostics(const estimate::PipelineDiagnostics& d, double seconds) {
+void print_diagnostics(const pipeline::PipelineDiagnostics& d, double seconds) {
   const auto& c = d.detector;
   std::printf("\nframes %" PRIu64 " (unknown ids %" PRIu64 ", decode failures %" PRIu64 ", error %" PRIu64
               "), grid rows %" PRIu64 ", %.3f s CPU-bound wall time (%.0f frames/s)\n",
@@ -103,7 +103,7 @@ struct FrfCollector {
   std::uint64_t refused = 0;    // the accumulator's refusals (too short, gear outside 1..10)
 };
 
-void collect_frf(void* context, const estimate::EventResult& r, const detect::EventWindow& w) noexcept {
+void collect_frf(void* context, const pipeline::EventResult& r, const detect::EventWindow& w) noexcept {
   auto& c = *static_cast<FrfCollector*>(context);
   if (r.event.type != detect::EventType::ti) return;
   ++c.ti_windows;
@@ -151,26 +151,26 @@ void print_frf(const FrfCollector& c) {
 }
 
 int run_analyze(const AnalyzeOptions& opt) {
-  estimate::AnalyzerConfig config;
+  pipeline::AnalyzerConfig config;
   try {
-    config = estimate::load_analyzer_config(opt.config_path);
-  } catch (const estimate::AnalyzerConfigError& e) {
+    config = pipeline::load_analyzer_config(opt.config_path);
+  } catch (const pipeline::AnalyzerConfigError& e) {
     for (const auto& p : e.problems()) std::fprintf(stderr, "%s\n", p.c_str());
     return exit_usage;
   }
   for (const auto& n : config.notes) std::fprintf(stderr, "note: %s\n", n.c_str());
   if (!opt.print_config.empty()) {
     std::ofstream out(opt.print_config);
-    out << estimate::analyzer_config_yaml(config, "# driveline analyze configuration (written by --print-config)");
+    out << pipeline::analyzer_config_yaml(config, "# driveline analyze configuration (written by --print-config)");
     if (!out) {
       std::fprintf(stderr, "%s: cannot write\n", opt.print_config.c_str());
       return exit_usage;
     }
   }
   const can::Codec codec(config.dbc);
-  std::unique_ptr<estimate::Pipeline> pipeline;
+  std::unique_ptr<pipeline::Pipeline> pipeline;
   try {
-    pipeline = std::make_unique<estimate::Pipeline>(codec, config.pipeline);
+    pipeline = std::make_unique<pipeline::Pipeline>(codec, config.pipeline);
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "%s: %s\n", opt.config_path.c_str(), e.what());
     return exit_usage;
@@ -202,9 +202,9 @@ int run_analyze(const AnalyzeOptions& opt) {
     }
     std::fprintf(csv, "t_start_s,t_end_s,accel,vdv_accel,vdv_torque,twvdv_product,twvdv_geometric,valid\n");
   }
-  std::vector<estimate::EventResult> events;
-  estimate::EventResult r;
-  estimate::VdvWindowResult w;
+  std::vector<pipeline::EventResult> events;
+  pipeline::EventResult r;
+  pipeline::VdvWindowResult w;
   const auto drain = [&] {
     while (pipeline->pop_event(r)) events.push_back(r);
     while (pipeline->pop_window(w)) {
@@ -228,9 +228,9 @@ int run_analyze(const AnalyzeOptions& opt) {
 
   nlohmann::ordered_json out;
   out["events"] = nlohmann::ordered_json::array();
-  for (const auto& e : events) out["events"].push_back(estimate::event_json(e, pipeline->first_frame_ns()));
-  out["rom"] = estimate::rom_json(pipeline->rom());
-  out["diagnostics"] = estimate::diagnostics_json(pipeline->diagnostics());
+  for (const auto& e : events) out["events"].push_back(pipeline::event_json(e, pipeline->first_frame_ns()));
+  out["rom"] = pipeline::rom_json(pipeline->rom());
+  out["diagnostics"] = pipeline::diagnostics_json(pipeline->diagnostics());
   out["diagnostics"]["log"] = {{"file", reader.path()}, {"lines", reader.line_number()}, {"malformed_lines", reader.error_count()}};
   if (!opt.json_path.empty()) {
     std::ofstream json(opt.json_path);

@@ -29,9 +29,9 @@
 #include <vector>
 
 #include "can/dbc.hpp"
-#include "estimate/pipeline.hpp"
+#include "pipeline/pipeline.hpp"
 
-namespace dl::estimate {
+namespace dl::pipeline {
 
 class AnalyzerConfigError : public std::runtime_error {
  public:
@@ -84,4 +84,4 @@ struct AnalyzerConfig {
 // (from `config`), unit, range and meaning.
 [[nodiscard]] std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view header);
 
-}  // namespace dl::estimate
+}  // namespace dl::pipeline

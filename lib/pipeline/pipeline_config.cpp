@@ -1,4 +1,4 @@
-#include "estimate/pipeline_config.hpp"
+#include "pipeline/pipeline_config.hpp"
 
 #include <array>
 #include <cctype>
@@ -14,7 +14,7 @@
 
 #include "twin/params.hpp"
 
-namespace dl::estimate {
+namespace dl::pipeline {
 
 using detect::text_format;
 namespace {
@@ -485,4 +485,4 @@ std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view 
   return s;
 }
 
-}  // namespace dl::estimate
+}  // namespace dl::pipeline

@@ -1,4 +1,4 @@
-#include "estimate/pipeline.hpp"
+#include "pipeline/pipeline.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include "detect/text_format.hpp"
 
-namespace dl::estimate {
+namespace dl::pipeline {
 
 using detect::text_format;
 namespace {
@@ -252,19 +252,19 @@ void Pipeline::handle_event() noexcept {
   if (r.event.type == detect::EventType::sb) {
     if (r.shuffle.ok()) ++diag_.sb_not_in_rom;
   } else if (r.shuffle.ok()) {
-    const EventKind kind = r.event.type == detect::EventType::ti ? EventKind::tip_in : EventKind::tip_out;
+    const estimate::EventKind kind = r.event.type == detect::EventType::ti ? estimate::EventKind::tip_in : estimate::EventKind::tip_out;
     r.in_rom_shuffle = true;
     r.rom_shuffle = rom_.add_shuffle(gear, kind, r.shuffle.freq_hz, r.shuffle.zeta, r.shuffle.amplitude);
-    if (r.rom_shuffle == AddResult::accepted) ++diag_.rom_shuffle_accepted;
-    if (r.rom_shuffle == AddResult::rejected) ++diag_.rom_shuffle_rejected;
-    if (r.rom_shuffle == AddResult::pending) ++diag_.rom_shuffle_pending;
+    if (r.rom_shuffle == estimate::AddResult::accepted) ++diag_.rom_shuffle_accepted;
+    if (r.rom_shuffle == estimate::AddResult::rejected) ++diag_.rom_shuffle_rejected;
+    if (r.rom_shuffle == estimate::AddResult::pending) ++diag_.rom_shuffle_pending;
   }
   if (r.lash.ok()) {
     r.in_rom_lash = true;
     r.rom_lash = rom_.add_lash(gear, r.lash.lash_deg, r.lash.k_drive_nm_per_deg, r.lash.k_coast_nm_per_deg);
-    if (r.rom_lash == AddResult::accepted) ++diag_.rom_lash_accepted;
-    if (r.rom_lash == AddResult::rejected) ++diag_.rom_lash_rejected;
-    if (r.rom_lash == AddResult::pending) ++diag_.rom_lash_pending;
+    if (r.rom_lash == estimate::AddResult::accepted) ++diag_.rom_lash_accepted;
+    if (r.rom_lash == estimate::AddResult::rejected) ++diag_.rom_lash_rejected;
+    if (r.rom_lash == estimate::AddResult::pending) ++diag_.rom_lash_pending;
   }
   if (observer_ != nullptr) observer_(observer_context_, r, w);
   if (!events_.push(r)) ++diag_.events_dropped;
@@ -296,7 +296,7 @@ void Pipeline::run_lash(const detect::EventWindow& w, EventResult& r) noexcept {
   // The prop-shaft torque reflected to the TIS plane, so the stiffness is TIS-plane too.
   const std::span<const double> prop = w[WindowSignal::prop_torque_nm];
   for (std::size_t i = 0; i < w.size; ++i) lash_torque_[i] = prop[i] / ratio;
-  LashWindow lw;
+  estimate::LashWindow lw;
   lw.upstream_rpm = w[WindowSignal::tis_rpm];
   lw.downstream_rpm = w[down];
   lw.torque_nm = std::span<const double>(lash_torque_.data(), w.size);
@@ -327,4 +327,4 @@ PipelineDiagnostics Pipeline::diagnostics() const noexcept {
   return d;
 }
 
-}  // namespace dl::estimate
+}  // namespace dl::pipeline

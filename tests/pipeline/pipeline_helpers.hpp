@@ -8,8 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include "can/codec.hpp"
-#include "estimate/pipeline.hpp"
-#include "estimate/pipeline_config.hpp"
+#include "pipeline/pipeline.hpp"
+#include "pipeline/pipeline_config.hpp"
 #include "twin/params.hpp"
 #include "twin/recorder.hpp"
 #include "twin/scenario.hpp"
@@ -23,8 +23,8 @@ inline const dl::twin::VehicleParams& vehicle() {
   return p;
 }
 
-inline const dl::estimate::AnalyzerConfig& analyzer() {
-  static const dl::estimate::AnalyzerConfig c = dl::estimate::load_analyzer_config(source_dir + "/config/analyzer.yaml");
+inline const dl::pipeline::AnalyzerConfig& analyzer() {
+  static const dl::pipeline::AnalyzerConfig c = dl::pipeline::load_analyzer_config(source_dir + "/config/analyzer.yaml");
   return c;
 }
 
@@ -44,24 +44,24 @@ inline Recording record(const std::string& scenario_yaml) {
 }
 
 struct Analysis {
-  std::vector<dl::estimate::EventResult> events;
-  std::vector<dl::estimate::VdvWindowResult> windows;
-  dl::estimate::PipelineDiagnostics diagnostics;
+  std::vector<dl::pipeline::EventResult> events;
+  std::vector<dl::pipeline::VdvWindowResult> windows;
+  dl::pipeline::PipelineDiagnostics diagnostics;
   dl::rom::RomSnapshot rom;
   std::int64_t origin_ns = 0;
-  [[nodiscard]] double t_s(const dl::estimate::EventResult& e) const {
+  [[nodiscard]] double t_s(const dl::pipeline::EventResult& e) const {
     return static_cast<double>(e.event.t_ns - origin_ns) * 1e-9;
   }
 };
 
 // Runs the pipeline over frames; `filter` may edit or drop (return false) each frame first.
-inline Analysis analyse(const std::vector<dl::can::CanFrame>& frames, const dl::estimate::PipelineConfig& config,
+inline Analysis analyse(const std::vector<dl::can::CanFrame>& frames, const dl::pipeline::PipelineConfig& config,
                         const std::function<bool(dl::can::CanFrame&)>& filter = {}) {
   const dl::can::Codec codec(analyzer().dbc);
-  dl::estimate::Pipeline p(codec, config);
+  dl::pipeline::Pipeline p(codec, config);
   Analysis a;
-  dl::estimate::EventResult e;
-  dl::estimate::VdvWindowResult w;
+  dl::pipeline::EventResult e;
+  dl::pipeline::VdvWindowResult w;
   const auto drain = [&] {
     while (p.pop_event(e)) a.events.push_back(e);
     while (p.pop_window(w)) a.windows.push_back(w);
@@ -79,8 +79,8 @@ inline Analysis analyse(const std::vector<dl::can::CanFrame>& frames, const dl::
   return a;
 }
 
-inline dl::estimate::PipelineConfig config_without(std::initializer_list<dl::dsp::Channel> absent) {
-  dl::estimate::PipelineConfig c = analyzer().pipeline;
+inline dl::pipeline::PipelineConfig config_without(std::initializer_list<dl::dsp::Channel> absent) {
+  dl::pipeline::PipelineConfig c = analyzer().pipeline;
   for (const auto ch : absent) c.channels[dl::dsp::index(ch)].reset();
   return c;
 }

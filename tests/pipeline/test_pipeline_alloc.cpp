@@ -9,9 +9,9 @@ TEST_CASE("the pipeline's push() and finish() allocate nothing after constructio
       "name: a\nduration_s: 20\ngear: 3\nseed: 3\n"
       "procedure: {centre_speed_kph: 56, band_kph: 6, tip_in_pedal: 0.35, stab_pedal: 0.5, stab_s: 0.5}\n");
   const dl::can::Codec codec(pipeline_test::analyzer().dbc);
-  dl::estimate::Pipeline p(codec, pipeline_test::analyzer().pipeline);
-  dl::estimate::EventResult e;
-  dl::estimate::VdvWindowResult w;
+  dl::pipeline::Pipeline p(codec, pipeline_test::analyzer().pipeline);
+  dl::pipeline::EventResult e;
+  dl::pipeline::VdvWindowResult w;
   std::size_t events = 0;
   counting_new::arm(true);
   for (const auto& f : rec.frames) {

@@ -1,9 +1,9 @@
-#include "estimate/pipeline_json.hpp"
+#include "pipeline/pipeline_json.hpp"
 
 #include <cmath>
 #include <string>
 
-namespace dl::estimate {
+namespace dl::pipeline {
 namespace {
 
 using nlohmann::ordered_json;
@@ -117,9 +117,9 @@ ordered_json diagnostics_json(const PipelineDiagnostics& d) {
   j["channels"] = channels;
   j["absent_channels"] = absent;
   j["detector"] = detector_json(d.detector);
-  j["shuffle"] = {{"status", status_json<ShuffleStatus>(d.shuffle_status)},
+  j["shuffle"] = {{"status", status_json<estimate::ShuffleStatus>(d.shuffle_status)},
                   {"skipped", d.shuffle_skipped}};
-  j["lash"] = {{"status", status_json<LashStatus>(d.lash_status)},
+  j["lash"] = {{"status", status_json<estimate::LashStatus>(d.lash_status)},
                {"skipped", d.lash_skipped}};
   j["rom"] = {{"shuffle_accepted", d.rom_shuffle_accepted}, {"shuffle_rejected", d.rom_shuffle_rejected},
               {"shuffle_pending", d.rom_shuffle_pending},   {"lash_accepted", d.rom_lash_accepted},
@@ -130,4 +130,4 @@ ordered_json diagnostics_json(const PipelineDiagnostics& d) {
   return j;
 }
 
-}  // namespace dl::estimate
+}  // namespace dl::pipeline

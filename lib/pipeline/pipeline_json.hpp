@@ -23,12 +23,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "estimate/pipeline.hpp"
+#include "pipeline/pipeline.hpp"
 
-namespace dl::estimate {
+namespace dl::pipeline {
 
 [[nodiscard]] nlohmann::ordered_json event_json(const EventResult& r, std::int64_t origin_ns);
 [[nodiscard]] nlohmann::ordered_json rom_json(const rom::RomSnapshot& rom);
 [[nodiscard]] nlohmann::ordered_json diagnostics_json(const PipelineDiagnostics& d);
 
-}  // namespace dl::estimate
+}  // namespace dl::pipeline

@@ -40,7 +40,7 @@
 #include "estimate/stats.hpp"
 #include "rom/rom_store.hpp"
 
-namespace dl::estimate {
+namespace dl::pipeline {
 
 struct ChannelBinding {
   std::string message;  // BO_ name
@@ -56,13 +56,13 @@ struct PipelineConfig {
   std::array<std::optional<ChannelBinding>, dsp::channel_count> channels{};
   dsp::ChannelBankConfig bank = dsp::default_channel_bank_config();  // `present` is set from `channels`
   detect::DetectorConfig detector{};
-  ShuffleConfig shuffle{};
+  estimate::ShuffleConfig shuffle{};
   ShuffleSignal shuffle_signal = ShuffleSignal::tis;
   bool shuffle_onset_from_detector = true;  // false: the estimator searches the onset itself
-  LashConfig lash{};
+  estimate::LashConfig lash{};
   bool lash_enabled = true;
   LashDownstream lash_downstream = LashDownstream::diff;  // the ring gear: past every rear lash, before the half-shaft wind-up
-  RobustStatsConfig stats{};
+  estimate::RobustStatsConfig stats{};
   dsp::TwvdvConfig twvdv{};
   double tire_radius_m = 0.4;  // TOSSd (Eq. 21) when there is no seat accelerometer
   std::size_t event_queue = 256;
@@ -72,12 +72,12 @@ struct PipelineConfig {
 // One analysed event: the detector's metrics and the estimators' results.
 struct EventResult {
   detect::Event event{};
-  ShuffleEstimate shuffle{};
+  estimate::ShuffleEstimate shuffle{};
   bool shuffle_run = false;  // false: skipped (signal absent or invalid in the window)
-  LashEstimate lash{};
+  estimate::LashEstimate lash{};
   bool lash_run = false;     // TI events only, when the channels are there
-  AddResult rom_shuffle = AddResult::nonfinite;  // what the ROM store did with the estimate
-  AddResult rom_lash = AddResult::nonfinite;
+  estimate::AddResult rom_shuffle = estimate::AddResult::nonfinite;  // what the ROM store did with the estimate
+  estimate::AddResult rom_lash = estimate::AddResult::nonfinite;
   bool in_rom_shuffle = false;  // offered to the store at all
   bool in_rom_lash = false;
   bool vdv_valid = false;
@@ -104,8 +104,8 @@ struct PipelineDiagnostics {
   std::array<dsp::ResamplerCounters, dsp::channel_count> channel{};
   std::array<bool, dsp::channel_count> present{};
   detect::DetectorCounters detector{};
-  std::array<std::uint64_t, 16> shuffle_status{};  // by ShuffleStatus
-  std::array<std::uint64_t, 16> lash_status{};     // by LashStatus
+  std::array<std::uint64_t, 16> shuffle_status{};  // by estimate::ShuffleStatus
+  std::array<std::uint64_t, 16> lash_status{};     // by estimate::LashStatus
   std::uint64_t shuffle_skipped = 0;  // signal absent/invalid in the window
   std::uint64_t lash_skipped = 0;
   std::uint64_t rom_shuffle_accepted = 0;
@@ -211,8 +211,8 @@ class Pipeline {
   dsp::ChannelBank bank_;
   detect::EventDetector detector_;
   detect::DetectorRow drow_{};
-  ShuffleEstimator shuffle_;
-  LashEstimator lash_;
+  estimate::ShuffleEstimator shuffle_;
+  estimate::LashEstimator lash_;
   rom::RomStore rom_;
   dsp::TwvdvMeter twvdv_;
   dsp::TossdEstimator tossd_;
@@ -235,4 +235,4 @@ class Pipeline {
   PipelineDiagnostics diag_{};
 };
 
-}  // namespace dl::estimate
+}  // namespace dl::pipeline

@@ -7,12 +7,12 @@
 #include <cmath>
 #include <cstring>
 
-#include "estimate/pipeline_json.hpp"
+#include "pipeline/pipeline_json.hpp"
 #include "pipeline_helpers.hpp"
 
 using namespace pipeline_test;
 using dl::dsp::Channel;
-using dl::estimate::AnalyzerConfigError;
+using dl::pipeline::AnalyzerConfigError;
 
 namespace {
 
@@ -41,8 +41,8 @@ std::string config_text(const std::string& channels_extra, const std::string& ta
          channels_extra + tail;
 }
 
-dl::estimate::AnalyzerConfig load_text(const std::string& text) {
-  return dl::estimate::load_analyzer_config_text(text, "cfg.yaml", source_dir + "/config");
+dl::pipeline::AnalyzerConfig load_text(const std::string& text) {
+  return dl::pipeline::load_analyzer_config_text(text, "cfg.yaml", source_dir + "/config");
 }
 
 bool all_finite(const nlohmann::ordered_json& j) {
@@ -103,9 +103,9 @@ TEST_CASE("a tunable set in the file reaches the pipeline; --print-config output
   const auto c = load_text(config_text("", "detector:\n  pedal_on_pct: 7.5\nvdv:\n  form: geometric_mean_code\n"));
   CHECK(c.pipeline.detector.pedal_on_pct == 7.5);
   CHECK(c.pipeline.twvdv.form == dl::dsp::TwvdvForm::geometric_mean_code);
-  const std::string written = dl::estimate::analyzer_config_yaml(c, "# test");
+  const std::string written = dl::pipeline::analyzer_config_yaml(c, "# test");
   const auto back = load_text(written);
-  for (const auto& t : dl::estimate::tunables()) {
+  for (const auto& t : dl::pipeline::tunables()) {
     INFO(t.key);
     CHECK(t.get(back.pipeline) == t.get(c.pipeline));
   }
@@ -128,7 +128,7 @@ TEST_CASE("pipeline over a 3rd-gear road run: every truth event found within 30 
   for (const auto& e : a.events) {
     CHECK(e.event.gear == 3);
     CHECK(e.vdv_valid);
-    const auto j = dl::estimate::event_json(e, a.origin_ns);
+    const auto j = dl::pipeline::event_json(e, a.origin_ns);
     CHECK(all_finite(j));
     CHECK(j.size() == 15);
   }
@@ -237,11 +237,11 @@ TEST_CASE("saturated sensors (seat accelerometer clipped, TIS stuck at full scal
   const Analysis a = analyse(r.frames, analyzer().pipeline, saturate);
   REQUIRE(!a.events.empty());
   for (const auto& e : a.events) {
-    CHECK(all_finite(dl::estimate::event_json(e, a.origin_ns)));
+    CHECK(all_finite(dl::pipeline::event_json(e, a.origin_ns)));
     if (e.event.pp_seat_g.valid) CHECK(e.event.pp_seat_g.value <= 0.6 / 9.80665 * 1.3);
   }
-  CHECK(all_finite(dl::estimate::rom_json(a.rom)));
-  CHECK(all_finite(dl::estimate::diagnostics_json(a.diagnostics)));
+  CHECK(all_finite(dl::pipeline::rom_json(a.rom)));
+  CHECK(all_finite(dl::pipeline::diagnostics_json(a.diagnostics)));
 }
 
 TEST_CASE("unknown ids, error and remote frames, and short frames are counted, never decoded") {

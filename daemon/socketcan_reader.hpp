@@ -1,4 +1,4 @@
-// socketcan_reader.hpp — the reader thread: CanLink → FrameRing.
+// socketcan_reader.hpp — the reader thread: can::CanLink -> FrameRing.
 //
 // Design note. The receive loop runs on its own thread so the kernel queue is drained however
 // long the pipeline takes over one batch; the only thing between the two is the SPSC ring. The
@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "can/socketcan.hpp"
-#include "rt/frame_ring.hpp"
+#include "daemon/frame_ring.hpp"
 
-namespace dl::can {
+namespace dl::daemon {
 
 struct ReaderStats {
   std::uint64_t frames_received = 0;  // from the kernel (data and error frames)
@@ -35,7 +35,7 @@ class SocketCanReader {
  public:
   // Opens the link (throws SocketCanError on a setup failure) and starts the thread. The ring
   // must outlive the reader; the reader is its only producer.
-  SocketCanReader(SocketCanOptions options, rt::FrameRing& ring, LinkBackoff backoff = {}, int poll_timeout_ms = 50);
+  SocketCanReader(can::SocketCanOptions options, FrameRing& ring, can::LinkBackoff backoff = {}, int poll_timeout_ms = 50);
   ~SocketCanReader();  // stops and joins
   SocketCanReader(const SocketCanReader&) = delete;
   SocketCanReader& operator=(const SocketCanReader&) = delete;
@@ -55,12 +55,12 @@ class SocketCanReader {
     std::atomic<bool> link_up{false};
   };
 
-  CanLink link_;
-  rt::FrameRing& ring_;
+  can::CanLink link_;
+  FrameRing& ring_;
   int poll_timeout_ms_;
-  std::vector<CanFrame> batch_;
+  std::vector<can::CanFrame> batch_;
   Published published_;
   std::jthread thread_;  // last: starts after everything it uses exists
 };
 
-}  // namespace dl::can
+}  // namespace dl::daemon

@@ -1,11 +1,13 @@
 // socketcan_reader.cpp — see socketcan_reader.hpp for the design note.
-#include "can/socketcan_reader.hpp"
+#include "daemon/socketcan_reader.hpp"
 
 #include <span>
 
-namespace dl::can {
+namespace dl::daemon {
 
-SocketCanReader::SocketCanReader(SocketCanOptions options, rt::FrameRing& ring, LinkBackoff backoff,
+using namespace can;
+
+SocketCanReader::SocketCanReader(SocketCanOptions options, FrameRing& ring, LinkBackoff backoff,
                                  int poll_timeout_ms)
     : link_(std::move(options), backoff),
       ring_(ring),
@@ -61,4 +63,4 @@ ReaderStats SocketCanReader::stats() const noexcept {
   return s;
 }
 
-}  // namespace dl::can
+}  // namespace dl::daemon
