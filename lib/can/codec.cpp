@@ -563,7 +563,7 @@ const MessageCodec* Codec::find(std::string_view message_name) const noexcept {
 
 SignalSelection::SignalSelection(const Codec& codec, std::span<const SignalRef> refs)
     : codec_(&codec), slot_count_(refs.size()) {
-  std::vector<std::pair<std::uint32_t, Binding>> found;  // (message index, binding)
+  std::vector<std::pair<std::uint32_t, General>> found;  // (message index, slot + signal)
   for (std::size_t slot = 0; slot < refs.size(); ++slot) {
     const MessageCodec* m = codec.find(refs[slot].message);
     if (m == nullptr) throw std::invalid_argument("no message '" + refs[slot].message + "' in the DBC");
@@ -572,34 +572,117 @@ SignalSelection::SignalSelection(const Codec& codec, std::span<const SignalRef> 
       throw std::invalid_argument("message '" + refs[slot].message + "' has no signal '" + refs[slot].signal + "'");
     }
     const auto index = static_cast<std::uint32_t>(m - codec.messages().data());
-    found.emplace_back(index, Binding{static_cast<std::uint32_t>(slot), static_cast<std::uint32_t>(s)});
+    found.emplace_back(index, General{static_cast<std::uint32_t>(slot), static_cast<std::uint32_t>(s)});
   }
   std::stable_sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  first_.assign(codec.messages().size() + 1, 0);
-  for (const auto& [index, binding] : found) ++first_[index + 1];
-  for (std::size_t i = 1; i < first_.size(); ++i) first_[i] += first_[i - 1];
-  for (const auto& entry : found) bindings_.push_back(entry.second);
-  for (std::size_t i = 0; i + 1 < first_.size(); ++i) {
-    if (first_[i + 1] > first_[i]) ids_.emplace_back(codec.messages()[i].id(), codec.messages()[i].extended());
+  compile(codec, found);
+}
+
+namespace {
+
+// The field group a signal's compiled form belongs to (0..3 as in SignalSelection::Group), or 4
+// for the general path: floats, 64-bit unsigned, wide or outside fields, multiplexed signals.
+std::uint32_t field_group(const MessageCodec& m, std::uint32_t signal) noexcept {
+  const SignalLayout& l = m.layout(signal);
+  const bool simple = (l.kind == SignalLayout::Kind::intel || l.kind == SignalLayout::Kind::motorola) &&
+                      l.value_type == ValueType::integer && (l.is_signed || l.length < 64) && !m.is_muxed_signal(signal);
+  if (!simple) return 4;
+  return (l.kind == SignalLayout::Kind::motorola ? 2U : 0U) + (l.is_signed ? 1U : 0U);
+}
+
+}  // namespace
+
+// Each message's bound signals into the groups of Group, in slot order within a group.
+void SignalSelection::compile(const Codec& codec, std::vector<std::pair<std::uint32_t, General>>& found) {
+  groups_.assign(codec.messages().size(), Group{});
+  for (std::size_t at = 0, end = 0; at < found.size(); at = end) {
+    const std::uint32_t index = found[at].first;
+    while (end < found.size() && found[end].first == index) ++end;
+    const MessageCodec& m = codec.messages()[index];
+    Group& g = groups_[index];
+    for (std::uint32_t group = 0; group < 4; ++group) {
+      g.field_begin[group] = static_cast<std::uint32_t>(fields_.size());
+      for (std::size_t k = at; k < end; ++k) {
+        const General& b = found[k].second;
+        if (field_group(m, b.signal) != group) continue;
+        const SignalLayout& l = m.layout(b.signal);
+        fields_.push_back({l.byte_offset, l.lshift, l.rshift, l.need_len, b.slot, b.signal, l.factor, l.offset});
+      }
+    }
+    g.field_begin[4] = static_cast<std::uint32_t>(fields_.size());
+    g.general_begin = static_cast<std::uint32_t>(general_.size());
+    for (std::size_t k = at; k < end; ++k) {
+      if (field_group(m, found[k].second.signal) == 4) general_.push_back(found[k].second);
+    }
+    g.general_end = static_cast<std::uint32_t>(general_.size());
+    max_per_message_ = std::max(max_per_message_, end - at);
+    ids_.emplace_back(m.id(), m.extended());
   }
 }
 
+namespace {
+
+template <bool big_endian, bool is_signed, class Field>
+inline std::size_t run_selected(const Field* f, const Field* end, const std::uint8_t* d, std::size_t len,
+                                SlotValue* out) noexcept {
+  std::size_t n = 0;
+  for (; f != end; ++f) {
+    const std::uint64_t w = big_endian ? load_be(d + f->byte_offset) : load_le(d + f->byte_offset);
+    const std::uint64_t x = w << f->lshift;
+    const std::int64_t v =
+        is_signed ? static_cast<std::int64_t>(x) >> f->rshift : static_cast<std::int64_t>(x >> f->rshift);
+    out[n] = {f->slot, static_cast<double>(v) * f->factor + f->offset};
+    n += len >= f->need_len ? 1 : 0;  // an absent field is overwritten by the next one
+  }
+  return n;
+}
+
+}  // namespace
+
+std::size_t SignalSelection::bound_count(std::int32_t index) const noexcept {
+  if (index < 0 || static_cast<std::size_t>(index) >= groups_.size()) return 0;
+  const Group& g = groups_[static_cast<std::size_t>(index)];
+  return (g.field_begin[4] - g.field_begin[0]) + (g.general_end - g.general_begin);
+}
+
+std::size_t SignalSelection::decode(std::int32_t index, const CanFrame& frame, std::span<SlotValue> out) const noexcept {
+  if (out.size() < bound_count(index) || bound_count(index) == 0) return 0;
+  const Group& g = groups_[static_cast<std::size_t>(index)];
+  const std::uint8_t* d = frame.data.data();
+  const std::size_t len = std::min<std::size_t>(frame.len, frame_bytes);
+  const Field* f = fields_.data();
+  SlotValue* o = out.data();
+  std::size_t n = run_selected<false, false>(f + g.field_begin[0], f + g.field_begin[1], d, len, o);
+  n += run_selected<false, true>(f + g.field_begin[1], f + g.field_begin[2], d, len, o + n);
+  n += run_selected<true, false>(f + g.field_begin[2], f + g.field_begin[3], d, len, o + n);
+  n += run_selected<true, true>(f + g.field_begin[3], f + g.field_begin[4], d, len, o + n);
+  const MessageCodec& m = codec_->messages()[static_cast<std::size_t>(index)];
+  for (std::uint32_t k = g.general_begin; k < g.general_end; ++k) {
+    const SignalValue v = m.decode_signal(frame, general_[k].signal);
+    if (v.ok()) o[n++] = {general_[k].slot, v.value};
+  }
+  return n;
+}
+
+// The slot-array form (tests, tools): one signal at a time through the general path, which
+// gives the same values as the compiled fields (the codec's property tests hold them equal).
 std::size_t SignalSelection::decode(const CanFrame& frame, std::span<double> values,
                                     std::span<std::int64_t> stamp_ns) const noexcept {
   if (frame.is_error() || frame.is_remote()) return 0;
   const std::int32_t index = codec_->find_index(frame.id, frame.is_extended());
-  if (index < 0) return 0;
+  if (bound_count(index) == 0) return 0;
+  const Group& g = groups_[static_cast<std::size_t>(index)];
   const MessageCodec& m = codec_->messages()[static_cast<std::size_t>(index)];
   std::size_t written = 0;
-  for (std::uint32_t b = first_[static_cast<std::size_t>(index)]; b < first_[static_cast<std::size_t>(index) + 1]; ++b) {
-    const Binding& binding = bindings_[b];
-    if (binding.slot >= values.size()) continue;
-    const SignalValue v = m.decode_signal(frame, binding.signal);
-    if (!v.ok()) continue;
-    values[binding.slot] = v.value;
-    if (binding.slot < stamp_ns.size()) stamp_ns[binding.slot] = frame.timestamp_ns;
+  const auto put = [&](std::uint32_t slot, std::uint32_t signal) {
+    const SignalValue v = m.decode_signal(frame, signal);
+    if (!v.ok() || slot >= values.size()) return;
+    values[slot] = v.value;
+    if (slot < stamp_ns.size()) stamp_ns[slot] = frame.timestamp_ns;
     ++written;
-  }
+  };
+  for (std::uint32_t k = g.field_begin[0]; k < g.field_begin[4]; ++k) put(fields_[k].slot, fields_[k].signal);
+  for (std::uint32_t k = g.general_begin; k < g.general_end; ++k) put(general_[k].slot, general_[k].signal);
   return written;
 }
 

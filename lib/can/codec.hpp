@@ -24,6 +24,7 @@
 // few (message, signal) pairs to slots for the daemon: "frame in → these doubles out".
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -123,6 +124,8 @@ class MessageCodec {
   [[nodiscard]] bool is_fd() const noexcept { return is_fd_; }
   [[nodiscard]] std::uint32_t length() const noexcept { return length_; }
   [[nodiscard]] bool is_multiplexed() const noexcept { return !mux_checks_.empty(); }
+  // True if signal i is selected by a multiplexor.
+  [[nodiscard]] bool is_muxed_signal(std::size_t i) const noexcept { return mux_of_[i] >= 0; }
   [[nodiscard]] const std::string& signal_name(std::size_t i) const noexcept { return names_[i]; }
   [[nodiscard]] std::int32_t signal_index(std::string_view name) const noexcept;  // or no_signal
   [[nodiscard]] const SignalLayout& layout(std::size_t i) const noexcept { return layouts_[i]; }
@@ -205,30 +208,71 @@ struct SignalRef {
   std::string signal;
 };
 
+// One decoded bound signal: its slot in the selection and its physical value.
+struct SlotValue {
+  std::uint32_t slot = 0;
+  double value = 0.0;
+};
+
 // A few signals bound to slots: decode() writes the present ones of a frame into their slots.
+//
+// Design note. This is the per-frame path of the daemon, so the bound signals are compiled at
+// construction into the same grouped fields MessageCodec::decode() runs (little/big endian x
+// unsigned/signed integer fields of at most 64 bits, one branch-free loop each); only floats,
+// wide and multiplexed signals take the general per-signal path. The caller that has already
+// looked the frame up (Codec::find_index) passes the index, so a frame is looked up once.
 class SignalSelection {
  public:
   // Throws std::invalid_argument naming the first message or signal that does not exist.
   SignalSelection(const Codec& codec, std::span<const SignalRef> refs);
 
+  // The bound signals of message `index` (Codec::find_index of the frame's id) that the frame
+  // carries and has active, as (slot, value) in out; returns how many. `out` must hold
+  // bound_count(index) entries (max_bound_per_message() always suffices).
+  std::size_t decode(std::int32_t index, const CanFrame& frame, std::span<SlotValue> out) const noexcept;
   // Writes values[slot] (and stamp_ns[slot] = frame.timestamp_ns when stamp_ns is not empty) for
   // each bound signal the frame carries and has present; returns how many were written.
   std::size_t decode(const CanFrame& frame, std::span<double> values,
                      std::span<std::int64_t> stamp_ns = {}) const noexcept;
+  // Bound signals of message `index` (0 for an unknown index).
+  [[nodiscard]] std::size_t bound_count(std::int32_t index) const noexcept;
+  [[nodiscard]] std::size_t max_bound_per_message() const noexcept { return max_per_message_; }
   [[nodiscard]] std::size_t size() const noexcept { return slot_count_; }
   // Frame ids that carry at least one bound signal (for SocketCAN receive filters).
   [[nodiscard]] const std::vector<std::pair<std::uint32_t, bool>>& frame_ids() const noexcept { return ids_; }
 
  private:
-  struct Binding {
+  struct Field {  // a simple integer field, as MessageCodec compiles it, with its slot
+    std::uint8_t byte_offset;
+    std::uint8_t lshift;
+    std::uint8_t rshift;
+    std::uint8_t need_len;
+    std::uint32_t slot;
+    std::uint32_t signal;
+    double factor;
+    double offset;
+  };
+  struct General {  // any other signal: MessageCodec::decode_signal
     std::uint32_t slot;
     std::uint32_t signal;
   };
+  // Per message: where its fields of each group start in fields_ (groups in the order
+  // intel unsigned, intel signed, motorola unsigned, motorola signed), and its general signals.
+  struct Group {
+    std::array<std::uint32_t, 5> field_begin{};  // [4] = end of the last group
+    std::uint32_t general_begin = 0;
+    std::uint32_t general_end = 0;
+  };
+
+  void compile(const Codec& codec, std::vector<std::pair<std::uint32_t, General>>& found);
+
   const Codec* codec_ = nullptr;
-  std::vector<std::uint32_t> first_;  // per message index: first binding, size messages + 1
-  std::vector<Binding> bindings_;
+  std::vector<Group> groups_;  // by codec message index
+  std::vector<Field> fields_;
+  std::vector<General> general_;
   std::vector<std::pair<std::uint32_t, bool>> ids_;
   std::size_t slot_count_ = 0;
+  std::size_t max_per_message_ = 0;
 };
 
 }  // namespace dl::can

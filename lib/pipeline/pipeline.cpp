@@ -15,7 +15,6 @@ namespace {
 using dsp::Channel;
 using detect::WindowSignal;
 
-constexpr std::int64_t no_stamp = std::numeric_limits<std::int64_t>::min();
 constexpr double nan = std::numeric_limits<double>::quiet_NaN();
 
 std::size_t wi(WindowSignal s) noexcept { return detect::index(s); }
@@ -95,7 +94,6 @@ Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : conf
 
 void Pipeline::bind(const can::Codec& codec) {
   std::vector<can::SignalRef> refs;
-  bound_per_message_.assign(codec.messages().size(), 0);
   for (std::size_t c = 0; c < dsp::channel_count; ++c) {
     const auto& b = config_.channels[c];
     if (!b) continue;
@@ -110,12 +108,9 @@ void Pipeline::bind(const can::Codec& codec) {
     slot_channel_.push_back(static_cast<Channel>(c));
     slot_scale_.push_back(b->scale);
     slot_offset_.push_back(b->offset);
-    const auto index = static_cast<std::size_t>(m - codec.messages().data());
-    ++bound_per_message_[index];
   }
   selection_.emplace(codec, refs);
-  values_.assign(refs.size(), 0.0);
-  stamps_.assign(refs.size(), no_stamp);
+  slot_values_.assign(selection_->max_bound_per_message(), can::SlotValue{});
 }
 
 // ---- frames ----
@@ -139,17 +134,16 @@ void Pipeline::push(const can::CanFrame& frame) noexcept {
     ++diag_.unknown_ids;
     return;
   }
-  const std::uint32_t expected = bound_per_message_[static_cast<std::size_t>(m)];
+  const std::size_t expected = selection_->bound_count(m);
   if (expected == 0) {
     ++diag_.unbound_frames;
     return;
   }
-  std::fill(stamps_.begin(), stamps_.end(), no_stamp);
-  const std::size_t written = selection_->decode(frame, values_, stamps_);
+  const std::size_t written = selection_->decode(m, frame, slot_values_);
   if (written < expected) diag_.decode_failures += expected - written;
-  for (std::size_t i = 0; i < stamps_.size(); ++i) {
-    if (stamps_[i] == no_stamp) continue;
-    bank_.push(slot_channel_[i], frame.timestamp_ns, slot_scale_[i] * values_[i] + slot_offset_[i]);
+  for (std::size_t k = 0; k < written; ++k) {
+    const can::SlotValue& v = slot_values_[k];
+    bank_.push(slot_channel_[v.slot], frame.timestamp_ns, slot_scale_[v.slot] * v.value + slot_offset_[v.slot]);
   }
   dsp::GridRow row;
   while (bank_.next_row(row)) process_row(row);

@@ -127,8 +127,9 @@ class OutputRing {
  public:
   void reserve(std::size_t capacity) { items_.assign(capacity + 1, T{}); head_ = tail_ = 0; }
   bool push(const T& v) noexcept {
+    if (items_.empty()) return false;  // never reserved: the modulo below would divide by zero
     const std::size_t next = (tail_ + 1) % items_.size();
-    if (items_.empty() || next == head_) return false;
+    if (next == head_) return false;
     items_[tail_] = v;
     tail_ = next;
     return true;
@@ -204,9 +205,7 @@ class Pipeline {
   std::vector<dsp::Channel> slot_channel_;  // selection slot -> channel
   std::vector<double> slot_scale_;
   std::vector<double> slot_offset_;
-  std::vector<std::uint32_t> bound_per_message_;  // by codec message index
-  std::vector<double> values_;
-  std::vector<std::int64_t> stamps_;
+  std::vector<can::SlotValue> slot_values_;  // one frame's decoded bound signals
 
   dsp::ChannelBank bank_;
   detect::EventDetector detector_;

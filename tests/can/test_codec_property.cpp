@@ -9,6 +9,7 @@
 // Seeds are fixed, so a failure reproduces.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <bit>
 #include <bitset>
 #include <cmath>
@@ -384,4 +385,60 @@ TEST_CASE("codec property: encode/decode round trip and reference agreement on t
   INFO(messages << " messages, " << iterations << " iterations, " << pages << " multiplexed signals exercised");
   CHECK(messages > 2500);  // 2599 in the corpus as of SOURCES.md
   CHECK(pages > 350);      // 370 multiplexed signals are reachable
+}
+
+// The daemon's per-frame path: every signal of every corpus message bound to a slot (in a
+// shuffled slot order, so the compiled groups are not in signal order), decoded from random
+// payloads of random lengths through the compiled fields, against decode_signal per signal.
+TEST_CASE("codec property: the compiled SignalSelection equals decode_signal on the whole corpus",
+          "[codec][property][selection]") {
+  const std::vector<std::string> files = dl::can::test::corpus_files();
+  REQUIRE(files.size() >= 53);
+  std::size_t frames = 0;
+  std::size_t values = 0;
+  for (std::size_t file_index = 0; file_index < files.size(); ++file_index) {
+    const std::string& file = files[file_index];
+    INFO(file);
+    const Codec codec(dl::can::test::corpus_db(file));
+    std::mt19937_64 rng(0x5E1EC7ULL ^ (file_index * 0x9E3779B97F4A7C15ULL));
+    std::vector<SignalRef> refs;
+    for (const MessageCodec& m : codec.messages()) {
+      if (codec.find(m.name()) != &m) continue;  // a duplicate message name binds to the first
+      for (std::size_t i = 0; i < m.signal_count(); ++i) refs.push_back({m.name(), m.signal_name(i)});
+    }
+    std::shuffle(refs.begin(), refs.end(), rng);
+    const SignalSelection sel(codec, refs);
+    std::vector<SlotValue> out(sel.max_bound_per_message() + 1);
+    std::size_t mismatches = 0;
+    for (std::size_t index = 0; index < codec.messages().size(); ++index) {
+      const MessageCodec& m = codec.messages()[index];
+      const auto mi = static_cast<std::int32_t>(index);
+      if (codec.find(m.name()) != &m) continue;
+      CHECK(sel.bound_count(mi) == m.signal_count());
+      for (int t = 0; t < 20; ++t) {
+        CanFrame f;
+        m.init_frame(f);
+        f.len = static_cast<std::uint8_t>(t % 4 == 0 ? rng() % (f.len + 1U) : f.len);  // some short frames
+        for (auto& byte : f.data) byte = static_cast<std::uint8_t>(rng());
+        const std::size_t n = sel.decode(mi, f, out);
+        std::vector<int> seen(refs.size(), 0);
+        for (std::size_t k = 0; k < n; ++k) {
+          const SignalRef& r = refs[out[k].slot];
+          const SignalValue v = m.decode_signal(f, static_cast<std::size_t>(m.signal_index(r.signal)));
+          ++seen[out[k].slot];
+          if (r.message != m.name() || !v.ok() || std::bit_cast<std::uint64_t>(v.value) != std::bit_cast<std::uint64_t>(out[k].value))
+            ++mismatches;
+        }
+        std::size_t expected = 0;
+        for (std::size_t i = 0; i < m.signal_count(); ++i) expected += m.decode_signal(f, i).ok() ? 1U : 0U;
+        if (n != expected) ++mismatches;
+        for (const int s : seen) mismatches += s > 1 ? 1U : 0U;
+        ++frames;
+        values += n;
+      }
+    }
+    CHECK(mismatches == 0);
+  }
+  INFO(frames << " frames, " << values << " values");
+  CHECK(values > 100000);
 }
