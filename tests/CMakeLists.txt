@@ -27,6 +27,7 @@ function(driveline_test folder)
   catch_discover_tests(test_${folder} TEST_PREFIX "${folder}: " WORKING_DIRECTORY "${CMAKE_SOURCE_DIR}")
 endfunction()
 
+driveline_test(arch)
 driveline_test(can)
 driveline_test(rt)
 driveline_test(dsp)
