@@ -32,90 +32,15 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <string>
 #include <vector>
 
+#include "detect/detector_config.hpp"
+#include "detect/detector_row.hpp"
 #include "detect/event.hpp"
 #include "detect/projection.hpp"
 #include "dsp/sos.hpp"
 
 namespace dl::detect {
-
-enum class GearSource : std::uint8_t { channel, ratio, automatic };  // automatic: channel, else ratio
-
-struct DetectorConfig {
-  double sample_rate_hz = 500.0;
-  // Trigger (Eq. 8).
-  double pedal_on_pct = 5.0;     // TI when the pedal rises above this
-  double pedal_off_pct = 4.0;    // TO when it falls below this (hysteresis)
-  double sb_max_s = 1.0;         // TI then TO within this is a stab
-  double torque_on_nm = 15.0;    // fallback trigger without a pedal (torqtrigz threshold)
-  double torque_off_nm = 5.0;
-  double torque_mean_s = 0.1;    // boxcar of the torque trigger (torqtrigz: 50 samples)
-  bool use_pedal = true;         // false: torque trigger (set by the pipeline when no pedal)
-  // Gear tracking.
-  GearSource gear_source = GearSource::automatic;
-  double shift_guard_s = 0.5;       // a trigger this soon after a gear change is rejected
-  double ratio_tolerance = 0.08;    // TIS/TOS vs the gear ratio, relative
-  double ratio_mismatch_s = 0.15;   // a mismatch this long inside a window rejects it
-  double min_tos_rpm = 150.0;       // below this the ratio is not checked
-  // Window.
-  double pre_s = 0.5;
-  double post_s = 2.5;
-  double metric_window_s = 1.5;  // the dissertation's truncation after the trigger
-  std::size_t max_captures = 4;
-  std::size_t max_invalid_samples = 0;  // per signal; more makes that signal's metrics invalid
-  // Metrics.
-  double shuffle_band_low_hz = 1.0;
-  double shuffle_band_high_hz = 12.0;
-  int shuffle_band_order = 2;
-  double torque_lowpass_hz = 25.0;
-  double ramp_base_s = 0.1;        // pre-trigger torque level: mean over this long
-  double min_ramp_delta_nm = 10.0;
-  double slip_locked_rpm_s = 3.0;       // slip factor (Eq. 10) at most this: locked
-  double flare_open_fraction = 0.05;    // peak flare above this fraction of TIS: open (the 5 % agreement)
-  double settle_fraction = 0.97;  // the torque has settled once this fraction of its change is done
-  double lock_flare_rpm = 15.0;   // |engine - TIS| below this ...
-  double lock_hold_s = 0.05;      // ... for this long: the lock-up clutch has closed
-  double onset_delay_s = 0.0;     // added to the onset (skips what follows an impact)
-  double lash_band_nm = 15.0;   // |prop torque| below this is the flat lash region
-  double lash_exit_nm = 25.0;   // a contact side is known once |torque| exceeds this
-  double lash_min_flat_s = 0.015;
-  DrivelineRatios ratios{};
-};
-
-// Human-readable problems with a configuration (empty when valid).
-[[nodiscard]] std::vector<std::string> validate(const DetectorConfig& config);
-
-struct DetectorRow {
-  std::int64_t t_ns = 0;
-  std::array<double, window_signal_count> value{};
-  std::array<bool, window_signal_count> valid{};
-  int gear_channel = 0;        // as reported (0 when invalid)
-  bool gear_channel_valid = false;
-  double tos_raw_rpm = 0.0;    // unprojected, for the ratio check
-  bool tos_raw_valid = false;
-  int tcc_state = -1;          // TCM lock-up state 0 open, 1 slipping, 2 locked; -1 unknown
-};
-
-struct DetectorCounters {
-  std::uint64_t rows = 0;
-  std::uint64_t rows_without_trigger = 0;  // trigger source invalid on that row
-  std::uint64_t triggers_ti = 0;
-  std::uint64_t triggers_to = 0;
-  std::uint64_t triggers_sb = 0;
-  std::uint64_t events = 0;              // completed and handed on
-  std::uint64_t rejected_no_gear = 0;
-  std::uint64_t rejected_shift = 0;      // gear change near or inside the window
-  std::uint64_t rejected_ratio = 0;      // TIS/TOS left the gear ratio inside the window
-  std::uint64_t rejected_busy = 0;       // every capture slot in use
-  std::uint64_t rejected_truncated = 0;  // the input ended before a TI/SB could be told apart
-  std::uint64_t truncated_events = 0;    // emitted with a window the input cut short
-  std::uint64_t gear_changes = 0;
-  std::uint64_t gear_unknown_rows = 0;    // no valid gear source: the last gear was held
-  std::uint64_t windows_with_invalid = 0;  // completed with invalid samples in some signal
-  std::uint64_t filter_failures = 0;       // a zero-phase filter refused a window (metric invalid)
-};
 
 class EventDetector {
  public:
