@@ -12,14 +12,16 @@
 
 namespace dl::detect {
 
+// One grid row as measured. The speeds are each on their own shaft: tos_rpm the transmission
+// output, diff_rpm the differential's ring gear, wheel_rpm the mean rear wheel. The detector
+// projects them onto the TIS plane itself (GearTracker::project), with the gear it tracks, so
+// its windows hold TIS-plane speeds (see event.hpp) and the ratio check sees the measured TOS.
 struct DetectorRow {
   std::int64_t t_ns = 0;
-  std::array<double, window_signal_count> value{};
+  std::array<double, window_signal_count> value{};  // read only where valid
   std::array<bool, window_signal_count> valid{};
   int gear_channel = 0;        // as reported (0 when invalid)
   bool gear_channel_valid = false;
-  double tos_raw_rpm = 0.0;    // unprojected, for the ratio check
-  bool tos_raw_valid = false;
   int tcc_state = -1;          // TCM lock-up state 0 open, 1 slipping, 2 locked; -1 unknown
 };
 

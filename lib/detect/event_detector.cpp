@@ -25,12 +25,16 @@ void EventDetector::configure(const DetectorConfig& config, const std::array<boo
   counters_ = {};
 }
 
-bool EventDetector::process(const DetectorRow& row) noexcept {
+bool EventDetector::process(const DetectorRow& measured) noexcept {
   release_completed();
   ++counters_.rows;
-  now_ns_ = row.t_ns;
+  now_ns_ = measured.t_ns;
+  // Projected with the gear known before this row: the row's own TIS/TOS only update it after,
+  // and the gear is tracked (and the ratio checked) on the measured TOS.
+  DetectorRow row = measured;
+  gear_.project(row);
   captures_.hold(row);
-  gear_.track(row, counters_);
+  gear_.track(measured, counters_);
   const TriggerStep step = trigger_.step(row);
   if (step.ok) {
     on_edge(step.edge);

@@ -1,14 +1,15 @@
 // event_detector.hpp — online tip-in / tip-out / throttle-stab detection (Eq. 8) with gear
 // tracking, window capture and the per-event metrics of Ch. 2.3.
 //
-// Design note. The detector sees one analysis-grid row at a time (DetectorRow: speeds already on
-// the TIS plane, see projection.hpp) and composes small parts, each in its own file:
+// Design note. The detector sees one analysis-grid row at a time (DetectorRow: speeds as
+// measured, each on its own shaft) and composes small parts, each in its own file:
 //
 //  1. Trigger (trigger.hpp): pedal edges through `pedal_on_pct` / `pedal_off_pct`, or without a
 //     pedal the torqtrigz boxcar of the CAN torque, both through one HysteresisEdge.
 //  2. Stab rule (stab.hpp): a rise followed by a fall within `sb_max_s` is one SB stamped at the
 //     rise; a rise is a TI once that time has passed; any other fall is a TO.
-//  3. Gear tracking (gear_tracker.hpp): the gear from the gear channel or TIS/TOS; a trigger
+//  3. Gear tracking (gear_tracker.hpp): the gear from the gear channel or TIS/TOS, and with it
+//     the row's speeds projected onto the TIS plane (projection.hpp); a trigger
 //     within `shift_guard_s` of a gear change, a gear change inside the window, a window where
 //     TIS/TOS stops matching the gear for `ratio_mismatch_s`, or no gear at all rejects the event
 //     (each counted).
@@ -43,7 +44,8 @@ class EventDetector {
   // Throws std::invalid_argument listing validate()'s problems; allocates every buffer.
   void configure(const DetectorConfig& config, const std::array<bool, window_signal_count>& present);
 
-  // One grid row; true when an event completed with it (see event() / window()).
+  // One grid row (speeds as measured); true when an event completed with it (see event() /
+  // window()).
   bool process(const DetectorRow& row) noexcept;
   // End of input: a TI pending its stab classification for sb_max_s is settled (a shorter one
   // cannot be classified: dropped, counted); windows cut short are emitted, flagged truncated.

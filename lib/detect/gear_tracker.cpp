@@ -18,16 +18,30 @@ void GearTracker::configure(const DetectorConfig& config) noexcept {
   ratio_checked_ = ratio_mismatch_ = false;
 }
 
+void GearTracker::project(DetectorRow& row) const noexcept {
+  const bool reported = row.gear_channel_valid && row.gear_channel >= 1 && row.gear_channel <= max_gears;
+  const TisScale k = tis_scale(ratios_, reported ? row.gear_channel : gear_);
+  const auto scale = [&](WindowSignal s, double factor, bool ok) {
+    const std::size_t i = index(s);
+    row.valid[i] = row.valid[i] && ok;
+    if (row.valid[i]) row.value[i] *= factor;
+  };
+  scale(WindowSignal::tos_rpm, k.tos, k.tos > 0.0);
+  scale(WindowSignal::diff_rpm, k.road, k.road > 0.0);
+  scale(WindowSignal::wheel_rpm, k.road, k.valid());
+}
+
 int GearTracker::gear_of(const DetectorRow& row, DetectorCounters& counters) const noexcept {
   // A gear reported (including 0, neutral) is taken, unless automatic prefers what TIS/TOS say
   // over a reported neutral.
   const bool channel_ok = row.gear_channel_valid && row.gear_channel >= 0 && row.gear_channel <= max_gears;
-  const bool speeds_ok = row.tos_raw_valid && row.valid[index(WindowSignal::tis_rpm)];
+  const std::size_t tos = index(WindowSignal::tos_rpm);
+  const bool speeds_ok = row.valid[tos] && row.valid[index(WindowSignal::tis_rpm)];
   if (source_ != GearSource::ratio && channel_ok && (row.gear_channel > 0 || source_ == GearSource::channel || !speeds_ok)) {
     return row.gear_channel;
   }
   if (source_ != GearSource::channel && speeds_ok) {
-    return gear_from_speeds(ratios_, row.value[index(WindowSignal::tis_rpm)], row.tos_raw_rpm, ratio_tolerance_, min_tos_rpm_);
+    return gear_from_speeds(ratios_, row.value[index(WindowSignal::tis_rpm)], row.value[tos], ratio_tolerance_, min_tos_rpm_);
   }
   ++counters.gear_unknown_rows;
   return gear_;
@@ -49,8 +63,9 @@ void GearTracker::track(const DetectorRow& row, DetectorCounters& counters) noex
 void GearTracker::check_ratio(const DetectorRow& row) noexcept {
   const double ratio = ratios_.gear_ratio(gear_);
   const std::size_t tis = index(WindowSignal::tis_rpm);
-  ratio_checked_ = ratio > 0.0 && row.tos_raw_valid && row.valid[tis] && row.tos_raw_rpm >= min_tos_rpm_;
-  ratio_mismatch_ = ratio_checked_ && std::fabs(row.value[tis] / (row.tos_raw_rpm * ratio) - 1.0) > ratio_tolerance_;
+  const std::size_t tos = index(WindowSignal::tos_rpm);
+  ratio_checked_ = ratio > 0.0 && row.valid[tos] && row.valid[tis] && row.value[tos] >= min_tos_rpm_;
+  ratio_mismatch_ = ratio_checked_ && std::fabs(row.value[tis] / (row.value[tos] * ratio) - 1.0) > ratio_tolerance_;
 }
 
 bool GearTracker::accepts(std::int64_t t_ns, DetectorCounters& counters) const noexcept {

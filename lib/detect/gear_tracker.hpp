@@ -7,6 +7,12 @@
 // rejected (each counted) when it triggers without a gear or within `shift_guard_s` of a gear
 // change, and its window is abandoned when the gear changes inside it or TIS/TOS stops matching
 // its gear for longer than `ratio_mismatch_s`.
+//
+// The tracker also owns the projection onto the TIS plane (projection.hpp): a row's speeds are
+// scaled with the gear the row reports when it is a driving gear, else with the gear tracked up
+// to the previous row (neutral, a shift reported as 0 or a gap have no ratio of their own). The
+// projection runs before the row is tracked, so the gear a row is projected with never depends
+// on that row's own TIS/TOS.
 #pragma once
 
 #include <cstddef>
@@ -21,7 +27,11 @@ namespace dl::detect {
 class GearTracker {
  public:
   void configure(const DetectorConfig& config) noexcept;
-  // Takes the row's gear; also checks its TIS/TOS against that gear's ratio (see holds()).
+  // The row's TOS, differential and wheel speeds scaled onto the TIS plane (invalid where the
+  // gear has no ratio). Call before track(row).
+  void project(DetectorRow& row) const noexcept;
+  // Takes the row's gear (row as measured); also checks its TIS/TOS against that gear's ratio
+  // (see holds()).
   void track(const DetectorRow& row, DetectorCounters& counters) noexcept;
   // A trigger at t_ns may open a window: in gear and not just after a shift (counted if not).
   [[nodiscard]] bool accepts(std::int64_t t_ns, DetectorCounters& counters) const noexcept;

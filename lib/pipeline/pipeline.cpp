@@ -177,35 +177,28 @@ void Pipeline::process_row(const dsp::GridRow& row) noexcept {
 void Pipeline::fill_detector_row(const dsp::GridRow& row) noexcept {
   detect::DetectorRow& d = drow_;
   d.t_ns = row.t_ns;
-  const auto put = [&](WindowSignal s, Channel c, double scale = 1.0) {
-    const bool ok = row.valid(c) && scale > 0.0;
-    d.valid[wi(s)] = ok;
-    if (ok) d.value[wi(s)] = row[c] * scale;
+  const auto put = [&](WindowSignal s, Channel c) {
+    d.valid[wi(s)] = row.valid(c);
+    if (row.valid(c)) d.value[wi(s)] = row[c];
   };
   d.gear_channel_valid = row.valid(Channel::gear);
   d.gear_channel = d.gear_channel_valid ? static_cast<int>(std::lround(row[Channel::gear])) : 0;
-  const bool gear_ok = d.gear_channel_valid && d.gear_channel >= 1 && d.gear_channel <= detect::max_gears;
-  const int gear = gear_ok ? d.gear_channel : detector_.gear();
-  const detect::TisScale k = detect::tis_scale(config_.detector.ratios, gear);
   put(WindowSignal::pedal_pct, Channel::pedal_pct);
   put(WindowSignal::engine_torque_nm, Channel::engine_torque_nm);
   put(WindowSignal::prop_torque_nm, Channel::prop_torque_nm);
   put(WindowSignal::engine_rpm, Channel::engine_speed_rpm);
   put(WindowSignal::tis_rpm, Channel::tiss_rpm);
-  put(WindowSignal::tos_rpm, Channel::toss_rpm, k.tos);
-  put(WindowSignal::diff_rpm, Channel::diff_speed_rpm, k.road);
+  put(WindowSignal::tos_rpm, Channel::toss_rpm);  // the detector projects the speeds onto TIS
+  put(WindowSignal::diff_rpm, Channel::diff_speed_rpm);
   put(WindowSignal::seat_g, Channel::seat_accel_x_g);
   // Rear wheels: their mean (the differential's output), or the one that is valid.
   const bool rl = row.valid(Channel::wheel_rl_rpm);
   const bool rr = row.valid(Channel::wheel_rr_rpm);
-  d.valid[wi(WindowSignal::wheel_rpm)] = (rl || rr) && k.valid();
-  if ((rl || rr) && k.valid()) {
-    const double w = rl && rr ? 0.5 * (row[Channel::wheel_rl_rpm] + row[Channel::wheel_rr_rpm])
-                              : (rl ? row[Channel::wheel_rl_rpm] : row[Channel::wheel_rr_rpm]);
-    d.value[wi(WindowSignal::wheel_rpm)] = w * k.road;
+  d.valid[wi(WindowSignal::wheel_rpm)] = rl || rr;
+  if (rl || rr) {
+    d.value[wi(WindowSignal::wheel_rpm)] = rl && rr ? 0.5 * (row[Channel::wheel_rl_rpm] + row[Channel::wheel_rr_rpm])
+                                                    : (rl ? row[Channel::wheel_rl_rpm] : row[Channel::wheel_rr_rpm]);
   }
-  d.tos_raw_valid = row.valid(Channel::toss_rpm);
-  d.tos_raw_rpm = d.tos_raw_valid ? row[Channel::toss_rpm] : 0.0;
   d.tcc_state = row.valid(Channel::tcc_locked) ? static_cast<int>(std::lround(row[Channel::tcc_locked])) : -1;
 }
 

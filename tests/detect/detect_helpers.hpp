@@ -1,7 +1,8 @@
 // detect_helpers.hpp — synthetic grid rows for the detector tests.
 //
-// A Scene describes each signal as a function of time; rows() samples it on the 500 Hz grid the
-// way the pipeline would hand it to the detector.
+// A Scene describes each signal as a function of time; row_at() samples it on the 500 Hz grid the
+// way the pipeline would hand it to the detector: speeds as measured, each on its own shaft (the
+// differential and wheel speeds chosen so that, projected in the scene's ratio, they equal TIS).
 #pragma once
 
 #include <cmath>
@@ -15,6 +16,7 @@
 namespace dl::detect::test {
 
 inline constexpr double fs_hz = 500.0;
+inline constexpr double final_drive = 3.55;
 
 struct Scene {
   double duration_s = 10.0;
@@ -49,16 +51,14 @@ inline DetectorRow row_at(const Scene& s, double t) {
   r.value[index(WindowSignal::prop_torque_nm)] = s.prop_torque(t);
   r.value[index(WindowSignal::engine_rpm)] = s.engine ? s.engine(t) : tis;
   r.value[index(WindowSignal::tis_rpm)] = tis;
-  r.value[index(WindowSignal::tos_rpm)] = tis / ratio * s.ratio;
-  r.value[index(WindowSignal::diff_rpm)] = tis;
-  r.value[index(WindowSignal::wheel_rpm)] = tis;
+  r.value[index(WindowSignal::tos_rpm)] = tis / ratio;
+  r.value[index(WindowSignal::diff_rpm)] = tis / (s.ratio * final_drive);
+  r.value[index(WindowSignal::wheel_rpm)] = tis / (s.ratio * final_drive);
   r.value[index(WindowSignal::seat_g)] = s.seat(t);
   r.valid.fill(ok);
   if (!s.has_pedal) r.valid[index(WindowSignal::pedal_pct)] = false;
   r.gear_channel = s.gear(t);
   r.gear_channel_valid = ok;
-  r.tos_raw_rpm = tis / ratio;
-  r.tos_raw_valid = ok;
   return r;
 }
 
@@ -66,7 +66,7 @@ inline DetectorConfig test_config() {
   DetectorConfig c;
   c.sample_rate_hz = fs_hz;
   c.ratios.gear = {4.696, 2.985, 2.146, 1.769, 1.52, 1.275, 1.0, 0.854, 0.689, 0.636};
-  c.ratios.final_drive = 3.55;
+  c.ratios.final_drive = final_drive;
   return c;
 }
 

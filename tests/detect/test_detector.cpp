@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "detect_helpers.hpp"
 
@@ -379,4 +380,39 @@ TEST_CASE("projection to the TIS plane and the gear from TIS/TOS") {
   CHECK(gear_from_speeds(r, 200.0, 50.0, 0.04, 100.0) == 0);            // too slow to tell
   r.final_drive = 0.0;
   CHECK_FALSE(r.valid());
+}
+
+TEST_CASE("the detector projects TOS, differential and wheel speeds onto the TIS plane with its gear") {
+  Scene s;
+  s.pedal = pedal_pulse(2.0, 8.0);
+  s.tis = [](double t) { return 2000.0 + 30.0 * std::sin(2.0 * std::numbers::pi * 3.4 * t); };
+  const DetectorConfig c = test_config();
+  const TisScale k = tis_scale(c.ratios, 3);
+  const auto check_window = [&](const DetectorConfig& config) {
+    EventDetector d;
+    d.configure(config, all_present());
+    const auto n = static_cast<std::size_t>(std::llround(s.duration_s * fs_hz));
+    std::vector<DetectorRow> rows;
+    for (std::size_t i = 0; i < n; ++i) rows.push_back(row_at(s, static_cast<double>(i) / fs_hz));
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!d.process(rows[i])) continue;
+      const EventWindow& w = d.window();
+      const std::size_t first = i + 1 - w.size;  // the window ends with this row
+      REQUIRE(w.size > 100);
+      for (std::size_t j = 0; j < w.size; ++j) {
+        const DetectorRow& r = rows[first + j];
+        CHECK(w[WindowSignal::tos_rpm][j] == r.value[index(WindowSignal::tos_rpm)] * k.tos);
+        CHECK(w[WindowSignal::diff_rpm][j] == r.value[index(WindowSignal::diff_rpm)] * k.road);
+        CHECK(w[WindowSignal::wheel_rpm][j] == r.value[index(WindowSignal::wheel_rpm)] * k.road);
+        CHECK(w[WindowSignal::tis_rpm][j] == r.value[index(WindowSignal::tis_rpm)]);
+      }
+      return true;
+    }
+    return false;
+  };
+  SECTION("with the reported gear") { CHECK(check_window(c)); }
+  SECTION("with the gear tracked from TIS/TOS when the channel reports neutral") {
+    s.gear = [](double) { return 0; };
+    CHECK(check_window(c));  // automatic: the gear from TIS/TOS, held for the next row's projection
+  }
 }
