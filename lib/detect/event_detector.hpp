@@ -9,14 +9,19 @@
 //  2. Stab rule (stab.hpp): a rise followed by a fall within `sb_max_s` is one SB stamped at the
 //     rise; a rise is a TI once that time has passed; any other fall is a TO.
 //  3. Gear tracking (gear_tracker.hpp): the gear from the gear channel or TIS/TOS, and with it
-//     the row's speeds projected onto the TIS plane (projection.hpp); a trigger
-//     within `shift_guard_s` of a gear change, a gear change inside the window, a window where
-//     TIS/TOS stops matching the gear for `ratio_mismatch_s`, or no gear at all rejects the event
-//     (each counted).
+//     the row's speeds projected onto the TIS plane (projection.hpp); a trigger within
+//     `shift_guard_s` of a gear change, a gear change inside the window, a window where TIS/TOS
+//     stops matching the gear for `ratio_mismatch_s`, or no gear at all rejects the event (each
+//     counted).
 //  4. Capture (capture.hpp): each accepted trigger owns one of `max_captures` fixed windows
 //     (`pre_s` before to `post_s` after the trigger; the pre-trigger part from a history ring).
 //  5. Metrics (metrics.hpp): when a window is full and its type settled, the metrics are
 //     computed from it once.
+//
+// The order of the steps per row is part of the behaviour: the row is projected with the gear
+// known before it, then the gear is tracked, then the trigger may open a window (which takes
+// this row as its first after the trigger), then every open window takes the row, and only then
+// does the row enter the history and may a pending rise settle and a full window complete.
 //
 // configure() allocates every buffer; process() and finish() are noexcept, allocate nothing and
 // only count what they reject. The completed event and its window stay readable until the next
@@ -32,7 +37,6 @@
 #include "detect/detector_row.hpp"
 #include "detect/event.hpp"
 #include "detect/gear_tracker.hpp"
-#include "detect/projection.hpp"
 #include "detect/stab.hpp"
 #include "detect/trigger.hpp"
 #include "detect/window_filters.hpp"
