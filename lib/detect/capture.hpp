@@ -57,6 +57,13 @@ class CaptureRing {
   void view(const Capture& c, EventWindow& w) const noexcept;
 
   [[nodiscard]] std::span<Capture> windows() noexcept { return captures_; }
+  // A new time segment: no history and no open window carry across it.
+  void restart() noexcept {
+    history_head_ = 0;
+    history_size_ = 0;
+    last_valid_ = {};
+    for (Capture& c : captures_) c.active = false;
+  }
   [[nodiscard]] std::size_t window_samples() const noexcept { return pre_n_ + post_n_; }
 
  private:

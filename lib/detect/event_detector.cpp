@@ -62,6 +62,14 @@ bool EventDetector::finish() noexcept {
   return emit_ready(true);
 }
 
+void EventDetector::restart() noexcept {
+  release_completed();
+  trigger_.restart();
+  stab_.restart();
+  gear_.restart();
+  captures_.restart();
+}
+
 // The window handed on with the last event stays readable until the next call; then it is free.
 void EventDetector::release_completed() noexcept {
   if (completed_capture_ == nullptr) return;

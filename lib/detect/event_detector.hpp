@@ -55,6 +55,9 @@ class EventDetector {
   // cannot be classified: dropped, counted); windows cut short are emitted, flagged truncated.
   // True when an event completed (call again until false).
   bool finish() noexcept;
+  // A new time segment after finish() has returned false: the detector starts afresh (no history,
+  // gear or pending trigger carried across the jump); counters are kept.
+  void restart() noexcept;
 
   [[nodiscard]] const Event& event() const noexcept { return completed_; }
   [[nodiscard]] const EventWindow& window() const noexcept { return completed_window_; }

@@ -40,6 +40,14 @@ class GearTracker {
   // consecutive mismatching rows). Counted if not.
   [[nodiscard]] bool holds(int window_gear, std::size_t& mismatch_run, DetectorCounters& counters) const noexcept;
   [[nodiscard]] int gear() const noexcept { return gear_; }
+  // A new time segment: the gear is unknown until a row tells it again.
+  void restart() noexcept {
+    gear_ = 0;
+    gear_ever_ = false;
+    changed_ns_ = no_time;
+    ratio_checked_ = false;
+    ratio_mismatch_ = false;
+  }
 
  private:
   static constexpr std::int64_t no_time = std::numeric_limits<std::int64_t>::min() / 4;

@@ -24,6 +24,8 @@ class StabRule {
   [[nodiscard]] std::uint64_t settle(std::int64_t now_ns) noexcept;
   // End of input: the number of the pending rise that cannot be classified any more, or 0.
   [[nodiscard]] std::uint64_t drop() noexcept;
+  // A new time segment (after drop()): nothing pending; the numbering goes on.
+  void restart() noexcept { pending_ = false; }
 
  private:
   std::int64_t sb_max_ns_ = 0;

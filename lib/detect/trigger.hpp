@@ -29,6 +29,11 @@ class Trigger {
  public:
   void configure(const DetectorConfig& config);  // allocates the boxcar
   [[nodiscard]] TriggerStep step(const DetectorRow& row) noexcept;
+  // A new time segment: no edge is interpolated and no mean carried across it.
+  void restart() noexcept {
+    edge_.interrupt();
+    boxcar_.reset();
+  }
   [[nodiscard]] TriggerSource source() const noexcept { return use_pedal_ ? TriggerSource::pedal : TriggerSource::torque; }
 
  private:

@@ -67,6 +67,13 @@ void ChannelBank::push(Channel c, std::int64_t t_ns, double value) noexcept {
   any_input_ = true;
 }
 
+void ChannelBank::restart() noexcept {
+  grid_.restart();
+  for (auto& r : resampler_) r.clear();
+  newest_ns_ = 0;
+  any_input_ = false;
+}
+
 bool ChannelBank::due(std::int64_t tick_ns) const noexcept {
   if (newest_ns_ < tick_ns) return false;
   if (newest_ns_ - tick_ns >= max_latency_ns_) return true;

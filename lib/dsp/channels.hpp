@@ -73,6 +73,9 @@ class ChannelBank {
 
   // Feeds one decoded value. Inputs for an absent channel are ignored (counted in ignored()).
   void push(Channel c, std::int64_t t_ns, double value) noexcept;
+  // A new time segment (the input's clock jumped): samples, grid and newest time are cleared, so
+  // the next input starts the grid afresh with no rows for the jump; counters are kept.
+  void restart() noexcept;
   // Releases the next due row into `row`; false when no row is due yet.
   [[nodiscard]] bool next_row(GridRow& row) noexcept;
 

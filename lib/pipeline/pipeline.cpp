@@ -87,6 +87,7 @@ Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : conf
   if (!tossd_.configure(tc)) throw std::invalid_argument("vdv: invalid tire radius or final drive for TOSSd");
 
   rom_.configure(config_.stats);
+  if (!clock_.configure(config_.clock)) throw std::invalid_argument("time: the jump limits must be finite and positive");
   lash_torque_.assign(detector_.window_samples(), 0.0);
   events_.reserve(config_.event_queue);
   windows_.reserve(config_.window_queue);
@@ -118,6 +119,56 @@ void Pipeline::bind(const can::Codec& codec) {
 void Pipeline::push(const can::CanFrame& frame) noexcept {
   ++diag_.frames;
   if (diag_.frames == 1) first_frame_ns_ = frame.timestamp_ns;
+  switch (clock_.step(frame.timestamp_ns)) {
+    case ClockStep::accept:
+      return ingest(frame);
+    case ClockStep::hold:
+      return hold(frame);
+    case ClockStep::glitch_then_accept:
+      drop_held_glitch();
+      return ingest(frame);
+    case ClockStep::glitch_then_hold:
+      drop_held_glitch();
+      return hold(frame);
+    case ClockStep::jump:
+      restart_segment();
+      ingest(held_);
+      return ingest(frame);
+  }
+}
+
+void Pipeline::hold(const can::CanFrame& frame) noexcept {
+  held_ = frame;
+  held_ordinal_ = diag_.frames;
+}
+
+void Pipeline::drop_held_glitch() noexcept {
+  ++diag_.time_glitches;
+  note_time_event(TimeEventKind::glitch);
+}
+
+void Pipeline::note_time_event(TimeEventKind kind) noexcept {
+  last_time_event_ = {kind, held_ordinal_, held_.timestamp_ns, clock_.newest_ns()};
+  ++time_events_;
+}
+
+// The stream's clock jumped (frame_clock.hpp): what is pending is settled as the end of input
+// would settle it (windows cut short are emitted, flagged), then every stage starts afresh at the
+// held frame. The ROM, the counters and the output rings carry on.
+void Pipeline::restart_segment() noexcept {
+  ++diag_.time_jumps;
+  note_time_event(TimeEventKind::jump);
+  while (detector_.finish()) handle_event();
+  detector_.restart();
+  bank_.restart();
+  twvdv_.reset();
+  tossd_.reset();
+  recent_ = {};
+  recent_head_ = 0;
+  have_frame_ = false;
+}
+
+void Pipeline::ingest(const can::CanFrame& frame) noexcept {
   if (frame.is_error()) {
     ++diag_.error_frames;
     return;
@@ -150,6 +201,7 @@ void Pipeline::push(const can::CanFrame& frame) noexcept {
 }
 
 void Pipeline::finish() noexcept {
+  if (clock_.drop_held()) drop_held_glitch();  // nothing followed it: it was out of line alone
   // The bank keeps the last max_latency_s of input back (a row waits for every channel); those
   // rows are not released, so an event must end that long before the log does to complete.
   while (detector_.finish()) handle_event();

@@ -38,6 +38,7 @@
 #include "estimate/lash.hpp"
 #include "estimate/shuffle.hpp"
 #include "estimate/stats.hpp"
+#include "pipeline/frame_clock.hpp"
 #include "rom/rom_store.hpp"
 
 namespace dl::pipeline {
@@ -65,6 +66,7 @@ struct PipelineConfig {
   estimate::RobustStatsConfig stats{};
   dsp::TwvdvConfig twvdv{};
   double tire_radius_m = 0.4;  // TOSSd (Eq. 21) when there is no seat accelerometer
+  FrameClockConfig clock{};
   std::size_t event_queue = 256;
   std::size_t window_queue = 1024;
 };
@@ -99,7 +101,9 @@ struct PipelineDiagnostics {
   std::uint64_t unknown_ids = 0;
   std::uint64_t unbound_frames = 0;    // known message, no bound signal
   std::uint64_t decode_failures = 0;   // bound signals a bound frame did not carry (short, muxed out)
-  std::uint64_t time_backwards = 0;    // frames older than the newest one (dropped)
+  std::uint64_t time_backwards = 0;    // frames older than the newest one, within the backward limit
+  std::uint64_t time_glitches = 0;     // frames out of line with their neighbours (dropped)
+  std::uint64_t time_jumps = 0;        // discontinuities: a new segment started there
   std::uint64_t rows = 0;
   std::array<dsp::ResamplerCounters, dsp::channel_count> channel{};
   std::array<bool, dsp::channel_count> present{};
@@ -147,6 +151,16 @@ class OutputRing {
   std::size_t tail_ = 0;
 };
 
+// A glitch or a jump of the stream's clock, for the owner to report with its file:line: `frame`
+// is the ordinal (1-based, in push order) of the frame it concerns, the one held back.
+enum class TimeEventKind : std::uint8_t { glitch, jump };
+struct TimeEvent {
+  TimeEventKind kind = TimeEventKind::glitch;
+  std::uint64_t frame = 0;
+  std::int64_t t_ns = 0;         // that frame's timestamp
+  std::int64_t previous_ns = 0;  // the newest accepted time before it
+};
+
 // Offline consumers that need an event's raw samples (the FRF) observe each analysed event with
 // its captured window; the window is valid only during the call. The observer runs inside push()
 // and finish(), so it must not throw; it may allocate, which keeps it off the daemon's real-time
@@ -178,6 +192,9 @@ class Pipeline {
   [[nodiscard]] PipelineDiagnostics diagnostics() const noexcept;
   [[nodiscard]] const PipelineConfig& config() const noexcept { return config_; }
   [[nodiscard]] bool present(dsp::Channel c) const noexcept { return config_.bank.present[dsp::index(c)]; }
+  // Glitches and jumps so far, and the latest (the owner compares the count after a push).
+  [[nodiscard]] std::uint64_t time_event_count() const noexcept { return time_events_; }
+  [[nodiscard]] const TimeEvent& last_time_event() const noexcept { return last_time_event_; }
   // Timestamp of the first frame pushed (the origin of reported event times); 0 before any.
   [[nodiscard]] std::int64_t first_frame_ns() const noexcept { return first_frame_ns_; }
 
@@ -191,6 +208,11 @@ class Pipeline {
   };
 
   void bind(const can::Codec& codec);
+  void ingest(const can::CanFrame& frame) noexcept;
+  void hold(const can::CanFrame& frame) noexcept;
+  void drop_held_glitch() noexcept;
+  void note_time_event(TimeEventKind kind) noexcept;
+  void restart_segment() noexcept;
   void process_row(const dsp::GridRow& row) noexcept;
   void fill_detector_row(const dsp::GridRow& row) noexcept;
   void run_vdv(const dsp::GridRow& row) noexcept;
@@ -225,6 +247,12 @@ class Pipeline {
   std::int64_t newest_frame_ns_ = 0;
   std::int64_t first_frame_ns_ = 0;
   bool have_frame_ = false;
+
+  FrameClock clock_;
+  can::CanFrame held_{};
+  std::uint64_t held_ordinal_ = 0;
+  std::uint64_t time_events_ = 0;
+  TimeEvent last_time_event_{};
 
   EventWindowObserver observer_ = nullptr;
   void* observer_context_ = nullptr;

@@ -113,6 +113,8 @@ ordered_json diagnostics_json(const PipelineDiagnostics& d) {
   j["unbound_frames"] = d.unbound_frames;
   j["decode_failures"] = d.decode_failures;
   j["time_backwards"] = d.time_backwards;
+  j["time_glitches"] = d.time_glitches;
+  j["time_jumps"] = d.time_jumps;
   j["rows"] = d.rows;
   j["channels"] = channels;
   j["absent_channels"] = absent;
