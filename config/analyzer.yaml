@@ -2,11 +2,17 @@
 # (dbc/vehicle.dbc). Channel map contract: `channel: {message: <BO_ name>, signal: <SG_ name>}`,
 # optional `scale` / `offset` (channel = scale * physical + offset; without them a known unit
 # mismatch such as m/s^2 -> g is converted). Optional channels may be left out. Every tunable is
-# declared once in lib/estimate/pipeline_config.cpp (range, unit, meaning; the default is the
+# declared once in lib/pipeline/pipeline_config.cpp (range, unit, meaning; the default is the
 # library's); `driveline analyze --print-config FILE` writes them all with their values.
 
 dbc: ../dbc/vehicle.dbc  # relative to this file
-vehicle: vehicle.yaml    # gear ratios, final drive, tire radius (Eq. 2-5, Eq. 21)
+
+# The analysed vehicle: the twin pickup's values (config/vehicle.yaml). Every field but
+# reverse_ratio is required; nothing comes from the twin's file.
+vehicle:
+  gear_ratios: [4.696, 2.985, 2.146, 1.769, 1.52, 1.275, 1, 0.854, 0.689, 0.636]  # TIS/TOS, gears 1..10 (Eq. 2-5)
+  final_drive: 3.55            # ring gear / pinion
+  tire_rolling_radius_m: 0.4   # m, TOSSd (Eq. 21)
 
 channels:
   pedal_pct: {message: ECM_Pedal, signal: AccelPedalPosition}

@@ -22,7 +22,6 @@ inline constexpr int max_gears = 10;
 struct DrivelineRatios {
   std::array<double, max_gears> gear{};  // gear[g - 1]: TIS / TOS in gear g; 0 = not fitted
   double final_drive = 0.0;              // ring gear / pinion (TOS plane -> road plane)
-  double tire_radius_m = 0.0;            // for TOSSd (Eq. 21); 0 = unknown
 
   // Ratio TIS/TOS of gear g, or 0 when g has none.
   [[nodiscard]] double gear_ratio(int g) const noexcept {

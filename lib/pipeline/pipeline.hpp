@@ -64,7 +64,8 @@ struct PipelineConfig {
   LashDownstream lash_downstream = LashDownstream::diff;  // the ring gear: past every rear lash, before the half-shaft wind-up
   estimate::RobustStatsConfig stats{};
   dsp::TwvdvConfig twvdv{};
-  double tire_radius_m = 0.4;  // TOSSd (Eq. 21) when there is no seat accelerometer
+  double tire_radius_m = 0.0;  // TOSSd (Eq. 21) when there is no seat accelerometer; no default (the
+                               // analyzer file's vehicle.tire_rolling_radius_m), 0 fails configure
   std::size_t event_queue = 256;
   std::size_t window_queue = 1024;
 };

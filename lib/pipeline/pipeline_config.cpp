@@ -12,7 +12,9 @@
 #include "detect/text_format.hpp"
 #include <yaml-cpp/yaml.h>
 
-#include "twin/params.hpp"
+#include "config/gears.hpp"
+#include "config/text.hpp"
+#include "config/yaml_node.hpp"
 
 namespace dl::pipeline {
 
@@ -156,7 +158,6 @@ struct Loader {
   std::vector<std::string> problems;
   AnalyzerConfig out;
   std::array<YAML::Node, dsp::channel_count> channel_nodes{};
-  bool ratios_given = false;
 
   void problem(const YAML::Node& n, std::string_view key, std::string_view what) {
     problems.push_back(text_format("{}: {}: {}", where(origin, n), key, what));
@@ -250,47 +251,64 @@ struct Loader {
     }
   }
 
-  void ratios(const YAML::Node& node) {
-    detect::DrivelineRatios& r = out.pipeline.detector.ratios;
-    if (!node.IsMap()) return problem(node, "ratios", "must be a mapping {gears, final_drive, tire_radius_m}");
-    ratios_given = true;
-    for (const auto& kv : node) {
-      const std::string field = kv.first.as<std::string>();
-      try {
-        if (field == "gears") {
-          if (!kv.second.IsSequence() || kv.second.size() < 1 || kv.second.size() > detect::max_gears)
-            problem(kv.second, "ratios.gears", "must list 1 to 10 gear ratios (TIS/TOS), first gear first");
-          r.gear.fill(0.0);
-          for (std::size_t g = 0; g < kv.second.size() && g < r.gear.size(); ++g) r.gear[g] = kv.second[g].as<double>();
-        } else if (field == "final_drive") {
-          r.final_drive = kv.second.as<double>();
-        } else if (field == "tire_radius_m") {
-          out.pipeline.tire_radius_m = kv.second.as<double>();
-        } else {
-          problem(kv.first, "ratios." + field, "unknown field (gears, final_drive, tire_radius_m)");
-        }
-      } catch (const YAML::Exception&) {
-        problem(kv.second, "ratios." + field, "not a number");
-      }
+  // A ratio or a length: one finite number above zero.
+  bool positive(const YAML::Node& n, const std::string& key, double& value) {
+    double v = 0.0;
+    if (config::parse_number(n, v)) {
+      if (v > 0.0) return (value = v), true;
+      return problem(n, key, text_format("must be positive, not {}", config::format_number(v))), false;
     }
-    if (!r.valid()) problem(node, "ratios", "gear and final-drive ratios must be positive");
+    double special = 0.0;
+    if (n.IsScalar() && YAML::convert<double>::decode(n, special)) {
+      problem(n, key, "must be a finite number");
+    } else {
+      problem(n, key, "not a number");
+    }
+    return false;
   }
 
-  void vehicle(const YAML::Node& node) {
-    out.vehicle_given = node.as<std::string>();
-    out.vehicle_path = resolve(out.vehicle_given);
-    try {
-      const twin::VehicleParams p = twin::load_vehicle_yaml(out.vehicle_path);
-      detect::DrivelineRatios& r = out.pipeline.detector.ratios;
-      for (std::size_t g = 0; g < r.gear.size() && g < p.transmission.ratios.size(); ++g) r.gear[g] = p.transmission.ratios[g];
-      r.final_drive = p.differential.ratio;
-      r.tire_radius_m = p.tire.rolling_radius_m;
-      out.pipeline.tire_radius_m = p.tire.rolling_radius_m;
-    } catch (const twin::ConfigError& e) {
-      for (const auto& s : e.problems()) problem(node, "vehicle", s);
-    } catch (const std::exception& e) {
-      problem(node, "vehicle", e.what());
+  void gear_ratios(const YAML::Node& n) {
+    const std::string key = "vehicle.gear_ratios";
+    if (!n.IsSequence() || n.size() < 1 || n.size() > static_cast<std::size_t>(config::max_gears)) {
+      const std::string given = n.IsSequence() ? text_format("{} ratios", n.size()) : std::string("not a list");
+      return problem(n, key, text_format("{}; list 1 to {} (TIS/TOS), first gear first", given, config::max_gears));
     }
+    detect::DrivelineRatios& r = out.pipeline.detector.ratios;
+    r.gear.fill(0.0);
+    for (std::size_t g = 0; g < n.size(); ++g) (void)positive(n[g], text_format("{}[{}]", key, g + 1), r.gear[g]);
+  }
+
+  // The inline vehicle block: the analyzer owns its ratios; each field but reverse is required.
+  void vehicle(const YAML::Node& key_node, const YAML::Node& node) {
+    if (node.IsScalar())
+      return problem(node, "vehicle", "a vehicle file is no longer read: write the block inline "
+                                      "{gear_ratios, reverse_ratio (optional), final_drive, tire_rolling_radius_m}");
+    if (!node.IsMap()) return problem(node, "vehicle", "must be a mapping {gear_ratios, final_drive, tire_rolling_radius_m}");
+    bool gears = false;
+    bool final_drive = false;
+    bool tire = false;
+    for (const auto& kv : node) {
+      const std::string field = kv.first.as<std::string>();
+      const std::string key = "vehicle." + field;
+      if (field == "gear_ratios") {
+        gears = true;
+        gear_ratios(kv.second);
+      } else if (field == "reverse_ratio") {
+        double v = 0.0;
+        if (positive(kv.second, key, v)) out.reverse_ratio = v;
+      } else if (field == "final_drive") {
+        final_drive = true;
+        (void)positive(kv.second, key, out.pipeline.detector.ratios.final_drive);
+      } else if (field == "tire_rolling_radius_m") {
+        tire = true;
+        (void)positive(kv.second, key, out.pipeline.tire_radius_m);
+      } else {
+        problem(kv.first, key, "unknown key (gear_ratios, reverse_ratio, final_drive, tire_rolling_radius_m)");
+      }
+    }
+    if (!gears) problem(key_node, "vehicle.gear_ratios", "missing (TIS/TOS of gears 1..N, first gear first)");
+    if (!final_drive) problem(key_node, "vehicle.final_drive", "missing (ring gear / pinion)");
+    if (!tire) problem(key_node, "vehicle.tire_rolling_radius_m", "missing (m, for TOSSd)");
   }
 
   void dbc(const YAML::Node& node) {
@@ -355,16 +373,14 @@ struct Loader {
         if (key == "dbc") {
           dbc(kv.second);
         } else if (key == "vehicle") {
-          vehicle(kv.second);
+          vehicle(kv.first, kv.second);
         } else if (key == "channels") {
           channels(kv.second);
-        } else if (key == "ratios") {
-          ratios(kv.second);
         } else if (key == "grid" || key == "detector" || key == "shuffle" || key == "lash" || key == "stats" ||
                    key == "vdv" || key == "pipeline") {
           section(key, kv.second);
         } else {
-          problem(kv.first, key, "unknown key (dbc, vehicle, channels, ratios, grid, detector, shuffle, lash, stats, vdv, pipeline)");
+          problem(kv.first, key, "unknown key (dbc, vehicle, channels, grid, detector, shuffle, lash, stats, vdv, pipeline)");
         }
       } catch (const YAML::Exception& e) {
         problem(kv.second, key, e.what());
@@ -372,10 +388,26 @@ struct Loader {
     }
     if (!root["dbc"]) problems.push_back(text_format("{}: dbc: missing (the DBC the channels are bound in)", origin));
     if (!root["channels"]) problems.push_back(text_format("{}: channels: missing", origin));
-    if (!root["vehicle"] && !ratios_given) out.notes.push_back(text_format("{}: no vehicle file or ratios: speeds are not projected", origin));
+    if (!root["vehicle"])
+      problems.push_back(text_format("{}: vehicle: missing (gear_ratios, final_drive, tire_rolling_radius_m)", origin));
     if (have_dbc) check_bindings();
   }
 };
+
+// The vehicle block as load_analyzer_config reads it back: gears 1..N are the fitted ones.
+std::string vehicle_yaml(const AnalyzerConfig& config) {
+  const detect::DrivelineRatios& r = config.pipeline.detector.ratios;
+  std::string gears;
+  for (std::size_t g = 0; g < r.gear.size() && r.gear[g] > 0.0; ++g) gears += (g == 0 ? "" : ", ") + config::format_number(r.gear[g]);
+  std::string s = "\nvehicle:  # the analysed vehicle (Eq. 2-5, Eq. 21); every field but reverse_ratio is required\n";
+  s += text_format("  gear_ratios: [{}]  # 1, TIS/TOS of gears 1..N (N <= {}), first gear first\n", gears, config::max_gears);
+  if (config.reverse_ratio)
+    s += text_format("  reverse_ratio: {}  # 1, TIS/TOS in reverse\n", config::format_number(*config.reverse_ratio));
+  s += text_format("  final_drive: {}  # 1, ring gear / pinion\n", config::format_number(r.final_drive));
+  s += text_format("  tire_rolling_radius_m: {}  # m, effective rolling radius (TOSSd, Eq. 21)\n",
+                   config::format_number(config.pipeline.tire_radius_m));
+  return s;
+}
 
 }  // namespace
 
@@ -448,8 +480,7 @@ std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view 
   std::string s(header);
   if (!s.empty() && s.back() != '\n') s += '\n';
   s += text_format("\ndbc: {}  # DBC the channels are bound in, relative to this file\n", config.dbc_given);
-  if (!config.vehicle_given.empty())
-    s += text_format("vehicle: {}  # gear ratios, final drive and tire radius (twin vehicle file)\n", config.vehicle_given);
+  s += vehicle_yaml(config);
   s += "\n# Logical channel -> DBC message / signal. Optional channels may be left out.\nchannels:\n";
   for (std::size_t c = 0; c < dsp::channel_count; ++c) {
     const auto& b = config.pipeline.channels[c];

@@ -3,12 +3,19 @@
 // Design note. One YAML file tells the pipeline everything about a vehicle:
 //
 //   dbc: ../dbc/vehicle.dbc            # paths relative to this file
-//   vehicle: vehicle.yaml              # gear ratios, final drive, tire radius (twin vehicle file)
+//   vehicle:                           # the analysed vehicle; every field but reverse_ratio required
+//     gear_ratios: [4.696, 2.985, ...] # TIS/TOS of gears 1..N (N from 1 to 10), first gear first
+//     reverse_ratio: 4.866             # optional
+//     final_drive: 3.55                # ring gear / pinion
+//     tire_rolling_radius_m: 0.40      # TOSSd (Eq. 21)
 //   channels:                          # logical channel -> DBC message / signal
 //     tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed}
 //     seat_accel_x_g: {message: DAQ_SeatTrackAccel, signal: SeatTrackAccelX}   # m/s^2 -> g by unit
-//   ratios: {gears: [4.696, ...], final_drive: 3.55, tire_radius_m: 0.4}      # optional override
 //   detector: {pedal_on_pct: 5, ...}   # tunables, grouped by stage
+//
+// The vehicle block has one owner, this file: nothing is taken from the twin's vehicle file and
+// nothing has a default, so a missing or bad field is an error naming file:line: vehicle.<key>.
+// Its values go where the pipeline reads them (detector.ratios, tire_radius_m).
 //
 // Units: each channel has a unit (its name's suffix); when the DBC signal's unit differs and is a
 // known one (m/s^2 vs g, rad/s vs rpm, m/s or mph vs km/h, fraction vs %), the conversion is
@@ -22,6 +29,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -62,15 +70,16 @@ struct AnalyzerConfig {
   std::string origin;        // the file it came from
   std::string dbc_given;     // as written in the file
   std::string dbc_path;      // resolved against the file's folder
-  std::string vehicle_given;
-  std::string vehicle_path;  // resolved; empty when the ratios are given inline
+  // vehicle.reverse_ratio when given: written back by analyzer_config_yaml; the pipeline projects
+  // forward gears only (the gear ratios and final drive are in pipeline.detector.ratios).
+  std::optional<double> reverse_ratio;
   std::array<bool, dsp::channel_count> explicit_scale{};  // `scale:` given in the binding
   std::vector<std::string> notes;  // not errors, worth telling (units taken as given, ...)
   PipelineConfig pipeline;
   can::Database dbc;         // parsed, with the cycle times already in pipeline.bank
 };
 
-// Reads, validates and resolves the file: parses the DBC, loads the vehicle file, binds the
+// Reads, validates and resolves the file: parses the DBC, reads the vehicle block, binds the
 // channels (a message or signal not in the DBC is an error naming the YAML key), fills the
 // nominal cycles from GenMsgCycleTime. Throws AnalyzerConfigError listing every problem.
 [[nodiscard]] AnalyzerConfig load_analyzer_config(const std::string& path);

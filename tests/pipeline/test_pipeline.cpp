@@ -33,8 +33,13 @@ const Recording& g3() {
   return r;
 }
 
-std::string config_text(const std::string& channels_extra, const std::string& tail = "") {
-  return "dbc: ../dbc/vehicle.dbc\nvehicle: vehicle.yaml\nchannels:\n"
+const std::string pickup_vehicle =
+    "{gear_ratios: [4.696, 2.985, 2.146, 1.769, 1.52, 1.275, 1, 0.854, 0.689, 0.636], final_drive: 3.55, "
+    "tire_rolling_radius_m: 0.4}";
+
+std::string config_text(const std::string& channels_extra, const std::string& tail = "",
+                        const std::string& vehicle = pickup_vehicle) {
+  return "dbc: ../dbc/vehicle.dbc\nvehicle: " + vehicle + "\nchannels:\n"
          "  tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed}\n"
          "  pedal_pct: {message: ECM_Pedal, signal: AccelPedalPosition}\n"
          "  gear: {message: TCM_Status, signal: GearEngaged}\n" +
@@ -66,6 +71,79 @@ TEST_CASE("config/analyzer.yaml loads, binds every channel to dbc/vehicle.dbc an
   CHECK(c.pipeline.bank.channel[dl::dsp::index(Channel::pedal_pct)].nominal_cycle_s == Approx(0.020));
   CHECK(c.pipeline.detector.ratios.gear_ratio(3) == Approx(2.146));
   CHECK(c.pipeline.detector.ratios.final_drive == Approx(3.55));
+  CHECK(c.pipeline.tire_radius_m == Approx(0.40));
+}
+
+TEST_CASE("the vehicle block: 1 to 10 gears, reverse optional, every other field required") {
+  const auto six = load_text(config_text("", "", "{gear_ratios: [5.1, 3.2, 2.1, 1.5, 1.1, 0.85], reverse_ratio: 4.8, "
+                                                 "final_drive: 3.91, tire_rolling_radius_m: 0.36}"));
+  const auto& r = six.pipeline.detector.ratios;
+  CHECK(r.gear_ratio(1) == 5.1);
+  CHECK(r.gear_ratio(6) == 0.85);
+  CHECK(r.gear_ratio(7) == 0.0);  // not fitted: never a ratio from another vehicle
+  CHECK(r.final_drive == 3.91);
+  CHECK(six.pipeline.tire_radius_m == 0.36);
+  REQUIRE(six.reverse_ratio.has_value());
+  CHECK(*six.reverse_ratio == 4.8);
+  CHECK_FALSE(load_text(config_text("")).reverse_ratio.has_value());
+}
+
+TEST_CASE("a bad vehicle block names file:line: vehicle.<key> for every problem") {
+  const auto problems = [](const std::string& vehicle) {
+    try {
+      (void)load_text(config_text("", "", vehicle));
+    } catch (const AnalyzerConfigError& e) {
+      return e.problems();
+    }
+    return std::vector<std::string>{};
+  };
+  SECTION("a missing field, each one") {
+    const auto p = problems("{gear_ratios: [3.5, 2.0, 1.0]}");
+    REQUIRE(p.size() == 2);
+    CHECK(p[0] == "cfg.yaml:2: vehicle.final_drive: missing (ring gear / pinion)");
+    CHECK(p[1] == "cfg.yaml:2: vehicle.tire_rolling_radius_m: missing (m, for TOSSd)");
+    const auto q = problems("{final_drive: 3.55, tire_rolling_radius_m: 0.4}");
+    REQUIRE(q.size() == 1);
+    CHECK_THAT(q[0], Catch::StartsWith("cfg.yaml:2: vehicle.gear_ratios: missing"));
+  }
+  SECTION("not a number, not positive, not finite") {
+    const auto p = problems("{gear_ratios: [3.5, x, 0, -1, .inf], final_drive: 3.55abc, tire_rolling_radius_m: .nan}");
+    REQUIRE(p.size() == 6);
+    CHECK(p[0] == "cfg.yaml:2: vehicle.gear_ratios[2]: not a number");
+    CHECK(p[1] == "cfg.yaml:2: vehicle.gear_ratios[3]: must be positive, not 0");
+    CHECK(p[2] == "cfg.yaml:2: vehicle.gear_ratios[4]: must be positive, not -1");
+    CHECK(p[3] == "cfg.yaml:2: vehicle.gear_ratios[5]: must be a finite number");
+    CHECK(p[4] == "cfg.yaml:2: vehicle.final_drive: not a number");
+    CHECK(p[5] == "cfg.yaml:2: vehicle.tire_rolling_radius_m: must be a finite number");
+  }
+  SECTION("no gears, eleven gears, a scalar, an unknown key") {
+    CHECK_THAT(problems("{gear_ratios: [], final_drive: 3.55, tire_rolling_radius_m: 0.4}").at(0),
+               Catch::Equals("cfg.yaml:2: vehicle.gear_ratios: 0 ratios; list 1 to 10 (TIS/TOS), first gear first"));
+    CHECK_THAT(problems("{gear_ratios: [9, 8, 7, 6, 5, 4, 3, 2, 1, 0.9, 0.8], final_drive: 3.55, tire_rolling_radius_m: 0.4}").at(0),
+               Catch::StartsWith("cfg.yaml:2: vehicle.gear_ratios: 11 ratios; list 1 to 10"));
+    CHECK_THAT(problems("{gear_ratios: 3.5, final_drive: 3.55, tire_rolling_radius_m: 0.4}").at(0),
+               Catch::StartsWith("cfg.yaml:2: vehicle.gear_ratios: not a list"));
+    const auto p = problems("{gear_ratios: [3.5], final_drive: 3.55, tire_rolling_radius_m: 0.4, tire_radius_m: 0.4}");
+    REQUIRE(p.size() == 1);
+    CHECK_THAT(p[0], Catch::StartsWith("cfg.yaml:2: vehicle.tire_radius_m: unknown key"));
+  }
+  SECTION("the old file path and the old ratios block are errors, not silently read") {
+    const auto p = problems("vehicle.yaml");
+    REQUIRE(p.size() == 1);
+    CHECK_THAT(p[0], Catch::StartsWith("cfg.yaml:2: vehicle: a vehicle file is no longer read: write the block inline"));
+    const auto q = problems(pickup_vehicle + "\nratios: {gears: [3.5], final_drive: 3.73}");
+    REQUIRE(q.size() == 1);
+    CHECK_THAT(q[0], Catch::StartsWith("cfg.yaml:3: ratios: unknown key"));
+  }
+  SECTION("no vehicle block at all") {
+    try {
+      (void)load_text("dbc: ../dbc/vehicle.dbc\nchannels:\n  tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed}\n");
+      FAIL("no error");
+    } catch (const AnalyzerConfigError& e) {
+      REQUIRE(e.problems().size() == 1);
+      CHECK(e.problems()[0] == "cfg.yaml: vehicle: missing (gear_ratios, final_drive, tire_rolling_radius_m)");
+    }
+  }
 }
 
 TEST_CASE("a binding to a missing message or signal names the file:line, the YAML key and the name") {
@@ -110,6 +188,18 @@ TEST_CASE("a tunable set in the file reaches the pipeline; --print-config output
     CHECK(t.get(back.pipeline) == t.get(c.pipeline));
   }
   CHECK(back.pipeline.channels[dl::dsp::index(Channel::tiss_rpm)]->signal == "TransInputSpeed");
+  CHECK(back.pipeline.detector.ratios.gear == c.pipeline.detector.ratios.gear);
+  CHECK(back.pipeline.detector.ratios.final_drive == c.pipeline.detector.ratios.final_drive);
+  CHECK(back.pipeline.tire_radius_m == c.pipeline.tire_radius_m);
+  CHECK_FALSE(back.reverse_ratio.has_value());
+
+  const auto six = load_text(config_text("", "", "{gear_ratios: [5.1, 3.2, 2.1, 1.5, 1.1, 0.85], reverse_ratio: 4.8, "
+                                                 "final_drive: 3.91, tire_rolling_radius_m: 0.36}"));
+  const auto six_back = load_text(dl::pipeline::analyzer_config_yaml(six, "# six"));
+  CHECK(six_back.pipeline.detector.ratios.gear == six.pipeline.detector.ratios.gear);
+  CHECK(six_back.pipeline.detector.ratios.final_drive == 3.91);
+  CHECK(six_back.pipeline.tire_radius_m == 0.36);
+  CHECK(six_back.reverse_ratio == six.reverse_ratio);
 }
 
 TEST_CASE("pipeline over a 3rd-gear road run: every truth event found within 30 ms, nothing extra") {
