@@ -34,11 +34,11 @@ function(driveline_stage name)
 endfunction()
 
 driveline_stage(config PUBLIC yaml-cpp)
-driveline_stage(can)
+driveline_stage(can PRIVATE driveline_config)  # the file reader and number formatter; no YAML in can's headers
 driveline_stage(rt PUBLIC Boost::headers)
 driveline_stage(dsp PUBLIC Eigen3::Eigen)
-driveline_stage(detect PUBLIC driveline_dsp)
-driveline_stage(estimate PUBLIC driveline_dsp PRIVATE PkgConfig::FFTW3)  # FFTW: the offline FRF only
+driveline_stage(detect PUBLIC driveline_dsp driveline_config)  # config: max_gears
+driveline_stage(estimate PUBLIC driveline_dsp driveline_config PRIVATE PkgConfig::FFTW3)  # FFTW: the offline FRF only
 driveline_stage(rom PUBLIC driveline_estimate)
 driveline_stage(pipeline PUBLIC driveline_can driveline_detect driveline_estimate driveline_rom driveline_config
                 PRIVATE nlohmann_json::nlohmann_json)

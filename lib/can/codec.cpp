@@ -9,7 +9,12 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "config/text.hpp"
+
 namespace dl::can {
+
+using config::format_number;
+
 namespace {
 
 static_assert(std::endian::native == std::endian::little, "the window loads assume a little-endian host");
@@ -122,12 +127,6 @@ inline void run_fields(const std::vector<Field>& fields, const std::uint8_t* d, 
     o.value = present ? static_cast<double>(v) * f.factor + f.offset : 0.0;
     o.status = present ? SignalStatus::ok : SignalStatus::absent;
   }
-}
-
-std::string format_number(double v) {
-  std::array<char, 64> buf{};
-  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  return std::string(buf.data(), r.ptr);
 }
 
 std::string hex_id(std::uint32_t id) {

@@ -8,20 +8,18 @@
 // everything else (dangling references, sections we do not model) is a warning.
 #include <algorithm>
 #include <array>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <limits>
-#include <sstream>
 #include <string>
 #include <string_view>
 #include <unordered_map>
 
 #include "can/dbc.hpp"
 #include "can/dbc_internal.hpp"
+#include "config/text.hpp"
 
 namespace dl::can {
 namespace {
@@ -959,21 +957,13 @@ DbcParseResult parse_dbc_string(std::string_view bytes, std::string_view file_na
 }
 
 DbcParseResult parse_dbc_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  const config::FileText file = config::read_file(path);
+  if (!file.ok()) {
     DbcParseResult result;
-    result.diagnostics.push_back(
-        DbcDiagnostic{Severity::error, path, 0, 0, std::string("cannot open: ") + std::strerror(errno)});
+    result.diagnostics.push_back(DbcDiagnostic{Severity::error, path, 0, 0, file.error});
     return result;
   }
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) {
-    DbcParseResult result;
-    result.diagnostics.push_back(DbcDiagnostic{Severity::error, path, 0, 0, "read error"});
-    return result;
-  }
-  return parse_dbc_string(buffer.str(), path);
+  return parse_dbc_string(file.text, path);
 }
 
 }  // namespace dl::can

@@ -10,6 +10,14 @@ std::string range_text(const ParamRow& row) {
   return s;
 }
 
+std::string declaration_comment(const ParamRow& row) {
+  std::string s;
+  if (!row.unit.empty()) s.append(row.unit).append(", ");
+  s += "[" + format_number(row.min) + ", " + format_number(row.max) + "] ";
+  s.append(row.meaning);
+  return s;
+}
+
 namespace {
 
 std::string joined(const std::vector<std::string>& problems) {

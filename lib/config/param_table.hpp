@@ -18,17 +18,19 @@
 namespace dl::config {
 
 struct ParamRow {
-  std::string_view key;      // "detector.pedal_on_pct", "engine.inertia_kgm2"
-  std::string_view unit;     // "Hz", "1" for a ratio; empty for a flag or a choice
-  double min = 0.0;          // the declared range, inclusive
+  std::string_view key;   // "detector.pedal_on_pct", "engine.inertia_kgm2"
+  std::string_view unit;  // "Hz", "1" for a ratio; empty for a flag or a choice
+  double min = 0.0;       // the declared range, inclusive
   double max = 0.0;
   std::string_view meaning;  // one line, copied into written files as a comment
 
   [[nodiscard]] bool in_range(double value) const noexcept { return value >= min && value <= max; }
 };
 
-// "[min, max] unit", the range as problems and comments show it.
+// "[min, max] unit", the range as problems show it.
 [[nodiscard]] std::string range_text(const ParamRow& row);
+// "unit, [min, max] meaning", the comment a written file carries after a value.
+[[nodiscard]] std::string declaration_comment(const ParamRow& row);
 
 class ConfigError : public std::runtime_error {
  public:

@@ -15,9 +15,11 @@
 #include <array>
 #include <cstddef>
 
+#include "config/gears.hpp"
+
 namespace dl::detect {
 
-inline constexpr int max_gears = 10;
+using config::max_gears;  // the one constant (lib/config); named here for the detector's code
 
 struct DrivelineRatios {
   std::array<double, max_gears> gear{};  // gear[g - 1]: TIS / TOS in gear g; 0 = not fitted

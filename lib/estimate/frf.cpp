@@ -1,5 +1,7 @@
 #include "estimate/frf.hpp"
 
+#include "config/gears.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -184,7 +186,7 @@ void FrfAccumulator::reset() {
 }
 
 bool FrfTable::configure(const FrfConfig& config, std::string_view* error) {
-  std::vector<FrfAccumulator> gears(static_cast<std::size_t>(max_gear));
+  std::vector<FrfAccumulator> gears(static_cast<std::size_t>(config::max_gears));
   for (auto& g : gears) {
     if (!g.configure(config, error)) return false;
   }
@@ -194,7 +196,7 @@ bool FrfTable::configure(const FrfConfig& config, std::string_view* error) {
 }
 
 std::size_t FrfTable::add(int gear, std::span<const double> torque_nm, std::span<const double> accel) {
-  if (gear < 1 || gear > max_gear || gears_.empty()) {
+  if (gear < 1 || gear > config::max_gears || gears_.empty()) {
     ++rejected_gear_;
     return 0;
   }
@@ -202,7 +204,7 @@ std::size_t FrfTable::add(int gear, std::span<const double> torque_nm, std::span
 }
 
 const FrfAccumulator* FrfTable::gear(int gear) const noexcept {
-  if (gear < 1 || gear > max_gear || gears_.empty()) return nullptr;
+  if (gear < 1 || gear > config::max_gears || gears_.empty()) return nullptr;
   return &gears_[static_cast<std::size_t>(gear - 1)];
 }
 

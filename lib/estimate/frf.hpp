@@ -95,17 +95,15 @@ class FrfAccumulator {
   FrfReject check(std::span<const double> x, std::span<const double> y) const noexcept;
 };
 
-// Per gear (1..10): one accumulator each, same configuration.
+// Per gear (1..config::max_gears): one accumulator each, same configuration.
 class FrfTable {
  public:
   bool configure(const FrfConfig& config, std::string_view* error = nullptr);
-  // 0 for a gear outside 1..10 (counted) or a window the gear's accumulator refused.
+  // 0 for a gear outside 1..config::max_gears (counted) or a window the gear's accumulator refused.
   std::size_t add(int gear, std::span<const double> torque_nm, std::span<const double> accel);
-  // nullptr for a gear outside 1..10 or before configure().
+  // nullptr for a gear outside 1..config::max_gears or before configure().
   [[nodiscard]] const FrfAccumulator* gear(int gear) const noexcept;
   [[nodiscard]] std::uint64_t rejected_gear() const noexcept { return rejected_gear_; }
-
-  static constexpr int max_gear = 10;
 
  private:
   std::vector<FrfAccumulator> gears_;

@@ -235,7 +235,7 @@ void EstimateTables::configure(const RobustStatsConfig& c) noexcept {
 }
 
 namespace {
-bool gear_ok(int gear) noexcept { return gear >= 1 && gear <= max_gear; }
+bool gear_ok(int gear) noexcept { return gear >= 1 && gear <= config::max_gears; }
 std::size_t slot(int gear) noexcept { return static_cast<std::size_t>(gear - 1); }
 std::size_t slot(EventKind k) noexcept { return k == EventKind::tip_in ? 0 : 1; }
 }  // namespace

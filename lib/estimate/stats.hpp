@@ -26,6 +26,8 @@
 // Everything is a fixed-size value type; add() allocates nothing and is noexcept.
 #pragma once
 
+#include "config/gears.hpp"
+
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -143,7 +145,6 @@ class RobustStats {
 // ---- per gear and event type ----
 
 enum class EventKind : std::uint8_t { tip_in, tip_out };
-inline constexpr int max_gear = 10;  // gears 1..10
 
 struct ShuffleStatsSummary {
   StatsSummary freq_hz;  // gates the event (the dissertation rejects on frequency)
@@ -187,18 +188,18 @@ class LashStats {
 class EstimateTables {
  public:
   void configure(const RobustStatsConfig& c) noexcept;
-  // False (nothing added) for a gear outside 1..max_gear.
+  // False (nothing added) for a gear outside 1..config::max_gears.
   bool add_shuffle(int gear, EventKind kind, double freq_hz, double zeta, double amplitude,
                    AddResult* result = nullptr) noexcept;
   bool add_lash(int gear, double lash_deg, double k_drive_nm_per_deg, double k_coast_nm_per_deg,
                 AddResult* result = nullptr) noexcept;
-  // Empty summaries for a gear outside 1..max_gear.
+  // Empty summaries for a gear outside 1..config::max_gears.
   [[nodiscard]] ShuffleStatsSummary shuffle(int gear, EventKind kind) const noexcept;
   [[nodiscard]] LashStatsSummary lash(int gear) const noexcept;
 
  private:
-  std::array<std::array<ShuffleStats, 2>, max_gear> shuffle_{};
-  std::array<LashStats, max_gear> lash_{};
+  std::array<std::array<ShuffleStats, 2>, config::max_gears> shuffle_{};
+  std::array<LashStats, config::max_gears> lash_{};
 };
 
 }  // namespace dl::estimate

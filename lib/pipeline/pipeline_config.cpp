@@ -2,9 +2,6 @@
 
 #include <array>
 #include <cctype>
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
 #include <cmath>
 #include <filesystem>
 #include <numbers>
@@ -31,28 +28,28 @@ constexpr std::array<std::string_view, 2> form_names{"product_eq22", "geometric_
 constexpr std::array<std::string_view, 2> difference_names{"per_sample", "per_second"};
 constexpr std::array<std::string_view, 6> weighting_names{"Wk", "Wd", "Wf", "Wc", "We", "Wj"};
 
-#define DL_REAL(key, member, lo, hi, unit, help)                                                        \
-  Tunable {                                                                                              \
-    key, TunableKind::real, lo, hi, unit, help, {},                                                      \
-        [](const PipelineConfig& c) { return static_cast<double>(c.member); },                           \
-        [](PipelineConfig& c, double v) { c.member = v; }                                                \
+#define DL_REAL(key, member, lo, hi, unit, help)                               \
+  Tunable {                                                                    \
+    {key, unit, lo, hi, help}, TunableKind::real, {},                          \
+        [](const PipelineConfig& c) { return static_cast<double>(c.member); }, \
+        [](PipelineConfig& c, double v) { c.member = v; }                      \
   }
-#define DL_INT(key, member, lo, hi, unit, help)                                                         \
+#define DL_INT(key, member, lo, hi, unit, help)                                                          \
   Tunable {                                                                                              \
-    key, TunableKind::integer, lo, hi, unit, help, {},                                                   \
+    {key, unit, lo, hi, help}, TunableKind::integer, {},                                                 \
         [](const PipelineConfig& c) { return static_cast<double>(c.member); },                           \
         [](PipelineConfig& c, double v) { c.member = static_cast<decltype(c.member)>(std::llround(v)); } \
   }
-#define DL_FLAG(key, member, help)                                                 \
-  Tunable {                                                                         \
-    key, TunableKind::flag, 0, 1, "", help, {},                                     \
-        [](const PipelineConfig& c) { return c.member ? 1.0 : 0.0; },               \
-        [](PipelineConfig& c, double v) { c.member = v != 0.0; }                    \
+#define DL_FLAG(key, member, help)                                    \
+  Tunable {                                                           \
+    {key, "", 0, 1, help}, TunableKind::flag, {},                     \
+        [](const PipelineConfig& c) { return c.member ? 1.0 : 0.0; }, \
+        [](PipelineConfig& c, double v) { c.member = v != 0.0; }      \
   }
 #define DL_CHOICE(key, member, names, help)                                                                  \
-  Tunable {                                                                                                   \
-    key, TunableKind::choice, 0, static_cast<double>(names.size() - 1), "", help, names,                      \
-        [](const PipelineConfig& c) { return static_cast<double>(static_cast<int>(c.member)); },              \
+  Tunable {                                                                                                  \
+    {key, "", 0, static_cast<double>(names.size() - 1), help}, TunableKind::choice, names,                   \
+        [](const PipelineConfig& c) { return static_cast<double>(static_cast<int>(c.member)); },             \
         [](PipelineConfig& c, double v) { c.member = static_cast<decltype(c.member)>(static_cast<int>(v)); } \
   }
 
@@ -69,8 +66,8 @@ void set_gap(PipelineConfig& c, double v) {
 const std::array registry{
     DL_REAL("grid.rate_hz", bank.grid_rate_hz, 50.0, 5000.0, "Hz", "analysis grid every channel is resampled onto"),
     DL_REAL("grid.max_latency_s", bank.max_latency_s, 0.01, 5.0, "s", "longest a grid row waits for a slow channel"),
-    Tunable{"grid.stale_cycles", TunableKind::real, 1.0, 100.0, "cycles", "a value older than this many input cycles is invalid", {}, get_stale, set_stale},
-    Tunable{"grid.gap_cycles", TunableKind::real, 1.0, 100.0, "cycles", "an input interval above this many cycles counts as a gap", {}, get_gap, set_gap},
+    Tunable{{"grid.stale_cycles", "cycles", 1.0, 100.0, "a value older than this many input cycles is invalid"}, TunableKind::real, {}, get_stale, set_stale},
+    Tunable{{"grid.gap_cycles", "cycles", 1.0, 100.0, "an input interval above this many cycles counts as a gap"}, TunableKind::real, {}, get_gap, set_gap},
     DL_REAL("detector.pedal_on_pct", detector.pedal_on_pct, 0.1, 90.0, "%", "Eq. 8 threshold: a TI when the pedal rises above it"),
     DL_REAL("detector.pedal_off_pct", detector.pedal_off_pct, 0.0, 90.0, "%", "a TO when the pedal falls below it (hysteresis, <= on)"),
     DL_REAL("detector.sb_max_s", detector.sb_max_s, 0.05, 5.0, "s", "a TI followed by a TO within this is one throttle stab (SB)"),
@@ -141,13 +138,9 @@ std::string lower(std::string_view s) {
   return out;
 }
 
-std::string where(const std::string& origin, const YAML::Node& node) {
-  return text_format("{}:{}", origin, node.Mark().line + 1);
-}
-
 const Tunable* find_tunable(std::string_view key) noexcept {
   for (const Tunable& t : registry) {
-    if (t.key == key) return &t;
+    if (t.row.key == key) return &t;
   }
   return nullptr;
 }
@@ -160,7 +153,7 @@ struct Loader {
   std::array<YAML::Node, dsp::channel_count> channel_nodes{};
 
   void problem(const YAML::Node& n, std::string_view key, std::string_view what) {
-    problems.push_back(text_format("{}: {}: {}", where(origin, n), key, what));
+    problems.push_back(text_format("{}: {}: {}", config::where(origin, n), key, what));
   }
   std::string resolve(const std::string& p) const {
     const std::filesystem::path path(p);
@@ -179,18 +172,18 @@ struct Loader {
         if (k == t.choices.size()) {
           std::string list;
           for (const auto c : t.choices) list += (list.empty() ? "" : "|") + std::string(c);
-          return problem(v, t.key, text_format("'{}' is not one of {}", name, list));
+          return problem(v, t.row.key, text_format("'{}' is not one of {}", name, list));
         }
         value = static_cast<double>(k);
       } else {
         value = v.as<double>();
       }
     } catch (const YAML::Exception&) {
-      return problem(v, t.key, "not a value of the right type");
+      return problem(v, t.row.key, "not a value of the right type");
     }
-    if (!(std::isfinite(value) && value >= t.min && value <= t.max))
-      return problem(v, t.key, text_format("{} is outside [{}, {}] {}", value, t.min, t.max, t.unit));
-    if (t.kind == TunableKind::integer && value != std::round(value)) return problem(v, t.key, "must be an integer");
+    if (!(std::isfinite(value) && t.row.in_range(value)))
+      return problem(v, t.row.key, text_format("{} is outside {}", config::format_number(value), config::range_text(t.row)));
+    if (t.kind == TunableKind::integer && value != std::round(value)) return problem(v, t.row.key, "must be an integer");
     t.set(out.pipeline, value);
   }
 
@@ -355,7 +348,7 @@ struct Loader {
         if (unit_scale(ch, s->unit, scale)) {
           b->scale = scale;
         } else {
-          out.notes.push_back(text_format("{}: {}: DBC unit '{}' taken as the channel's unit", where(origin, channel_nodes[c]), key, s->unit));
+          out.notes.push_back(text_format("{}: {}: DBC unit '{}' taken as the channel's unit", config::where(origin, channel_nodes[c]), key, s->unit));
         }
       }
       if (m->cycle_time_ms > 0) out.pipeline.bank.channel[c].nominal_cycle_s = m->cycle_time_ms * 1e-3;
@@ -411,14 +404,6 @@ std::string vehicle_yaml(const AnalyzerConfig& config) {
 
 }  // namespace
 
-AnalyzerConfigError::AnalyzerConfigError(std::vector<std::string> problems)
-    : std::runtime_error([&] {
-        std::string s;
-        for (const auto& p : problems) s += (s.empty() ? "" : "\n") + p;
-        return s;
-      }()),
-      problems_(std::move(problems)) {}
-
 std::span<const Tunable> tunables() noexcept { return registry; }
 
 bool unit_scale(Channel channel, std::string_view dbc_unit, double& scale) noexcept {
@@ -457,23 +442,18 @@ AnalyzerConfig load_analyzer_config_text(std::string_view text, const std::strin
   try {
     root = YAML::Load(std::string(text));
   } catch (const YAML::Exception& e) {
-    throw AnalyzerConfigError({text_format("{}:{}: {}", origin, e.mark.line + 1, e.msg)});
+    throw config::ConfigError({text_format("{}:{}: {}", origin, e.mark.line + 1, e.msg)});
   }
   l.load(root);
-  if (!l.problems.empty()) throw AnalyzerConfigError(std::move(l.problems));
+  if (!l.problems.empty()) throw config::ConfigError(std::move(l.problems));
   return std::move(l.out);
 }
 
 AnalyzerConfig load_analyzer_config(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) throw AnalyzerConfigError({text_format("{}: cannot open: {}", path, std::strerror(errno))});
-  std::string text;
-  char buf[65536];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, n);
-  std::fclose(f);
+  const config::FileText file = config::read_file(path);
+  if (!file.ok()) throw config::ConfigError({text_format("{}: {}", path, file.error)});
   const std::string dir = std::filesystem::path(path).parent_path().string();
-  return load_analyzer_config_text(text, path, dir);
+  return load_analyzer_config_text(file.text, path, dir);
 }
 
 std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view header) {
@@ -492,7 +472,7 @@ std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view 
   }
   std::string current;
   for (const Tunable& t : registry) {
-    const std::string_view key = t.key;
+    const std::string_view key = t.row.key;
     const std::string sec(key.substr(0, key.find('.')));
     if (sec != current) {
       s += text_format("\n{}:\n", sec);
@@ -508,10 +488,11 @@ std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view 
       value = v != 0.0 ? "true" : "false";
       range = "true|false";
     } else {
-      value = text_format("{}", v);
-      range = text_format("{}, [{}, {}]", t.unit, t.min, t.max);
+      value = config::format_number(v);
+      range = config::declaration_comment(t.row);
     }
-    s += text_format("  {}: {}  # {} {}\n", key.substr(key.find('.') + 1), value, range, t.help);
+    if (t.kind == TunableKind::choice || t.kind == TunableKind::flag) range += " " + std::string(t.row.meaning);
+    s += text_format("  {}: {}  # {}\n", key.substr(key.find('.') + 1), value, range);
   }
   return s;
 }

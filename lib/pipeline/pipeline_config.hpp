@@ -31,34 +31,23 @@
 #include <array>
 #include <optional>
 #include <span>
-#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "can/dbc.hpp"
+#include "config/param_table.hpp"
 #include "pipeline/pipeline.hpp"
 
 namespace dl::pipeline {
 
-class AnalyzerConfigError : public std::runtime_error {
- public:
-  explicit AnalyzerConfigError(std::vector<std::string> problems);
-  [[nodiscard]] const std::vector<std::string>& problems() const noexcept { return problems_; }
-
- private:
-  std::vector<std::string> problems_;
-};
-
 enum class TunableKind : std::uint8_t { real, integer, flag, choice };
 
+// A registry row: the shared declaration (key "detector.pedal_on_pct", unit, range, meaning)
+// and how the value is read from and written into a PipelineConfig.
 struct Tunable {
-  std::string_view key;  // "detector.pedal_on_pct"
+  config::ParamRow row;
   TunableKind kind = TunableKind::real;
-  double min = 0.0;
-  double max = 0.0;
-  std::string_view unit;
-  std::string_view help;
   std::span<const std::string_view> choices;  // choice: the names, value = index
   double (*get)(const PipelineConfig&) = nullptr;
   void (*set)(PipelineConfig&, double) = nullptr;
@@ -81,7 +70,7 @@ struct AnalyzerConfig {
 
 // Reads, validates and resolves the file: parses the DBC, reads the vehicle block, binds the
 // channels (a message or signal not in the DBC is an error naming the YAML key), fills the
-// nominal cycles from GenMsgCycleTime. Throws AnalyzerConfigError listing every problem.
+// nominal cycles from GenMsgCycleTime. Throws config::ConfigError listing every problem.
 [[nodiscard]] AnalyzerConfig load_analyzer_config(const std::string& path);
 [[nodiscard]] AnalyzerConfig load_analyzer_config_text(std::string_view text, const std::string& origin,
                                                        const std::string& base_dir);

@@ -1,5 +1,7 @@
 #include "pipeline/pipeline_json.hpp"
 
+#include "config/gears.hpp"
+
 #include <cmath>
 #include <string>
 
@@ -79,7 +81,7 @@ ordered_json event_json(const EventResult& r, std::int64_t origin_ns) {
 
 ordered_json rom_json(const rom::RomSnapshot& rom) {
   ordered_json j = ordered_json::object();
-  for (int g = 1; g <= rom::max_gear; ++g) {
+  for (int g = 1; g <= config::max_gears; ++g) {
     const rom::GearParams& p = rom.of(g);
     if (!p.any()) continue;
     const rom::LashParams& l = p.lash;

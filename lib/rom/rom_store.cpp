@@ -34,7 +34,7 @@ estimate::AddResult RomStore::add_lash(int gear, double lash_deg, double k_drive
 
 RomSnapshot RomStore::snapshot() const noexcept {
   RomSnapshot out;
-  for (int g = 1; g <= max_gear; ++g) {
+  for (int g = 1; g <= config::max_gears; ++g) {
     GearParams& p = out.gear[static_cast<std::size_t>(g - 1)];
     p.ti = shuffle_params(tables_.shuffle(g, estimate::EventKind::tip_in));
     p.to = shuffle_params(tables_.shuffle(g, estimate::EventKind::tip_out));

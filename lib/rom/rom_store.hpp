@@ -13,10 +13,9 @@
 #include <cstdint>
 
 #include "estimate/stats.hpp"
+#include "config/gears.hpp"
 
 namespace dl::rom {
-
-inline constexpr int max_gear = estimate::max_gear;
 
 struct ShuffleParams {
   bool valid = false;
@@ -47,7 +46,7 @@ struct GearParams {
 };
 
 struct RomSnapshot {
-  std::array<GearParams, max_gear> gear{};  // gear[g - 1]
+  std::array<GearParams, config::max_gears> gear{};  // gear[g - 1]
   [[nodiscard]] const GearParams& of(int g) const noexcept { return gear[static_cast<std::size_t>(g - 1)]; }
 };
 

@@ -106,7 +106,7 @@ FitResult calibrate(VehicleParams& params, const std::vector<std::string>& keys,
   FitResult result;
   Eigen::VectorXd u(static_cast<Eigen::Index>(keys.size()));
   for (std::size_t i = 0; i < keys.size(); ++i) {
-    const ParamRange range = param_range(keys[i]);
+    const config::ParamRow range = param_range(keys[i]);
     if (!(range.min > 0.0)) throw std::invalid_argument("calibrate: " + keys[i] + " has a non-positive lower bound");
     fn.bounds.push_back({range.min, range.max});
     const double start = get_param(params, keys[i]);

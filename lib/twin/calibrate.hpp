@@ -42,7 +42,7 @@ struct FitResult {
 [[nodiscard]] double model_frequency(const VehicleParams& params, const FitTarget& target);
 
 // Fits `keys` (get_param/set_param keys) so the model meets `targets`, writing the result into
-// `params`. Needs at least as many targets as keys. Throws ConfigError for unknown keys or
+// `params`. Needs at least as many targets as keys. Throws config::ConfigError for unknown keys or
 // std::invalid_argument for an ill-posed fit.
 FitResult calibrate(VehicleParams& params, const std::vector<std::string>& keys, const std::vector<FitTarget>& targets,
                     double prior_weight = 0.0);

@@ -42,8 +42,8 @@ LashElement make_lash(double k, double zeta, double coast_ratio, double full_gap
 }  // namespace
 
 void Model::configure(const VehicleParams& params, int gear) {
-  if (gear < 1 || gear > static_cast<int>(gear_count)) {
-    throw std::invalid_argument("gear " + std::to_string(gear) + " outside 1..10");
+  if (gear < 1 || gear > config::max_gears) {
+    throw std::invalid_argument("gear " + std::to_string(gear) + " outside 1.." + std::to_string(config::max_gears));
   }
   p_ = params;
   gear_ = gear;

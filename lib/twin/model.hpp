@@ -113,7 +113,7 @@ enum LashId : std::size_t { lash_trans, lash_spline, lash_diff, lash_chain, lash
 
 class Model {
  public:
-  // Computes every per-gear constant. gear is 1..10. Throws std::invalid_argument otherwise.
+  // Computes every per-gear constant. gear is 1..config::max_gears. Throws std::invalid_argument otherwise.
   void configure(const VehicleParams& params, int gear);
 
   // Generalized forces F(t, x). `probe` may be null.

@@ -7,37 +7,33 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <cstdio>
-#include <fstream>
 #include <set>
 #include <sstream>
 
+#include "config/text.hpp"
+#include "config/yaml_node.hpp"
+
 namespace dl::twin {
 
-ConfigError::ConfigError(std::vector<std::string> problems)
-    : std::runtime_error([&] {
-        std::string s;
-        for (const auto& p : problems) s += (s.empty() ? "" : "\n") + p;
-        return s;
-      }()),
-      problems_(std::move(problems)) {}
+using config::ConfigError;
+using config::format_number;
+using config::parse_number;
+using config::where;
 
 namespace {
 
 enum class Kind { scalar, gears, curve, flag, text };
 
+// A registry row: the shared declaration (key, unit, range: scalar / per-gear element / curve y,
+// meaning) and what the twin needs around it.
 struct Spec {
   Kind kind = Kind::scalar;
-  std::string_view key;
-  std::string_view unit;
-  std::string_view doc;
+  config::ParamRow row;
   double def = 0.0;  // scalar default (flag: 0/1)
-  double min = 0.0;  // scalar / per-gear element / curve y range
-  double max = 0.0;
   double& (*scalar_ref)(VehicleParams&) = nullptr;
   GearArray& (*gears_ref)(VehicleParams&) = nullptr;
   Curve& (*curve_ref)(VehicleParams&) = nullptr;
-  bool& (*flag_ref)(VehicleParams&) = nullptr;
+  bool Effects::*effect = nullptr;
   std::string& (*text_ref)(VehicleParams&) = nullptr;
   GearArray gear_def{};
   std::vector<double> curve_x, curve_y;
@@ -49,44 +45,65 @@ struct Spec {
 
 // The declarations. The macro turns a member path into both the YAML key and an accessor, so a
 // key can never drift from the field it sets.
-#define DL_SCALAR(path, def_, min_, max_, unit_, doc_)                                    \
-  [] {                                                                                     \
-    Spec spec_;                                                                                \
-    spec_.kind = Kind::scalar;                                                                 \
-    spec_.key = #path;                                                                         \
-    spec_.def = def_;                                                                          \
-    spec_.min = min_;                                                                          \
-    spec_.max = max_;                                                                          \
-    spec_.unit = unit_;                                                                        \
-    spec_.doc = doc_;                                                                          \
-    spec_.scalar_ref = [](VehicleParams& p) -> double& { return p.path; };                     \
-    return spec_;                                                                              \
+#define DL_SCALAR(path, def_, min_, max_, unit_, doc_)                                          \
+  [] {                                                                                          \
+    Spec spec_;                                                                                 \
+    spec_.kind = Kind::scalar;                                                                  \
+    spec_.row.key = #path;                                                                      \
+    spec_.def = def_;                                                                           \
+    spec_.row.min = min_;                                                                       \
+    spec_.row.max = max_;                                                                       \
+    spec_.row.unit = unit_;                                                                     \
+    spec_.row.meaning = doc_;                                                                   \
+    spec_.scalar_ref = [](VehicleParams& p) -> double& { return p.path; };                      \
+    return spec_;                                                                               \
   }()
-#define DL_GEARS(path, min_, max_, unit_, doc_, ...)                                       \
-  [] {                                                                                     \
-    Spec spec_;                                                                                \
-    spec_.kind = Kind::gears;                                                                  \
-    spec_.key = #path;                                                                         \
-    spec_.min = min_;                                                                          \
-    spec_.max = max_;                                                                          \
-    spec_.unit = unit_;                                                                        \
-    spec_.doc = doc_;                                                                          \
-    spec_.gear_def = GearArray{__VA_ARGS__};                                                   \
-    spec_.gears_ref = [](VehicleParams& p) -> GearArray& { return p.path; };                   \
-    return spec_;                                                                              \
+#define DL_GEARS(path, min_, max_, unit_, doc_, ...)                                            \
+  [] {                                                                                          \
+    Spec spec_;                                                                                 \
+    spec_.kind = Kind::gears;                                                                   \
+    spec_.row.key = #path;                                                                      \
+    spec_.row.min = min_;                                                                       \
+    spec_.row.max = max_;                                                                       \
+    spec_.row.unit = unit_;                                                                     \
+    spec_.row.meaning = doc_;                                                                   \
+    spec_.gear_def = GearArray{__VA_ARGS__};                                                    \
+    spec_.gears_ref = [](VehicleParams& p) -> GearArray& { return p.path; };                    \
+    return spec_;                                                                               \
   }()
-#define DL_FLAG(path, def_, doc_)                                                          \
-  [] {                                                                                     \
-    Spec spec_;                                                                                \
-    spec_.kind = Kind::flag;                                                                   \
-    spec_.key = #path;                                                                         \
-    spec_.def = (def_) ? 1.0 : 0.0;                                                            \
-    spec_.min = 0.0;                                                                           \
-    spec_.max = 1.0;                                                                           \
-    spec_.doc = doc_;                                                                          \
-    spec_.flag_ref = [](VehicleParams& p) -> bool& { return p.path; };                         \
-    return spec_;                                                                              \
-  }()
+// The ten effect switches, each listed once: the registry's flags, effect_names() and
+// effect_ref() all read this table; the defaults are Effects' member initialisers.
+struct EffectRow {
+  std::string_view key;  // "effects.<name>"
+  bool Effects::*member;
+  std::string_view meaning;
+  [[nodiscard]] std::string_view name() const noexcept { return key.substr(key.find('.') + 1); }
+};
+
+constexpr std::array<EffectRow, effect_count> effect_table{{
+    {"effects.stiffness_asymmetry", &Effects::stiffness_asymmetry, "drive/coast contact stiffness differ"},
+    {"effects.lash", &Effects::lash, "backlash gaps"},
+    {"effects.tc_slip", &Effects::tc_slip, "lock-up clutch may slip or open"},
+    {"effects.damper_hysteresis", &Effects::damper_hysteresis, "lock-up damper friction hysteresis"},
+    {"effects.body_coupling", &Effects::body_coupling, "body-on-frame mode and pitch reactions"},
+    {"effects.road_grade", &Effects::road_grade, "scenario grade profile"},
+    {"effects.torque_delay", &Effects::torque_delay, "engine torque delay and lag"},
+    {"effects.payload_mass", &Effects::payload_mass, "payload in the bed"},
+    {"effects.awd_split", &Effects::awd_split, "4WD engaged"},
+    {"effects.tire_slip", &Effects::tire_slip, "tire longitudinal slip"},
+}};
+
+void add_effects(std::vector<Spec>& r) {
+  const Effects defaults{};
+  for (const EffectRow& e : effect_table) {
+    Spec s;
+    s.kind = Kind::flag;
+    s.row = {e.key, "", 0.0, 1.0, e.meaning};
+    s.def = defaults.*e.member ? 1.0 : 0.0;
+    s.effect = e.member;
+    r.push_back(s);
+  }
+}
 
 Spec curve_spec(std::string_view key, Curve& (*ref)(VehicleParams&), std::string_view x_name,
                 std::string_view x_unit, double x_min, double x_max, std::string_view y_name,
@@ -94,19 +111,19 @@ Spec curve_spec(std::string_view key, Curve& (*ref)(VehicleParams&), std::string
                 std::vector<double> y, std::string_view doc) {
   Spec s;
   s.kind = Kind::curve;
-  s.key = key;
+  s.row.key = key;
   s.curve_ref = ref;
   s.x_name = x_name;
   s.x_unit = x_unit;
   s.x_min = x_min;
   s.x_max = x_max;
   s.y_name = y_name;
-  s.unit = y_unit;
-  s.min = y_min;
-  s.max = y_max;
+  s.row.unit = y_unit;
+  s.row.min = y_min;
+  s.row.max = y_max;
   s.curve_x = std::move(x);
   s.curve_y = std::move(y);
-  s.doc = doc;
+  s.row.meaning = doc;
   return s;
 }
 
@@ -115,8 +132,8 @@ std::vector<Spec> make_registry() {
   {
     Spec s;
     s.kind = Kind::text;
-    s.key = "vehicle.name";
-    s.doc = "label copied into truth files";
+    s.row.key = "vehicle.name";
+    s.row.meaning = "label copied into truth files";
     s.text_def = "light-duty RWD pickup, 10-speed automatic (twin default)";
     s.text_ref = [](VehicleParams& p) -> std::string& { return p.vehicle.name; };
     r.push_back(s);
@@ -182,7 +199,7 @@ std::vector<Spec> make_registry() {
   r.push_back(DL_SCALAR(torque_converter.lockup.capacity_min_nm, 40, 0, 500, "Nm", "capacity floor while lock-up is scheduled"));
   r.push_back(DL_SCALAR(torque_converter.lockup.kinetic_ratio, 0.9, 0.5, 1, "1", "slipping / static friction capacity"));
   {
-    Spec s = DL_SCALAR(torque_converter.lockup.min_gear, 2, 1, 10, "gear", "lock-up scheduled from this gear up");
+    Spec s = DL_SCALAR(torque_converter.lockup.min_gear, 2, 1, config::max_gears, "gear", "lock-up scheduled from this gear up");
     s.integer = true;
     r.push_back(s);
   }
@@ -271,22 +288,12 @@ std::vector<Spec> make_registry() {
   r.push_back(DL_SCALAR(linearisation.coast_torque_nm, -40, -300, -1, "Nm", "engine torque of the coast-contact (TO) point"));
   r.push_back(DL_SCALAR(integration.step_s, 5e-4, 1e-5, 2e-3, "s", "fixed RK4 step"));
 
-  r.push_back(DL_FLAG(effects.stiffness_asymmetry, true, "drive/coast contact stiffness differ"));
-  r.push_back(DL_FLAG(effects.lash, true, "backlash gaps"));
-  r.push_back(DL_FLAG(effects.tc_slip, true, "lock-up clutch may slip or open"));
-  r.push_back(DL_FLAG(effects.damper_hysteresis, true, "lock-up damper friction hysteresis"));
-  r.push_back(DL_FLAG(effects.body_coupling, true, "body-on-frame mode and pitch reactions"));
-  r.push_back(DL_FLAG(effects.road_grade, true, "scenario grade profile"));
-  r.push_back(DL_FLAG(effects.torque_delay, true, "engine torque delay and lag"));
-  r.push_back(DL_FLAG(effects.payload_mass, false, "payload in the bed"));
-  r.push_back(DL_FLAG(effects.awd_split, false, "4WD engaged"));
-  r.push_back(DL_FLAG(effects.tire_slip, true, "tire longitudinal slip"));
+  add_effects(r);
   return r;
 }
 
 #undef DL_SCALAR
 #undef DL_GEARS
-#undef DL_FLAG
 
 const std::vector<Spec>& registry() {
   static const std::vector<Spec> r = make_registry();
@@ -295,22 +302,16 @@ const std::vector<Spec>& registry() {
 
 const Spec* find_spec(std::string_view key) {
   for (const auto& s : registry()) {
-    if (s.key == key) return &s;
+    if (s.row.key == key) return &s;
   }
   return nullptr;
 }
 
 bool is_section(std::string_view path) {
   for (const auto& s : registry()) {
-    if (s.key.size() > path.size() && s.key.substr(0, path.size()) == path && s.key[path.size()] == '.') return true;
+    if (s.row.key.size() > path.size() && s.row.key.substr(0, path.size()) == path && s.row.key[path.size()] == '.') return true;
   }
   return false;
-}
-
-std::string fmt_number(double v) {
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  return {buf, res.ptr};
 }
 
 // "a, b, c" built by appending (GCC 12 at -O3 misreports `const char* + std::string` under
@@ -320,34 +321,19 @@ void append_item(std::string& list, std::size_t index, const std::string& item) 
   list.append(item);
 }
 
-std::string where(const std::string& origin, const YAML::Node& node) {
-  return origin + ":" + std::to_string(node.Mark().line + 1);
-}
-
-bool parse_number(const YAML::Node& node, double& out) {
-  if (!node.IsScalar()) return false;
-  const std::string& text = node.Scalar();
-  const char* first = text.data();
-  const char* last = first + text.size();
-  if (first != last && *first == '+') ++first;
-  const auto res = std::from_chars(first, last, out);
-  return res.ec == std::errc{} && res.ptr == last && std::isfinite(out);
-}
-
 void load_scalar(const Spec& s, VehicleParams& p, const YAML::Node& node, const std::string& at,
                  std::vector<std::string>& problems) {
   double v = 0.0;
   if (!parse_number(node, v)) {
-    problems.push_back(at + ": " + std::string(s.key) + ": expected a number (" + std::string(s.unit) + ")");
+    problems.push_back(at + ": " + std::string(s.row.key) + ": expected a number (" + std::string(s.row.unit) + ")");
     return;
   }
-  if (v < s.min || v > s.max) {
-    problems.push_back(at + ": " + std::string(s.key) + ": " + fmt_number(v) + " outside [" + fmt_number(s.min) + ", " +
-                       fmt_number(s.max) + "] " + std::string(s.unit));
+  if (v < s.row.min || v > s.row.max) {
+    problems.push_back(at + ": " + std::string(s.row.key) + ": " + format_number(v) + " outside " + config::range_text(s.row));
     return;
   }
   if (s.integer && v != std::floor(v)) {
-    problems.push_back(at + ": " + std::string(s.key) + ": expected a whole number");
+    problems.push_back(at + ": " + std::string(s.row.key) + ": expected a whole number");
     return;
   }
   s.scalar_ref(p) = v;
@@ -355,22 +341,22 @@ void load_scalar(const Spec& s, VehicleParams& p, const YAML::Node& node, const 
 
 void load_gears(const Spec& s, VehicleParams& p, const YAML::Node& node, const std::string& at,
                 const std::string& origin, std::vector<std::string>& problems) {
-  const std::string key(s.key);
-  if (!node.IsSequence() || node.size() != gear_count) {
-    problems.push_back(at + ": " + key + ": expected a list of " + std::to_string(gear_count) + " numbers (gears 1..10)");
+  const std::string key(s.row.key);
+  GearArray values{};
+  if (!node.IsSequence() || node.size() != values.size()) {
+    problems.push_back(at + ": " + key + ": expected a list of " + std::to_string(values.size()) + " numbers (gears 1.." +
+                       std::to_string(values.size()) + ")");
     return;
   }
-  GearArray values{};
   bool ok = true;
-  for (std::size_t i = 0; i < gear_count; ++i) {
+  for (std::size_t i = 0; i < values.size(); ++i) {
     double v = 0.0;
     const std::string elem = key + "[" + std::to_string(i + 1) + "]";
     if (!parse_number(node[i], v)) {
       problems.push_back(where(origin, node[i]) + ": " + elem + ": expected a number");
       ok = false;
-    } else if (v < s.min || v > s.max) {
-      problems.push_back(where(origin, node[i]) + ": " + elem + ": " + fmt_number(v) + " outside [" +
-                         fmt_number(s.min) + ", " + fmt_number(s.max) + "] " + std::string(s.unit));
+    } else if (v < s.row.min || v > s.row.max) {
+      problems.push_back(where(origin, node[i]) + ": " + elem + ": " + format_number(v) + " outside " + config::range_text(s.row));
       ok = false;
     }
     values[i] = v;
@@ -387,8 +373,8 @@ bool load_axis(const YAML::Node& seq, const std::string& name, const std::string
   for (std::size_t i = 0; i < seq.size(); ++i) {
     double v = 0.0;
     if (!parse_number(seq[i], v) || v < lo || v > hi) {
-      problems.push_back(at + ": " + name + "[" + std::to_string(i) + "]: expected a number in [" + fmt_number(lo) + ", " +
-                         fmt_number(hi) + "]");
+      problems.push_back(at + ": " + name + "[" + std::to_string(i) + "]: expected a number in [" + format_number(lo) + ", " +
+                         format_number(hi) + "]");
       return false;
     }
     out.push_back(v);
@@ -398,7 +384,7 @@ bool load_axis(const YAML::Node& seq, const std::string& name, const std::string
 
 void load_curve(const Spec& s, VehicleParams& p, const YAML::Node& node, const std::string& at,
                 std::vector<std::string>& problems) {
-  const std::string key(s.key);
+  const std::string key(s.row.key);
   if (!node.IsMap()) {
     problems.push_back(at + ": " + key + ": expected a mapping with '" + std::string(s.x_name) + "' and '" +
                        std::string(s.y_name) + "' lists");
@@ -419,7 +405,7 @@ void load_curve(const Spec& s, VehicleParams& p, const YAML::Node& node, const s
     return;
   }
   const bool ok_x = load_axis(xs, key + "." + std::string(s.x_name), at, s.x_min, s.x_max, x, problems);
-  const bool ok_y = load_axis(ys, key + "." + std::string(s.y_name), at, s.min, s.max, y, problems);
+  const bool ok_y = load_axis(ys, key + "." + std::string(s.y_name), at, s.row.min, s.row.max, y, problems);
   if (!ok_x || !ok_y) return;
   if (x.size() != y.size()) {
     problems.push_back(at + ": " + key + ": '" + std::string(s.x_name) + "' and '" + std::string(s.y_name) +
@@ -442,10 +428,10 @@ void load_curve(const Spec& s, VehicleParams& p, const YAML::Node& node, const s
 void load_flag(const Spec& s, VehicleParams& p, const YAML::Node& node, const std::string& at,
                std::vector<std::string>& problems) {
   if (node.IsScalar() && (node.Scalar() == "true" || node.Scalar() == "false")) {
-    s.flag_ref(p) = node.Scalar() == "true";
+    p.effects.*s.effect = node.Scalar() == "true";
     return;
   }
-  problems.push_back(at + ": " + std::string(s.key) + ": expected true or false");
+  problems.push_back(at + ": " + std::string(s.row.key) + ": expected true or false");
 }
 
 void load_leaf(const Spec& s, VehicleParams& p, const YAML::Node& node, const std::string& at,
@@ -459,7 +445,7 @@ void load_leaf(const Spec& s, VehicleParams& p, const YAML::Node& node, const st
       if (node.IsScalar()) {
         s.text_ref(p) = node.Scalar();
       } else {
-        problems.push_back(at + ": " + std::string(s.key) + ": expected text");
+        problems.push_back(at + ": " + std::string(s.row.key) + ": expected text");
       }
       break;
   }
@@ -530,8 +516,9 @@ GearKey resolve(std::string_view key) {
   const auto close = key.find(']', open);
   const auto res = std::from_chars(key.data() + open + 1, key.data() + (close == std::string_view::npos ? key.size() : close), gear);
   if (s == nullptr || s->kind != Kind::gears || close != key.size() - 1 || res.ec != std::errc{} || gear < 1 ||
-      gear > gear_count) {
-    throw ConfigError({std::string(key) + ": unknown parameter (per-gear keys are name[gear], gear 1..10)"});
+      gear > static_cast<unsigned>(config::max_gears)) {
+    throw ConfigError({std::string(key) + ": unknown parameter (per-gear keys are name[gear], gear 1.." +
+                       std::to_string(config::max_gears) + ")"});
   }
   return {s, gear - 1};
 }
@@ -544,7 +531,7 @@ VehicleParams default_params() {
     switch (s.kind) {
       case Kind::scalar: s.scalar_ref(p) = s.def; break;
       case Kind::gears: s.gears_ref(p) = s.gear_def; break;
-      case Kind::flag: s.flag_ref(p) = s.def != 0.0; break;
+      case Kind::flag: p.effects.*s.effect = s.def != 0.0; break;
       case Kind::text: s.text_ref(p) = std::string(s.text_def); break;
       case Kind::curve: {
         Curve c;
@@ -570,11 +557,9 @@ VehicleParams load_vehicle_yaml_text(std::string_view text, const std::string& o
 }
 
 VehicleParams load_vehicle_yaml(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError({path + ": cannot open the vehicle file"});
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return load_vehicle_yaml_text(ss.str(), path);
+  const config::FileText file = config::read_file(path);
+  if (!file.ok()) throw ConfigError({path + ": vehicle file: " + file.error});
+  return load_vehicle_yaml_text(file.text, path);
 }
 
 void apply_yaml(VehicleParams& params, const YAML::Node& node, const std::string& origin,
@@ -616,7 +601,7 @@ std::string to_yaml(const VehicleParams& params, std::string_view header_comment
   std::vector<std::string> open;  // current section path
   for (const auto& s : registry()) {
     std::vector<std::string> path;
-    std::string_view rest = s.key;
+    std::string_view rest = s.row.key;
     for (auto dot = rest.find('.'); dot != std::string_view::npos; dot = rest.find('.')) {
       path.emplace_back(rest.substr(0, dot));
       rest.remove_prefix(dot + 1);
@@ -632,33 +617,32 @@ std::string to_yaml(const VehicleParams& params, std::string_view header_comment
     const std::string indent(2 * path.size(), ' ');
     const std::string leaf(rest);
     std::string comment = "  # ";
-    if (!s.unit.empty()) comment += std::string(s.unit) + ", ";
+    if (!s.row.unit.empty()) comment += std::string(s.row.unit) + ", ";
     switch (s.kind) {
       case Kind::scalar:
-        out += indent + leaf + ": " + fmt_number(s.scalar_ref(p)) + comment + "[" + fmt_number(s.min) + ", " +
-               fmt_number(s.max) + "] " + std::string(s.doc) + "\n";
+        out += indent + leaf + ": " + format_number(s.scalar_ref(p)) + "  # " + config::declaration_comment(s.row) + "\n";
         break;
       case Kind::flag:
-        out += indent + leaf + ": " + (s.flag_ref(p) ? "true" : "false") + "  # " + std::string(s.doc) + "\n";
+        out += indent + leaf + ": " + (p.effects.*s.effect ? "true" : "false") + "  # " + std::string(s.row.meaning) + "\n";
         break;
-      case Kind::text: out += indent + leaf + ": \"" + s.text_ref(p) + "\"  # " + std::string(s.doc) + "\n"; break;
+      case Kind::text: out += indent + leaf + ": \"" + s.text_ref(p) + "\"  # " + std::string(s.row.meaning) + "\n"; break;
       case Kind::gears: {
         out += indent + leaf + ": [";
         const auto& g = s.gears_ref(p);
-        for (std::size_t i = 0; i < gear_count; ++i) append_item(out, i, fmt_number(g[i]));
-        out += "]" + comment + "each in [" + fmt_number(s.min) + ", " + fmt_number(s.max) + "] " + std::string(s.doc) + "\n";
+        for (std::size_t i = 0; i < g.size(); ++i) append_item(out, i, format_number(g[i]));
+        out += "]" + comment + "each in [" + format_number(s.row.min) + ", " + format_number(s.row.max) + "] " + std::string(s.row.meaning) + "\n";
         break;
       }
       case Kind::curve: {
         const Curve& c = s.curve_ref(p);
-        out += indent + leaf + ":  # " + std::string(s.doc) + "\n";
+        out += indent + leaf + ":  # " + std::string(s.row.meaning) + "\n";
         std::string xs, ys;
         for (std::size_t i = 0; i < c.n; ++i) {
-          append_item(xs, i, fmt_number(c.x[i]));
-          append_item(ys, i, fmt_number(c.y[i]));
+          append_item(xs, i, format_number(c.x[i]));
+          append_item(ys, i, format_number(c.y[i]));
         }
         out += indent + "  " + std::string(s.x_name) + ": [" + xs + "]  # " + std::string(s.x_unit) + "\n";
-        out += indent + "  " + std::string(s.y_name) + ": [" + ys + "]  # " + std::string(s.unit) + "\n";
+        out += indent + "  " + std::string(s.y_name) + ": [" + ys + "]  # " + std::string(s.row.unit) + "\n";
         break;
       }
     }
@@ -670,7 +654,7 @@ double get_param(const VehicleParams& params, std::string_view key) {
   VehicleParams& p = const_cast<VehicleParams&>(params);  // accessors are shared with set_param
   const GearKey g = resolve(key);
   if (g.spec->kind == Kind::gears) return g.spec->gears_ref(p)[g.index];
-  if (g.spec->kind == Kind::flag) return g.spec->flag_ref(p) ? 1.0 : 0.0;
+  if (g.spec->kind == Kind::flag) return p.effects.*g.spec->effect ? 1.0 : 0.0;
   return g.spec->scalar_ref(p);
 }
 
@@ -679,36 +663,29 @@ void set_param(VehicleParams& params, std::string_view key, double value) {
   if (g.spec->kind == Kind::gears) {
     g.spec->gears_ref(params)[g.index] = value;
   } else if (g.spec->kind == Kind::flag) {
-    g.spec->flag_ref(params) = value != 0.0;
+    params.effects.*g.spec->effect = value != 0.0;
   } else {
     g.spec->scalar_ref(params) = value;
   }
 }
 
-ParamRange param_range(std::string_view key) {
-  const GearKey g = resolve(key);
-  return {g.spec->min, g.spec->max, std::string(g.spec->unit)};
+config::ParamRow param_range(std::string_view key) {
+  return resolve(key).spec->row;
 }
 
-const std::array<std::string_view, 10>& effect_names() {
-  static const std::array<std::string_view, 10> names{"stiffness_asymmetry", "lash",          "tc_slip",
-                                                       "damper_hysteresis",   "body_coupling", "road_grade",
-                                                       "torque_delay",        "payload_mass",  "awd_split",
-                                                       "tire_slip"};
+const std::array<std::string_view, effect_count>& effect_names() {
+  static const std::array<std::string_view, effect_count> names = [] {
+    std::array<std::string_view, effect_count> n{};
+    for (std::size_t i = 0; i < n.size(); ++i) n[i] = effect_table[i].name();
+    return n;
+  }();
   return names;
 }
 
 bool& effect_ref(Effects& e, std::string_view name) {
-  if (name == "stiffness_asymmetry") return e.stiffness_asymmetry;
-  if (name == "lash") return e.lash;
-  if (name == "tc_slip") return e.tc_slip;
-  if (name == "damper_hysteresis") return e.damper_hysteresis;
-  if (name == "body_coupling") return e.body_coupling;
-  if (name == "road_grade") return e.road_grade;
-  if (name == "torque_delay") return e.torque_delay;
-  if (name == "payload_mass") return e.payload_mass;
-  if (name == "awd_split") return e.awd_split;
-  if (name == "tire_slip") return e.tire_slip;
+  for (const EffectRow& row : effect_table) {
+    if (row.name() == name) return e.*row.member;
+  }
   throw ConfigError({"effects." + std::string(name) + ": unknown effect"});
 }
 

@@ -20,16 +20,19 @@
 // twins that omit it. The ten names are fixed (tests and tools use them).
 //
 // Errors. A bad file never loads silently: unknown keys, values of the wrong type, out-of-range
-// values and malformed curves are all collected and thrown as one ConfigError whose message
-// lists every problem as "file:line: key: what is wrong".
+// values and malformed curves are all collected and thrown as one config::ConfigError whose
+// message lists every problem as "file:line: key: what is wrong". Each registry row's key, unit,
+// range and meaning are a config::ParamRow, the row type the analyzer's tunables use too.
 #pragma once
 
 #include <array>
 #include <cstddef>
-#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "config/gears.hpp"
+#include "config/param_table.hpp"
 
 namespace YAML {
 class Node;
@@ -37,8 +40,7 @@ class Node;
 
 namespace dl::twin {
 
-inline constexpr std::size_t gear_count = 10;
-using GearArray = std::array<double, gear_count>;  // index 0 is gear 1
+using GearArray = std::array<double, config::max_gears>;  // index 0 is gear 1
 
 // A piecewise-linear curve y(x) with a fixed capacity (no allocation when evaluated). Outside
 // [x.front(), x.back()] it holds the end values.
@@ -280,20 +282,11 @@ struct VehicleParams {
   Effects effects;
 };
 
-class ConfigError : public std::runtime_error {
- public:
-  explicit ConfigError(std::vector<std::string> problems);
-  [[nodiscard]] const std::vector<std::string>& problems() const noexcept { return problems_; }
-
- private:
-  std::vector<std::string> problems_;
-};
-
 // The registry's defaults: the uncalibrated starting point (config/vehicle.yaml holds the
 // calibrated vehicle).
 [[nodiscard]] VehicleParams default_params();
 
-// Loads `path` over the defaults. Throws ConfigError (every problem, each "file:line: key: ...").
+// Loads `path` over the defaults. Throws config::ConfigError (every problem, each "file:line: key: ...").
 [[nodiscard]] VehicleParams load_vehicle_yaml(const std::string& path);
 // Same, from text; `origin` names the source in messages.
 [[nodiscard]] VehicleParams load_vehicle_yaml_text(std::string_view text, const std::string& origin);
@@ -310,19 +303,15 @@ void apply_yaml(VehicleParams& params, const YAML::Node& node, const std::string
 [[nodiscard]] std::string to_yaml(const VehicleParams& params, std::string_view header_comment = {});
 
 // Scalar access by key: "engine.inertia_kgm2", per-gear "transmission.stiffness_nm_per_deg[3]"
-// (gear number, 1-based), effects as 0/1. Throws ConfigError for an unknown key.
+// (gear number, 1-based), effects as 0/1. Throws config::ConfigError for an unknown key.
 [[nodiscard]] double get_param(const VehicleParams& params, std::string_view key);
 void set_param(VehicleParams& params, std::string_view key, double value);
-// The declared range of a settable key.
-struct ParamRange {
-  double min;
-  double max;
-  std::string unit;
-};
-[[nodiscard]] ParamRange param_range(std::string_view key);
+// The declaration of a settable key (a per-gear key: its list's row, whose range is per element).
+[[nodiscard]] config::ParamRow param_range(std::string_view key);
 
-// Effect names in their fixed order, for tools.
-[[nodiscard]] const std::array<std::string_view, 10>& effect_names();
+// Effect names in their fixed order (Effects' members), for tools.
+inline constexpr std::size_t effect_count = 10;
+[[nodiscard]] const std::array<std::string_view, effect_count>& effect_names();
 [[nodiscard]] bool& effect_ref(Effects& effects, std::string_view name);  // throws on unknown
 
 }  // namespace dl::twin

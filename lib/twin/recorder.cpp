@@ -1,6 +1,9 @@
 // recorder.cpp — scenario → twin → sensors → DBC codec → time-ordered CAN frames, and the truth.
 #include "twin/recorder.hpp"
 
+#include "config/gears.hpp"
+#include "config/param_table.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -115,8 +118,8 @@ struct Recorder::Impl {
   std::array<ToothedWheel, wheel_count> wheels{};
   AnalogChannel prop_torque, seat_accel;
   Observables latest{};
-  std::array<double, gear_count> gear_speed_sum{};  // for the truth: mean speed driven per gear
-  std::array<double, gear_count> gear_speed_n{};
+  std::array<double, config::max_gears> gear_speed_sum{};  // for the truth: mean speed driven per gear
+  std::array<double, config::max_gears> gear_speed_n{};
   std::uint64_t clamped = 0, unbound = 0;
   bool ran = false;
 
@@ -144,7 +147,7 @@ struct Recorder::Impl {
       for (const auto& m : db.messages) found = found || (m.cycle_time_ms > 0 && m.find_signal(name) != nullptr);
       if (!found) missing.push_back("dbc: no cyclic message carries signal " + std::string(name));
     }
-    if (!missing.empty()) throw ConfigError(std::move(missing));
+    if (!missing.empty()) throw config::ConfigError(std::move(missing));
     for (const auto& m : db.messages) {
       if (m.cycle_time_ms == 0 || m.is_pseudo || m.invalid_id) continue;
       TxMessage t;

@@ -47,7 +47,7 @@ struct RecordingStats {
 class Recorder {
  public:
   using Sink = std::function<void(const can::CanFrame&)>;
-  // Throws ConfigError when the DBC lacks a message the recorder needs (named), or when the
+  // Throws config::ConfigError when the DBC lacks a message the recorder needs (named), or when the
   // scenario's gears cannot be simulated at the configured step.
   Recorder(const ScenarioRun& run, const can::Database& dbc, RecorderOptions options = {});
   ~Recorder();

@@ -4,13 +4,17 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
-#include <fstream>
 #include <set>
-#include <sstream>
+
+#include "config/gears.hpp"
+#include "config/param_table.hpp"
+#include "config/text.hpp"
+#include "config/yaml_node.hpp"
 
 namespace dl::twin {
+
+using config::ConfigError;
 
 namespace {
 
@@ -18,21 +22,18 @@ struct Reader {
   std::string origin;
   std::vector<std::string> problems;
 
-  std::string at(const YAML::Node& n) const { return origin + ":" + std::to_string(n.Mark().line + 1); }
-  void fail(const YAML::Node& n, const std::string& key, const std::string& what) { problems.push_back(at(n) + ": " + key + ": " + what); }
+  void fail(const YAML::Node& n, const std::string& key, const std::string& what) {
+    problems.push_back(config::where(origin, n) + ": " + key + ": " + what);
+  }
 
   bool number(const YAML::Node& n, const std::string& key, double lo, double hi, double& out) {
     double v = 0.0;
-    const std::string& text = n.IsScalar() ? n.Scalar() : std::string();
-    const auto res = std::from_chars(text.data(), text.data() + text.size(), v);
-    if (!n.IsScalar() || res.ec != std::errc{} || res.ptr != text.data() + text.size() || !std::isfinite(v)) {
+    if (!config::parse_number(n, v)) {
       fail(n, key, "expected a number");
       return false;
     }
     if (v < lo || v > hi) {
-      std::ostringstream os;
-      os << v << " outside [" << lo << ", " << hi << "]";
-      fail(n, key, os.str());
+      fail(n, key, config::format_number(v) + " outside [" + config::format_number(lo) + ", " + config::format_number(hi) + "]");
       return false;
     }
     out = v;
@@ -163,7 +164,7 @@ void read_gears(Reader& r, const YAML::Node& n, Scenario& s) {
       continue;
     }
     GearChange c;
-    if (r.number(n[i]["t_s"], key + ".t_s", 0, 36000, c.t_s) && r.integer(n[i]["gear"], key + ".gear", 1, 10, c.gear)) {
+    if (r.number(n[i]["t_s"], key + ".t_s", 0, 36000, c.t_s) && r.integer(n[i]["gear"], key + ".gear", 1, config::max_gears, c.gear)) {
       if (!s.gear_schedule.empty() && c.t_s <= s.gear_schedule.back().t_s) r.fail(n[i], key + ".t_s", "must increase");
       s.gear_schedule.push_back(c);
     }
@@ -222,7 +223,7 @@ ScenarioRun load_scenario_text(const std::string& text, const std::string& origi
   }
   s.name = root["name"] && root["name"].IsScalar() ? root["name"].Scalar() : origin;
   if (root["duration_s"]) r.number(root["duration_s"], "duration_s", 1, 36000, s.duration_s);
-  if (root["gear"]) r.integer(root["gear"], "gear", 1, 10, s.gear);
+  if (root["gear"]) r.integer(root["gear"], "gear", 1, config::max_gears, s.gear);
   if (root["gear_schedule"]) read_gears(r, root["gear_schedule"], s);
   if (root["calibration"]) {
     bool sport = false;
@@ -253,11 +254,9 @@ ScenarioRun load_scenario_text(const std::string& text, const std::string& origi
 }
 
 ScenarioRun load_scenario(const std::string& path, const VehicleParams& vehicle) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError({path + ": cannot open the scenario file"});
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return load_scenario_text(ss.str(), path, vehicle);
+  const config::FileText file = config::read_file(path);
+  if (!file.ok()) throw ConfigError({path + ": scenario file: " + file.error});
+  return load_scenario_text(file.text, path, vehicle);
 }
 
 }  // namespace dl::twin

@@ -84,7 +84,7 @@ struct ScenarioRun {
   VehicleParams params;  // the vehicle with drive, payload and overrides applied
 };
 
-// Loads a scenario over `vehicle`. Throws ConfigError listing every problem ("file:line: key: ...").
+// Loads a scenario over `vehicle`. Throws config::ConfigError listing every problem ("file:line: key: ...").
 [[nodiscard]] ScenarioRun load_scenario(const std::string& path, const VehicleParams& vehicle);
 [[nodiscard]] ScenarioRun load_scenario_text(const std::string& text, const std::string& origin, const VehicleParams& vehicle);
 // Applies the scenario's drive and payload choice to the vehicle's effects.

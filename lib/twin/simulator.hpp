@@ -72,7 +72,7 @@ class Simulator {
   // The largest step * (fastest local mode rate) accepted; RK4's own limit is 2.8.
   static constexpr double max_step_rate = 2.0;
 
-  // Throws std::invalid_argument for a gear outside 1..10, or when integration.step_s is too
+  // Throws std::invalid_argument for a gear outside 1..config::max_gears, or when integration.step_s is too
   // large for the stiffest element of that gear (the message names both).
   explicit Simulator(const VehicleParams& params, int gear = 3, CalibrationKind calibration = CalibrationKind::normal);
 

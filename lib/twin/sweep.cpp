@@ -98,16 +98,16 @@ Perturbation parse_combo_spec(std::string_view text) {
 void apply_perturbation(VehicleParams& params, const Perturbation& p) {
   for (const auto& [key, fraction] : p.changes) {
     if (key.rfind("effects.", 0) == 0) {
-      throw ConfigError({key + ": an effect switch, not a parameter that can be scaled by a percentage"});
+      throw config::ConfigError({key + ": an effect switch, not a parameter that can be scaled by a percentage"});
     }
     const double base = get_param(params, key);  // throws ConfigError naming an unknown key
     const double value = base * (1.0 + fraction);
-    const ParamRange range = param_range(key);
-    if (value < range.min || value > range.max) {
+    const config::ParamRow range = param_range(key);
+    if (!range.in_range(value)) {
+      const std::string unit(range.unit);
       char buf[160];
       std::snprintf(buf, sizeof buf, ": %g %s %s = %g %s, outside the declared range [%g, %g]", base,
-                    percent_text(fraction).c_str(), range.unit.c_str(), value, range.unit.c_str(), range.min,
-                    range.max);
+                    percent_text(fraction).c_str(), unit.c_str(), value, unit.c_str(), range.min, range.max);
       throw std::invalid_argument(key + buf);
     }
     set_param(params, key, value);

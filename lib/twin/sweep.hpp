@@ -52,7 +52,7 @@ struct Perturbation {
 // "KEY=P,KEY=P,...": one Perturbation changing several keys together (Table 12's combined rows).
 [[nodiscard]] Perturbation parse_combo_spec(std::string_view text);
 
-// Applies `p` to `params`. Throws ConfigError naming the key when it is unknown or an effect
+// Applies `p` to `params`. Throws config::ConfigError naming the key when it is unknown or an effect
 // switch, std::invalid_argument when the perturbed value leaves the key's declared range or the
 // set fails validate().
 void apply_perturbation(VehicleParams& params, const Perturbation& p);

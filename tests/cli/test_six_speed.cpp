@@ -96,8 +96,9 @@ struct Recording {
 // Simulates 3rd-gear tip-ins, tip-outs and stabs and writes them as a candump log on the Motorola
 // DBC. Every routed value must encode (no clamping hides a wrong scale).
 Recording record_six_speed() {
-  const std::string scenario = "name: six_speed_g3\nduration_s: 30\ngear: 3\nseed: 17\n"
-                               "procedure: {centre_speed_kph: 56, band_kph: 6, tip_in_pedal: 0.35, stab_pedal: 0.5, stab_s: 0.5}\n";
+  const std::string scenario =
+      "name: six_speed_g3\nduration_s: 30\ngear: 3\nseed: 17\n"
+      "procedure: {centre_speed_kph: 56, band_kph: 6, tip_in_pedal: 0.35, stab_pedal: 0.5, stab_s: 0.5}\n";
   const dl::twin::ScenarioRun run = dl::twin::load_scenario_text(scenario, "six_speed_g3.yaml", six_speed_twin());
   const dl::can::Database from_db = parse(source_dir + "/dbc/vehicle.dbc");
   const dl::can::Database to_db = parse(six_dbc);
@@ -189,7 +190,8 @@ std::string write_temp(const std::string& name, const std::string& text) {
 
 }  // namespace
 
-TEST_CASE("the six-speed DBC is Motorola throughout and shares no name with dbc/vehicle.dbc", "[analyze][cli][six_speed]") {
+TEST_CASE("the six-speed DBC is Motorola throughout and shares no name with dbc/vehicle.dbc",
+          "[analyze][cli][six_speed]") {
   const dl::can::Database six = parse(six_dbc);
   const dl::can::Database pickup = parse(source_dir + "/dbc/vehicle.dbc");
   REQUIRE(six.messages.size() == 8);
@@ -201,7 +203,8 @@ TEST_CASE("the six-speed DBC is Motorola throughout and shares no name with dbc/
   }
 }
 
-TEST_CASE("analyze on a 6-speed with its own Motorola DBC finds the 3rd-gear events and the twin's shuffle", "[analyze][cli][six_speed]") {
+TEST_CASE("analyze on a 6-speed with its own Motorola DBC finds the 3rd-gear events and the twin's shuffle",
+          "[analyze][cli][six_speed]") {
   const Recording& r = six_speed();
   REQUIRE(r.frames > 10000);
   const std::string cfg = write_temp("six_speed.yaml", analyzer_yaml(true));
@@ -244,12 +247,15 @@ TEST_CASE("analyze on a 6-speed with its own Motorola DBC finds the 3rd-gear eve
     CHECK(std::abs(rom["freq_hz"].get<double>() - tf) <= 0.03 * tf);
   }
   REQUIRE(j["rom"]["3"]["lash_deg"].is_number());
-  CHECK(std::abs(j["rom"]["3"]["lash_deg"].get<double>() - truth["lash_deg"].get<double>()) <= 0.10 * truth["lash_deg"].get<double>());
+  CHECK(std::abs(j["rom"]["3"]["lash_deg"].get<double>() - truth["lash_deg"].get<double>()) <=
+        0.10 * truth["lash_deg"].get<double>());
 }
 
-TEST_CASE("the 6-speed analysed with the pickup's ratios (what vehicle.yaml used to supply) rejects its events", "[analyze][cli][six_speed]") {
+TEST_CASE("the 6-speed analysed with the pickup's ratios (what vehicle.yaml used to supply) rejects its events",
+          "[analyze][cli][six_speed]") {
   const Recording& r = six_speed();
-  const std::string cfg = write_temp("six_speed_pickup.yaml", analyzer_yaml(true, "4.696, 2.985, 2.146, 1.769, 1.52, 1.275, 1, 0.854, 0.689, 0.636"));
+  const std::string cfg = write_temp(
+      "six_speed_pickup.yaml", analyzer_yaml(true, "4.696, 2.985, 2.146, 1.769, 1.52, 1.275, 1, 0.854, 0.689, 0.636"));
   const std::string out = temp_path("six_speed_pickup.json");
   const Run run = driveline("analyze --config " + cfg + " --log " + r.log_path + " --json " + out + " -q");
   INFO(run.err);
@@ -262,7 +268,8 @@ TEST_CASE("the 6-speed analysed with the pickup's ratios (what vehicle.yaml used
   CHECK(j["events"].size() < r.truth["events"].size());
 }
 
-TEST_CASE("analyze on the 6-speed without its final drive: exit 2 and file:line: vehicle.final_drive", "[analyze][cli][six_speed]") {
+TEST_CASE("analyze on the 6-speed without its final drive: exit 2 and file:line: vehicle.final_drive",
+          "[analyze][cli][six_speed]") {
   const std::string cfg = write_temp("six_speed_no_fd.yaml", analyzer_yaml(false));
   const Run run = driveline("analyze --config " + cfg + " --log /dev/null");
   std::filesystem::remove(cfg);

@@ -12,7 +12,7 @@
 
 using namespace pipeline_test;
 using dl::dsp::Channel;
-using dl::pipeline::AnalyzerConfigError;
+using dl::config::ConfigError;
 
 namespace {
 
@@ -92,7 +92,7 @@ TEST_CASE("a bad vehicle block names file:line: vehicle.<key> for every problem"
   const auto problems = [](const std::string& vehicle) {
     try {
       (void)load_text(config_text("", "", vehicle));
-    } catch (const AnalyzerConfigError& e) {
+    } catch (const ConfigError& e) {
       return e.problems();
     }
     return std::vector<std::string>{};
@@ -139,7 +139,7 @@ TEST_CASE("a bad vehicle block names file:line: vehicle.<key> for every problem"
     try {
       (void)load_text("dbc: ../dbc/vehicle.dbc\nchannels:\n  tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed}\n");
       FAIL("no error");
-    } catch (const AnalyzerConfigError& e) {
+    } catch (const ConfigError& e) {
       REQUIRE(e.problems().size() == 1);
       CHECK(e.problems()[0] == "cfg.yaml: vehicle: missing (gear_ratios, final_drive, tire_rolling_radius_m)");
     }
@@ -152,7 +152,7 @@ TEST_CASE("a binding to a missing message or signal names the file:line, the YAM
   try {
     (void)load_text(bad);
     FAIL("no error");
-  } catch (const AnalyzerConfigError& e) {
+  } catch (const ConfigError& e) {
     REQUIRE(e.problems().size() == 2);
     CHECK_THAT(e.problems()[0], Catch::StartsWith("cfg.yaml:7: channels.toss_rpm: message 'TCM_Shafts' is not in"));
     CHECK_THAT(e.problems()[1], Catch::StartsWith("cfg.yaml:8: channels.prop_torque_nm:") &&
@@ -166,7 +166,7 @@ TEST_CASE("unknown channels, tunables and keys, and out-of-range values are all 
   try {
     (void)load_text(bad);
     FAIL("no error");
-  } catch (const AnalyzerConfigError& e) {
+  } catch (const ConfigError& e) {
     const auto& p = e.problems();
     REQUIRE(p.size() == 5);
     CHECK_THAT(p[0], Catch::Contains("channels.tis_speed: unknown channel"));
@@ -184,7 +184,7 @@ TEST_CASE("a tunable set in the file reaches the pipeline; --print-config output
   const std::string written = dl::pipeline::analyzer_config_yaml(c, "# test");
   const auto back = load_text(written);
   for (const auto& t : dl::pipeline::tunables()) {
-    INFO(t.key);
+    INFO(t.row.key);
     CHECK(t.get(back.pipeline) == t.get(c.pipeline));
   }
   CHECK(back.pipeline.channels[dl::dsp::index(Channel::tiss_rpm)]->signal == "TransInputSpeed");

@@ -15,7 +15,7 @@ const std::string vehicle_yaml = std::string(DRIVELINE_SOURCE_DIR) + "/config/ve
 std::string load_error(const std::string& text) {
   try {
     (void)load_vehicle_yaml_text(text, "test.yaml");
-  } catch (const ConfigError& e) {
+  } catch (const dl::config::ConfigError& e) {
     return e.what();
   }
   return "";
@@ -120,7 +120,7 @@ TEST_CASE("parameters by key, including per-gear keys", "[twin][params]") {
   CHECK(p.tire.slip_stiffness_n == 1e5);
   CHECK(param_range("torque_converter.damper.stage1_stiffness_nm_per_deg").min == Approx(12.7));
   CHECK(param_range("torque_converter.damper.stage1_stiffness_nm_per_deg").max == Approx(62.7));
-  CHECK_THROWS_AS(set_param(p, "tire.nope", 1.0), ConfigError);
-  CHECK_THROWS_AS(get_param(p, "transmission.stiffness_nm_per_deg[11]"), ConfigError);
-  CHECK_THROWS_AS(get_param(p, "transmission.stiffness_nm_per_deg"), ConfigError);
+  CHECK_THROWS_AS(set_param(p, "tire.nope", 1.0), dl::config::ConfigError);
+  CHECK_THROWS_AS(get_param(p, "transmission.stiffness_nm_per_deg[11]"), dl::config::ConfigError);
+  CHECK_THROWS_AS(get_param(p, "transmission.stiffness_nm_per_deg"), dl::config::ConfigError);
 }

@@ -34,7 +34,7 @@ const dl::can::Database& dbc() {
 std::string scenario_error(const std::string& text) {
   try {
     (void)load_scenario_text(text, "sc.yaml", twin_test::vehicle());
-  } catch (const ConfigError& e) {
+  } catch (const dl::config::ConfigError& e) {
     return e.what();
   }
   return "";

@@ -72,7 +72,7 @@ TEST_CASE("sweep: bad percentages name the argument", "[twin][sweep]") {
 
 TEST_CASE("sweep: unknown keys, effect switches and out-of-range values are errors naming the key", "[twin][sweep]") {
   VehicleParams p = twin_test::vehicle();
-  CHECK_THROWS_AS(apply_perturbation(p, {{{"transmission.stifness_nm_per_deg[3]", 0.1}}}), ConfigError);
+  CHECK_THROWS_AS(apply_perturbation(p, {{{"transmission.stifness_nm_per_deg[3]", 0.1}}}), dl::config::ConfigError);
   CHECK_THROWS_WITH(apply_perturbation(p, {{{"transmission.stifness_nm_per_deg[3]", 0.1}}}),
                     Catch::Contains("transmission.stifness_nm_per_deg[3]"));
   CHECK_THROWS_WITH(apply_perturbation(p, {{{"effects.lash", 0.1}}}), Catch::Contains("effects.lash"));
@@ -104,7 +104,7 @@ TEST_CASE("sweep: the measured TO shuffle frequency agrees with the modal one", 
 // The fraction that takes `key` of the committed vehicle to `value` (Table 13 gives absolute
 // damper stiffnesses). Nudged inside the declared range so round-off cannot leave it.
 double fraction_to(const std::string& key, double value) {
-  const ParamRange r = param_range(key);
+  const dl::config::ParamRow r = param_range(key);
   value = std::clamp(value, r.min + 1e-6 * (r.max - r.min), r.max - 1e-6 * (r.max - r.min));
   return value / get_param(twin_test::vehicle(), key) - 1.0;
 }

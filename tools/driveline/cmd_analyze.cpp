@@ -16,6 +16,8 @@
 #include "can/candump.hpp"
 #include "can/codec.hpp"
 #include "commands.hpp"
+#include "config/gears.hpp"
+#include "config/param_table.hpp"
 #include "estimate/frf.hpp"
 #include "pipeline/pipeline.hpp"
 #include "pipeline/pipeline_config.hpp"
@@ -100,7 +102,7 @@ struct FrfCollector {
   std::uint64_t ti_windows = 0;
   std::uint64_t unclean = 0;    // prop torque or seat acceleration absent or invalid in the window
   std::uint64_t truncated = 0;  // cut short by the end of the log
-  std::uint64_t refused = 0;    // the accumulator's refusals (too short, gear outside 1..10)
+  std::uint64_t refused = 0;    // the accumulator's refusals (too short, gear outside 1..config::max_gears)
 };
 
 void collect_frf(void* context, const pipeline::EventResult& r, const detect::EventWindow& w) noexcept {
@@ -122,7 +124,7 @@ bool write_frf(const std::string& path, const FrfCollector& c) {
   std::FILE* f = std::fopen(path.c_str(), "w");
   if (f == nullptr) return false;
   std::fprintf(f, "gear,f_hz,h1_mag_g_per_nm,h1_phase_deg,coherence,windows,segments\n");
-  for (int g = 1; g <= estimate::FrfTable::max_gear; ++g) {
+  for (int g = 1; g <= config::max_gears; ++g) {
     const estimate::FrfResult r = c.table.gear(g)->result();
     if (r.segments == 0) continue;
     for (std::size_t k = 0; k < r.freq_hz.size(); ++k) {
@@ -136,7 +138,7 @@ bool write_frf(const std::string& path, const FrfCollector& c) {
 void print_frf(const FrfCollector& c) {
   std::printf("\nFRF seat/prop torque over %" PRIu64 " TI windows (skipped: %" PRIu64 " unclean, %" PRIu64
               " cut short, %" PRIu64 " refused)\n", c.ti_windows, c.unclean, c.truncated, c.refused);
-  for (int g = 1; g <= estimate::FrfTable::max_gear; ++g) {
+  for (int g = 1; g <= config::max_gears; ++g) {
     const estimate::FrfResult r = c.table.gear(g)->result();
     if (r.segments == 0) continue;
     // The shuffle band of the brief (2-10 Hz): where |H1| peaks and how coherent it is there.
@@ -154,7 +156,7 @@ int run_analyze(const AnalyzeOptions& opt) {
   pipeline::AnalyzerConfig config;
   try {
     config = pipeline::load_analyzer_config(opt.config_path);
-  } catch (const pipeline::AnalyzerConfigError& e) {
+  } catch (const config::ConfigError& e) {
     for (const auto& p : e.problems()) std::fprintf(stderr, "%s\n", p.c_str());
     return exit_usage;
   }

@@ -10,6 +10,7 @@
 #include "can/candump.hpp"
 #include "can/dbc.hpp"
 #include "commands.hpp"
+#include "config/gears.hpp"
 #include "twin/calibrate.hpp"
 #include "twin/modal.hpp"
 #include "twin/params.hpp"
@@ -54,7 +55,7 @@ void register_modes(CLI::App& app) {
     twin::VehicleParams p = load_or_default(config);
     if (speed_kph > 0.0) p.linearisation.speed_kph = speed_kph;
     std::map<int, twin::GearModes> gears;
-    for (int g = 1; g <= static_cast<int>(twin::gear_count); ++g) gears[g] = twin::gear_modes(p, g);
+    for (int g = 1; g <= config::max_gears; ++g) gears[g] = twin::gear_modes(p, g);
     if (json) {
       twin::Model reference;
       reference.configure(p, 3);
