@@ -2,9 +2,6 @@
 
 #include <array>
 #include <cctype>
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
 #include <cmath>
 #include <filesystem>
 #include <numbers>
@@ -12,7 +9,9 @@
 #include "detect/text_format.hpp"
 #include <yaml-cpp/yaml.h>
 
-#include "twin/params.hpp"
+#include "config/gears.hpp"
+#include "config/text.hpp"
+#include "config/yaml_node.hpp"
 
 namespace dl::pipeline {
 
@@ -29,28 +28,28 @@ constexpr std::array<std::string_view, 2> form_names{"product_eq22", "geometric_
 constexpr std::array<std::string_view, 2> difference_names{"per_sample", "per_second"};
 constexpr std::array<std::string_view, 6> weighting_names{"Wk", "Wd", "Wf", "Wc", "We", "Wj"};
 
-#define DL_REAL(key, member, lo, hi, unit, help)                                                        \
-  Tunable {                                                                                              \
-    key, TunableKind::real, lo, hi, unit, help, {},                                                      \
-        [](const PipelineConfig& c) { return static_cast<double>(c.member); },                           \
-        [](PipelineConfig& c, double v) { c.member = v; }                                                \
+#define DL_REAL(key, member, lo, hi, unit, help)                               \
+  Tunable {                                                                    \
+    {key, unit, lo, hi, help}, TunableKind::real, {},                          \
+        [](const PipelineConfig& c) { return static_cast<double>(c.member); }, \
+        [](PipelineConfig& c, double v) { c.member = v; }                      \
   }
-#define DL_INT(key, member, lo, hi, unit, help)                                                         \
+#define DL_INT(key, member, lo, hi, unit, help)                                                          \
   Tunable {                                                                                              \
-    key, TunableKind::integer, lo, hi, unit, help, {},                                                   \
+    {key, unit, lo, hi, help}, TunableKind::integer, {},                                                 \
         [](const PipelineConfig& c) { return static_cast<double>(c.member); },                           \
         [](PipelineConfig& c, double v) { c.member = static_cast<decltype(c.member)>(std::llround(v)); } \
   }
-#define DL_FLAG(key, member, help)                                                 \
-  Tunable {                                                                         \
-    key, TunableKind::flag, 0, 1, "", help, {},                                     \
-        [](const PipelineConfig& c) { return c.member ? 1.0 : 0.0; },               \
-        [](PipelineConfig& c, double v) { c.member = v != 0.0; }                    \
+#define DL_FLAG(key, member, help)                                    \
+  Tunable {                                                           \
+    {key, "", 0, 1, help}, TunableKind::flag, {},                     \
+        [](const PipelineConfig& c) { return c.member ? 1.0 : 0.0; }, \
+        [](PipelineConfig& c, double v) { c.member = v != 0.0; }      \
   }
 #define DL_CHOICE(key, member, names, help)                                                                  \
-  Tunable {                                                                                                   \
-    key, TunableKind::choice, 0, static_cast<double>(names.size() - 1), "", help, names,                      \
-        [](const PipelineConfig& c) { return static_cast<double>(static_cast<int>(c.member)); },              \
+  Tunable {                                                                                                  \
+    {key, "", 0, static_cast<double>(names.size() - 1), help}, TunableKind::choice, names,                   \
+        [](const PipelineConfig& c) { return static_cast<double>(static_cast<int>(c.member)); },             \
         [](PipelineConfig& c, double v) { c.member = static_cast<decltype(c.member)>(static_cast<int>(v)); } \
   }
 
@@ -67,8 +66,8 @@ void set_gap(PipelineConfig& c, double v) {
 const std::array registry{
     DL_REAL("grid.rate_hz", bank.grid_rate_hz, 50.0, 5000.0, "Hz", "analysis grid every channel is resampled onto"),
     DL_REAL("grid.max_latency_s", bank.max_latency_s, 0.01, 5.0, "s", "longest a grid row waits for a slow channel"),
-    Tunable{"grid.stale_cycles", TunableKind::real, 1.0, 100.0, "cycles", "a value older than this many input cycles is invalid", {}, get_stale, set_stale},
-    Tunable{"grid.gap_cycles", TunableKind::real, 1.0, 100.0, "cycles", "an input interval above this many cycles counts as a gap", {}, get_gap, set_gap},
+    Tunable{{"grid.stale_cycles", "cycles", 1.0, 100.0, "a value older than this many input cycles is invalid"}, TunableKind::real, {}, get_stale, set_stale},
+    Tunable{{"grid.gap_cycles", "cycles", 1.0, 100.0, "an input interval above this many cycles counts as a gap"}, TunableKind::real, {}, get_gap, set_gap},
     DL_REAL("detector.pedal_on_pct", detector.pedal_on_pct, 0.1, 90.0, "%", "Eq. 8 threshold: a TI when the pedal rises above it"),
     DL_REAL("detector.pedal_off_pct", detector.pedal_off_pct, 0.0, 90.0, "%", "a TO when the pedal falls below it (hysteresis, <= on)"),
     DL_REAL("detector.sb_max_s", detector.sb_max_s, 0.05, 5.0, "s", "a TI followed by a TO within this is one throttle stab (SB)"),
@@ -139,13 +138,9 @@ std::string lower(std::string_view s) {
   return out;
 }
 
-std::string where(const std::string& origin, const YAML::Node& node) {
-  return text_format("{}:{}", origin, node.Mark().line + 1);
-}
-
 const Tunable* find_tunable(std::string_view key) noexcept {
   for (const Tunable& t : registry) {
-    if (t.key == key) return &t;
+    if (t.row.key == key) return &t;
   }
   return nullptr;
 }
@@ -156,10 +151,9 @@ struct Loader {
   std::vector<std::string> problems;
   AnalyzerConfig out;
   std::array<YAML::Node, dsp::channel_count> channel_nodes{};
-  bool ratios_given = false;
 
   void problem(const YAML::Node& n, std::string_view key, std::string_view what) {
-    problems.push_back(text_format("{}: {}: {}", where(origin, n), key, what));
+    problems.push_back(text_format("{}: {}: {}", config::where(origin, n), key, what));
   }
   std::string resolve(const std::string& p) const {
     const std::filesystem::path path(p);
@@ -178,18 +172,18 @@ struct Loader {
         if (k == t.choices.size()) {
           std::string list;
           for (const auto c : t.choices) list += (list.empty() ? "" : "|") + std::string(c);
-          return problem(v, t.key, text_format("'{}' is not one of {}", name, list));
+          return problem(v, t.row.key, text_format("'{}' is not one of {}", name, list));
         }
         value = static_cast<double>(k);
       } else {
         value = v.as<double>();
       }
     } catch (const YAML::Exception&) {
-      return problem(v, t.key, "not a value of the right type");
+      return problem(v, t.row.key, "not a value of the right type");
     }
-    if (!(std::isfinite(value) && value >= t.min && value <= t.max))
-      return problem(v, t.key, text_format("{} is outside [{}, {}] {}", value, t.min, t.max, t.unit));
-    if (t.kind == TunableKind::integer && value != std::round(value)) return problem(v, t.key, "must be an integer");
+    if (!(std::isfinite(value) && t.row.in_range(value)))
+      return problem(v, t.row.key, text_format("{} is outside {}", config::format_number(value), config::range_text(t.row)));
+    if (t.kind == TunableKind::integer && value != std::round(value)) return problem(v, t.row.key, "must be an integer");
     t.set(out.pipeline, value);
   }
 
@@ -250,47 +244,64 @@ struct Loader {
     }
   }
 
-  void ratios(const YAML::Node& node) {
-    detect::DrivelineRatios& r = out.pipeline.detector.ratios;
-    if (!node.IsMap()) return problem(node, "ratios", "must be a mapping {gears, final_drive, tire_radius_m}");
-    ratios_given = true;
-    for (const auto& kv : node) {
-      const std::string field = kv.first.as<std::string>();
-      try {
-        if (field == "gears") {
-          if (!kv.second.IsSequence() || kv.second.size() < 1 || kv.second.size() > detect::max_gears)
-            problem(kv.second, "ratios.gears", "must list 1 to 10 gear ratios (TIS/TOS), first gear first");
-          r.gear.fill(0.0);
-          for (std::size_t g = 0; g < kv.second.size() && g < r.gear.size(); ++g) r.gear[g] = kv.second[g].as<double>();
-        } else if (field == "final_drive") {
-          r.final_drive = kv.second.as<double>();
-        } else if (field == "tire_radius_m") {
-          out.pipeline.tire_radius_m = kv.second.as<double>();
-        } else {
-          problem(kv.first, "ratios." + field, "unknown field (gears, final_drive, tire_radius_m)");
-        }
-      } catch (const YAML::Exception&) {
-        problem(kv.second, "ratios." + field, "not a number");
-      }
+  // A ratio or a length: one finite number above zero.
+  bool positive(const YAML::Node& n, const std::string& key, double& value) {
+    double v = 0.0;
+    if (config::parse_number(n, v)) {
+      if (v > 0.0) return (value = v), true;
+      return problem(n, key, text_format("must be positive, not {}", config::format_number(v))), false;
     }
-    if (!r.valid()) problem(node, "ratios", "gear and final-drive ratios must be positive");
+    double special = 0.0;
+    if (n.IsScalar() && YAML::convert<double>::decode(n, special)) {
+      problem(n, key, "must be a finite number");
+    } else {
+      problem(n, key, "not a number");
+    }
+    return false;
   }
 
-  void vehicle(const YAML::Node& node) {
-    out.vehicle_given = node.as<std::string>();
-    out.vehicle_path = resolve(out.vehicle_given);
-    try {
-      const twin::VehicleParams p = twin::load_vehicle_yaml(out.vehicle_path);
-      detect::DrivelineRatios& r = out.pipeline.detector.ratios;
-      for (std::size_t g = 0; g < r.gear.size() && g < p.transmission.ratios.size(); ++g) r.gear[g] = p.transmission.ratios[g];
-      r.final_drive = p.differential.ratio;
-      r.tire_radius_m = p.tire.rolling_radius_m;
-      out.pipeline.tire_radius_m = p.tire.rolling_radius_m;
-    } catch (const twin::ConfigError& e) {
-      for (const auto& s : e.problems()) problem(node, "vehicle", s);
-    } catch (const std::exception& e) {
-      problem(node, "vehicle", e.what());
+  void gear_ratios(const YAML::Node& n) {
+    const std::string key = "vehicle.gear_ratios";
+    if (!n.IsSequence() || n.size() < 1 || n.size() > static_cast<std::size_t>(config::max_gears)) {
+      const std::string given = n.IsSequence() ? text_format("{} ratios", n.size()) : std::string("not a list");
+      return problem(n, key, text_format("{}; list 1 to {} (TIS/TOS), first gear first", given, config::max_gears));
     }
+    detect::DrivelineRatios& r = out.pipeline.detector.ratios;
+    r.gear.fill(0.0);
+    for (std::size_t g = 0; g < n.size(); ++g) (void)positive(n[g], text_format("{}[{}]", key, g + 1), r.gear[g]);
+  }
+
+  // The inline vehicle block: the analyzer owns its ratios; each field but reverse is required.
+  void vehicle(const YAML::Node& key_node, const YAML::Node& node) {
+    if (node.IsScalar())
+      return problem(node, "vehicle", "a vehicle file is no longer read: write the block inline "
+                                      "{gear_ratios, reverse_ratio (optional), final_drive, tire_rolling_radius_m}");
+    if (!node.IsMap()) return problem(node, "vehicle", "must be a mapping {gear_ratios, final_drive, tire_rolling_radius_m}");
+    bool gears = false;
+    bool final_drive = false;
+    bool tire = false;
+    for (const auto& kv : node) {
+      const std::string field = kv.first.as<std::string>();
+      const std::string key = "vehicle." + field;
+      if (field == "gear_ratios") {
+        gears = true;
+        gear_ratios(kv.second);
+      } else if (field == "reverse_ratio") {
+        double v = 0.0;
+        if (positive(kv.second, key, v)) out.reverse_ratio = v;
+      } else if (field == "final_drive") {
+        final_drive = true;
+        (void)positive(kv.second, key, out.pipeline.detector.ratios.final_drive);
+      } else if (field == "tire_rolling_radius_m") {
+        tire = true;
+        (void)positive(kv.second, key, out.pipeline.tire_radius_m);
+      } else {
+        problem(kv.first, key, "unknown key (gear_ratios, reverse_ratio, final_drive, tire_rolling_radius_m)");
+      }
+    }
+    if (!gears) problem(key_node, "vehicle.gear_ratios", "missing (TIS/TOS of gears 1..N, first gear first)");
+    if (!final_drive) problem(key_node, "vehicle.final_drive", "missing (ring gear / pinion)");
+    if (!tire) problem(key_node, "vehicle.tire_rolling_radius_m", "missing (m, for TOSSd)");
   }
 
   void dbc(const YAML::Node& node) {
@@ -337,7 +348,7 @@ struct Loader {
         if (unit_scale(ch, s->unit, scale)) {
           b->scale = scale;
         } else {
-          out.notes.push_back(text_format("{}: {}: DBC unit '{}' taken as the channel's unit", where(origin, channel_nodes[c]), key, s->unit));
+          out.notes.push_back(text_format("{}: {}: DBC unit '{}' taken as the channel's unit", config::where(origin, channel_nodes[c]), key, s->unit));
         }
       }
       if (m->cycle_time_ms > 0) out.pipeline.bank.channel[c].nominal_cycle_s = m->cycle_time_ms * 1e-3;
@@ -355,16 +366,14 @@ struct Loader {
         if (key == "dbc") {
           dbc(kv.second);
         } else if (key == "vehicle") {
-          vehicle(kv.second);
+          vehicle(kv.first, kv.second);
         } else if (key == "channels") {
           channels(kv.second);
-        } else if (key == "ratios") {
-          ratios(kv.second);
         } else if (key == "grid" || key == "detector" || key == "shuffle" || key == "lash" || key == "stats" ||
                    key == "vdv" || key == "pipeline") {
           section(key, kv.second);
         } else {
-          problem(kv.first, key, "unknown key (dbc, vehicle, channels, ratios, grid, detector, shuffle, lash, stats, vdv, pipeline)");
+          problem(kv.first, key, "unknown key (dbc, vehicle, channels, grid, detector, shuffle, lash, stats, vdv, pipeline)");
         }
       } catch (const YAML::Exception& e) {
         problem(kv.second, key, e.what());
@@ -372,20 +381,28 @@ struct Loader {
     }
     if (!root["dbc"]) problems.push_back(text_format("{}: dbc: missing (the DBC the channels are bound in)", origin));
     if (!root["channels"]) problems.push_back(text_format("{}: channels: missing", origin));
-    if (!root["vehicle"] && !ratios_given) out.notes.push_back(text_format("{}: no vehicle file or ratios: speeds are not projected", origin));
+    if (!root["vehicle"])
+      problems.push_back(text_format("{}: vehicle: missing (gear_ratios, final_drive, tire_rolling_radius_m)", origin));
     if (have_dbc) check_bindings();
   }
 };
 
-}  // namespace
+// The vehicle block as load_analyzer_config reads it back: gears 1..N are the fitted ones.
+std::string vehicle_yaml(const AnalyzerConfig& config) {
+  const detect::DrivelineRatios& r = config.pipeline.detector.ratios;
+  std::string gears;
+  for (std::size_t g = 0; g < r.gear.size() && r.gear[g] > 0.0; ++g) gears += (g == 0 ? "" : ", ") + config::format_number(r.gear[g]);
+  std::string s = "\nvehicle:  # the analysed vehicle (Eq. 2-5, Eq. 21); every field but reverse_ratio is required\n";
+  s += text_format("  gear_ratios: [{}]  # 1, TIS/TOS of gears 1..N (N <= {}), first gear first\n", gears, config::max_gears);
+  if (config.reverse_ratio)
+    s += text_format("  reverse_ratio: {}  # 1, TIS/TOS in reverse\n", config::format_number(*config.reverse_ratio));
+  s += text_format("  final_drive: {}  # 1, ring gear / pinion\n", config::format_number(r.final_drive));
+  s += text_format("  tire_rolling_radius_m: {}  # m, effective rolling radius (TOSSd, Eq. 21)\n",
+                   config::format_number(config.pipeline.tire_radius_m));
+  return s;
+}
 
-AnalyzerConfigError::AnalyzerConfigError(std::vector<std::string> problems)
-    : std::runtime_error([&] {
-        std::string s;
-        for (const auto& p : problems) s += (s.empty() ? "" : "\n") + p;
-        return s;
-      }()),
-      problems_(std::move(problems)) {}
+}  // namespace
 
 std::span<const Tunable> tunables() noexcept { return registry; }
 
@@ -425,31 +442,25 @@ AnalyzerConfig load_analyzer_config_text(std::string_view text, const std::strin
   try {
     root = YAML::Load(std::string(text));
   } catch (const YAML::Exception& e) {
-    throw AnalyzerConfigError({text_format("{}:{}: {}", origin, e.mark.line + 1, e.msg)});
+    throw config::ConfigError({text_format("{}:{}: {}", origin, e.mark.line + 1, e.msg)});
   }
   l.load(root);
-  if (!l.problems.empty()) throw AnalyzerConfigError(std::move(l.problems));
+  if (!l.problems.empty()) throw config::ConfigError(std::move(l.problems));
   return std::move(l.out);
 }
 
 AnalyzerConfig load_analyzer_config(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) throw AnalyzerConfigError({text_format("{}: cannot open: {}", path, std::strerror(errno))});
-  std::string text;
-  char buf[65536];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, n);
-  std::fclose(f);
+  const config::FileText file = config::read_file(path);
+  if (!file.ok()) throw config::ConfigError({text_format("{}: {}", path, file.error)});
   const std::string dir = std::filesystem::path(path).parent_path().string();
-  return load_analyzer_config_text(text, path, dir);
+  return load_analyzer_config_text(file.text, path, dir);
 }
 
 std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view header) {
   std::string s(header);
   if (!s.empty() && s.back() != '\n') s += '\n';
   s += text_format("\ndbc: {}  # DBC the channels are bound in, relative to this file\n", config.dbc_given);
-  if (!config.vehicle_given.empty())
-    s += text_format("vehicle: {}  # gear ratios, final drive and tire radius (twin vehicle file)\n", config.vehicle_given);
+  s += vehicle_yaml(config);
   s += "\n# Logical channel -> DBC message / signal. Optional channels may be left out.\nchannels:\n";
   for (std::size_t c = 0; c < dsp::channel_count; ++c) {
     const auto& b = config.pipeline.channels[c];
@@ -461,7 +472,7 @@ std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view 
   }
   std::string current;
   for (const Tunable& t : registry) {
-    const std::string_view key = t.key;
+    const std::string_view key = t.row.key;
     const std::string sec(key.substr(0, key.find('.')));
     if (sec != current) {
       s += text_format("\n{}:\n", sec);
@@ -477,10 +488,11 @@ std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view 
       value = v != 0.0 ? "true" : "false";
       range = "true|false";
     } else {
-      value = text_format("{}", v);
-      range = text_format("{}, [{}, {}]", t.unit, t.min, t.max);
+      value = config::format_number(v);
+      range = config::declaration_comment(t.row);
     }
-    s += text_format("  {}: {}  # {} {}\n", key.substr(key.find('.') + 1), value, range, t.help);
+    if (t.kind == TunableKind::choice || t.kind == TunableKind::flag) range += " " + std::string(t.row.meaning);
+    s += text_format("  {}: {}  # {}\n", key.substr(key.find('.') + 1), value, range);
   }
   return s;
 }
