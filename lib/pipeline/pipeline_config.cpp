@@ -123,6 +123,8 @@ const std::array registry{
     DL_CHOICE("vdv.weighting", twvdv.weighting, weighting_names, "ISO 2631-1 weighting of acceleration and torque difference"),
     DL_CHOICE("vdv.form", twvdv.form, form_names, "TWVDV = VDV_a * VDV_tq (Eq. 22) or sqrt of it (the dissertation's code)"),
     DL_CHOICE("vdv.torque_difference", twvdv.torque_difference, difference_names, "torque difference per sample (code) or per second"),
+    DL_REAL("time.max_forward_jump_s", clock.max_forward_jump_s, 0.01, 3600.0, "s", "a frame this much newer than the newest is out of line: a glitch or a new segment"),
+    DL_REAL("time.max_backward_jump_s", clock.max_backward_jump_s, 0.001, 3600.0, "s", "a frame this much older than the newest is out of line (less: late, dropped)"),
     DL_INT("pipeline.event_queue", event_queue, 1.0, 100000.0, "events", "output ring of analysed events"),
     DL_INT("pipeline.window_queue", window_queue, 1.0, 1000000.0, "windows", "output ring of VDV windows"),
 };
@@ -370,10 +372,10 @@ struct Loader {
         } else if (key == "channels") {
           channels(kv.second);
         } else if (key == "grid" || key == "detector" || key == "shuffle" || key == "lash" || key == "stats" ||
-                   key == "vdv" || key == "pipeline") {
+                   key == "vdv" || key == "time" || key == "pipeline") {
           section(key, kv.second);
         } else {
-          problem(kv.first, key, "unknown key (dbc, vehicle, channels, grid, detector, shuffle, lash, stats, vdv, pipeline)");
+          problem(kv.first, key, "unknown key (dbc, vehicle, channels, grid, detector, shuffle, lash, stats, vdv, time, pipeline)");
         }
       } catch (const YAML::Exception& e) {
         problem(kv.second, key, e.what());

@@ -167,3 +167,28 @@ TEST_CASE("adversarial timestamps: the grid rows per frame stay bounded, every f
     CHECK(limit_rows(a));
   }
 }
+
+TEST_CASE("time.max_forward_jump_s from the analyzer file decides what a gap is") {
+  std::vector<dl::can::CanFrame> frames;
+  const std::int64_t t0 = run().frames.front().timestamp_ns;
+  for (const auto& f : run().frames) {
+    const std::int64_t t = f.timestamp_ns - t0;
+    if (t < 5 * s + 500 * ms || t > 6 * s + 500 * ms) frames.push_back(f);  // a 1 s silence
+  }
+  CHECK(analyse(frames, analyzer().pipeline).diagnostics.time_jumps == 0);  // 2 s: an ordinary gap
+  const std::string text = "dbc: ../dbc/vehicle.dbc\n"
+                           "vehicle: {gear_ratios: [4.696, 2.985, 2.146, 1.769, 1.52, 1.275, 1, 0.854, 0.689, 0.636],"
+                           " final_drive: 3.55, tire_rolling_radius_m: 0.4}\n"
+                           "channels:\n"
+                           "  tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed}\n"
+                           "  toss_rpm: {message: TCM_ShaftSpeeds, signal: TransOutputSpeed}\n"
+                           "  pedal_pct: {message: ECM_Pedal, signal: AccelPedalPosition}\n"
+                           "  gear: {message: TCM_Status, signal: GearEngaged}\n"
+                           "time:\n  max_forward_jump_s: 0.5\n";
+  const auto cfg = dl::pipeline::load_analyzer_config_text(text, "cfg.yaml", source_dir + "/config");
+  CHECK(cfg.pipeline.clock.max_forward_jump_s == 0.5);
+  const Analysis a = analyse(frames, cfg.pipeline);
+  CHECK(a.diagnostics.time_jumps == 1);
+  CHECK_THROWS_WITH(dl::pipeline::load_analyzer_config_text(text + "  max_backward_jump_s: 0\n", "cfg.yaml", source_dir + "/config"),
+                    Catch::Contains("cfg.yaml:10: time.max_backward_jump_s"));
+}
