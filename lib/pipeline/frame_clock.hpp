@@ -54,6 +54,7 @@ class FrameClock {
       if (in_line(newest_ns_, t_ns)) return take(t_ns), ClockStep::accept;
       holding_ = true;
       held_ns_ = t_ns;
+      reference_ns_ = newest_ns_;
       return ClockStep::hold;
     }
     if (in_line(newest_ns_, t_ns)) {
@@ -77,6 +78,8 @@ class FrameClock {
   }
   [[nodiscard]] bool holding() const noexcept { return holding_; }
   [[nodiscard]] std::int64_t newest_ns() const noexcept { return newest_ns_; }
+  // The newest accepted time when the held frame came (what it was out of line with).
+  [[nodiscard]] std::int64_t reference_ns() const noexcept { return reference_ns_; }
 
  private:
   // Within the limits, computed without overflow for any pair of int64 times.
@@ -94,6 +97,7 @@ class FrameClock {
   bool holding_ = false;
   std::int64_t newest_ns_ = 0;
   std::int64_t held_ns_ = 0;
+  std::int64_t reference_ns_ = 0;
 };
 
 }  // namespace dl::pipeline

@@ -148,7 +148,7 @@ void Pipeline::drop_held_glitch() noexcept {
 }
 
 void Pipeline::note_time_event(TimeEventKind kind) noexcept {
-  last_time_event_ = {kind, held_ordinal_, held_.timestamp_ns, clock_.newest_ns()};
+  last_time_event_ = {kind, held_ordinal_, held_.timestamp_ns, clock_.reference_ns()};
   ++time_events_;
 }
 

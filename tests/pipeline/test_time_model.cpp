@@ -49,6 +49,7 @@ TEST_CASE("FrameClock: in line, glitch, jump, and a glitch replaced by another o
   CHECK(c.step(50 * s) == ClockStep::hold);                 // 50 s back ...
   CHECK(c.step(9 * s) == ClockStep::glitch_then_hold);      // ... and another, unrelated
   CHECK(c.step(9 * s + 5 * ms) == ClockStep::jump);         // this one follows it: a jump
+  CHECK(c.reference_ns() == 100 * s + 20 * ms);             // from the newest time before it
   CHECK(c.newest_ns() == 9 * s + 5 * ms);
   CHECK(c.step(9 * s + 6 * ms) == ClockStep::accept);
   CHECK(c.step(200 * s) == ClockStep::hold);

@@ -217,13 +217,34 @@ int run_analyze(const AnalyzeOptions& opt) {
                    w.window.vdv_torque, w.window.twvdv_product, w.window.twvdv_geometric, w.window.valid ? 1 : 0);
     }
   };
+  // The held frame a time event concerns is the one pushed before the current one (or the last).
+  std::uint64_t lines[2] = {0, 0};
+  std::uint64_t time_events = 0;
+  std::size_t time_shown = 0;
+  const auto report_time = [&](std::uint64_t held_line) {
+    if (pipeline->time_event_count() == time_events) return;
+    time_events = pipeline->time_event_count();
+    if (time_shown++ >= opt.max_errors) return;
+    const pipeline::TimeEvent& t = pipeline->last_time_event();
+    const double jump_s = (static_cast<double>(t.t_ns) - static_cast<double>(t.previous_ns)) * 1e-9;
+    std::fprintf(stderr, "warning: %s:%llu: %s\n", reader.path().c_str(), static_cast<unsigned long long>(held_line),
+                 t.kind == pipeline::TimeEventKind::glitch
+                     ? fmt::format("timestamp {:+.6f} s off the log's time, alone: dropped as a glitch", jump_s).c_str()
+                     : fmt::format("the log's time jumps by {:+.6f} s here: a new segment starts", jump_s).c_str());
+  };
   const auto start = std::chrono::steady_clock::now();
   can::CanFrame frame;
   while (reader.next(frame)) {
+    lines[0] = lines[1];
+    lines[1] = reader.line_number();
     pipeline->push(frame);
+    report_time(lines[0]);
     drain();
   }
   pipeline->finish();
+  report_time(lines[1]);
+  if (time_shown > opt.max_errors)
+    std::fprintf(stderr, "warning: %s: %zu time glitches and jumps in all\n", reader.path().c_str(), time_shown);
   drain();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (csv != nullptr) std::fclose(csv);
