@@ -90,6 +90,35 @@ void bm_pipeline_frames(benchmark::State& state) {
 }
 BENCHMARK(bm_pipeline_frames)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
+// The reference the pipeline figure is read against, in the same run: only the per-frame decode
+// the pipeline starts with (one id lookup and the compiled bound signals), over the same frames.
+void bm_pipeline_decode_only(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const dl::can::Codec codec(f.config.dbc);
+  std::vector<dl::can::SignalRef> refs;
+  for (const auto& b : f.config.pipeline.channels) {
+    if (b) refs.push_back({b->message, b->signal});
+  }
+  const dl::can::SignalSelection sel(codec, refs);
+  std::vector<dl::can::SlotValue> out(sel.max_bound_per_message());
+  std::uint64_t passes = 0;
+  std::uint64_t values = 0;
+  for (auto _ : state) {
+    for (const auto& fr : f.frames) {
+      const std::int32_t m = codec.find_index(fr.id, fr.is_extended());
+      if (m < 0) continue;
+      const std::size_t n = sel.decode(m, fr, out);
+      values += n;
+      if (n > 0) benchmark::DoNotOptimize(out[0].value);
+    }
+    ++passes;
+  }
+  const double n = static_cast<double>(passes);
+  state.counters["frames"] = benchmark::Counter(static_cast<double>(f.frames.size()) * n, benchmark::Counter::kIsRate);
+  state.counters["values"] = benchmark::Counter(static_cast<double>(values), benchmark::Counter::kIsRate);
+}
+BENCHMARK(bm_pipeline_decode_only)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
 void bm_analyze_log(benchmark::State& state) {
   const Fixture& f = fixture();
   const dl::can::Codec codec(f.config.dbc);
