@@ -58,7 +58,11 @@ const char* parse_iface(std::string_view line, std::size_t& pos, std::string_vie
   if (pos >= line.size() || line[pos] != ' ') return "expected a space after the timestamp";
   ++pos;
   const std::size_t start = pos;
-  while (pos < line.size() && line[pos] != ' ') ++pos;
+  while (pos < line.size() && line[pos] != ' ') {
+    // Printable ASCII only: a byte outside it is damage or binary data, never an interface.
+    if (line[pos] < '!' || line[pos] > '~') return "interface name has a byte that is not printable ASCII";
+    ++pos;
+  }
   if (pos == start) return "expected an interface name";
   if (pos - start > 31) return "interface name longer than 31 characters";
   iface = line.substr(start, pos - start);
@@ -268,11 +272,42 @@ std::string LogDiagnostic::to_string() const { return file + ":" + std::to_strin
 // ---- reader -------------------------------------------------------------------------------------
 
 namespace {
-constexpr std::size_t read_chunk = 1U << 20;  // 1 MiB; lines are far shorter, so a line always fits
 constexpr std::size_t kept_diagnostics = 100;
+// A legal line and its "\r\n" fit in this many bytes: a newline is looked for no further, and a
+// window without one starts an overlong line, wherever the buffer's refills fall.
+constexpr std::size_t line_window = max_candump_line + 2;
+constexpr std::size_t min_chunk = 4 * max_candump_line;
+
+// A line's length without the '\r' of a CR-LF ending.
+std::size_t content_length(std::string_view line) noexcept {
+  return line.size() - (!line.empty() && line.back() == '\r' ? 1U : 0U);
+}
+
+std::string overlong_message(std::uint64_t chars, bool has_nul) {
+  std::string m = "line of " + std::to_string(chars) + " characters is longer than " +
+                  std::to_string(max_candump_line) + " characters";
+  return has_nul ? m + " (NUL bytes: binary data)" : m;
+}
+
+// The parser's message, unless the line holds a byte no text log has: then that byte and its
+// column, which says more about a damaged or binary file than "expected '('".
+std::string malformed_message(std::string_view line, const char* error) {
+  line = line.substr(0, content_length(line));
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const auto c = static_cast<unsigned char>(line[i]);
+    if (c == 0) return "NUL byte at column " + std::to_string(i + 1) + " (binary data)";
+    if (c < 0x20 || c == 0x7F) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02X", static_cast<unsigned>(c));
+      return std::string("control byte ") + hex + " at column " + std::to_string(i + 1) + " (binary data)";
+    }
+  }
+  return error;
+}
 }  // namespace
 
-CandumpReader::CandumpReader(const std::string& path) : path_(path), buffer_(read_chunk + max_candump_line) {
+CandumpReader::CandumpReader(const std::string& path, std::size_t chunk_bytes)
+    : path_(path), buffer_(std::max(chunk_bytes, min_chunk) + max_candump_line) {
   if (path == "-") {
     file_ = stdin;
     path_ = "<stdin>";
@@ -287,56 +322,88 @@ CandumpReader::~CandumpReader() {
   if (owns_file_ && file_ != nullptr) std::fclose(file_);
 }
 
-// Yields the next line (without '\n'). Overlong lines are reported and skipped whole.
+// Yields the next line (without '\n'). A line longer than max_candump_line is reported and
+// skipped whole; a line cut off by a read error is not parsed.
 bool CandumpReader::read_line(std::string_view& line) {
-  bool overlong = false;
   for (;;) {
+    if (skipping_) {
+      skip_overlong();
+      continue;
+    }
     const char* start = buffer_.data() + begin_;
-    const auto* nl = static_cast<const char*>(std::memchr(start, '\n', end_ - begin_));
-    if (nl != nullptr) {
-      const auto len = static_cast<std::size_t>(nl - start);
-      begin_ += len + 1;
-      ++line_;
-      if (overlong) {
-        report("line longer than " + std::to_string(max_candump_line) + " characters");
-        overlong = false;
-        continue;
-      }
-      line = {start, len};
-      return true;
+    const std::size_t avail = end_ - begin_;
+    const auto* nl = static_cast<const char*>(std::memchr(start, '\n', std::min(avail, line_window)));
+    if (nl == nullptr && avail >= line_window) {
+      skipping_ = true;
+      overlong_chars_ = 0;
+      overlong_nul_ = false;
+      continue;
     }
-    if (eof_) {
-      if (begin_ == end_) return false;
-      line = {start, end_ - begin_};  // last line without a newline
-      begin_ = end_;
-      ++line_;
-      if (overlong) {
-        report("line longer than " + std::to_string(max_candump_line) + " characters");
-        return false;
-      }
-      return true;
+    if (nl == nullptr && !eof_) {
+      refill();
+      continue;
     }
-    if (end_ - begin_ > max_candump_line) {  // no newline within the longest legal line
-      overlong = true;
-      begin_ = end_;
-    }
-    std::memmove(buffer_.data(), buffer_.data() + begin_, end_ - begin_);
-    end_ -= begin_;
-    begin_ = 0;
-    const std::size_t got = std::fread(buffer_.data() + end_, 1, buffer_.size() - end_, file_);
-    end_ += got;
-    if (got == 0) {
-      if (std::ferror(file_) != 0) {
-        report(std::string("read error: ") + std::strerror(errno));
-      }
-      eof_ = true;
-    }
+    if (nl == nullptr && (avail == 0 || !input_error_.empty())) return finish_input();
+    const std::size_t len = nl != nullptr ? static_cast<std::size_t>(nl - start) : avail;  // else: the last line
+    begin_ += nl != nullptr ? len + 1 : len;
+    ++line_;
+    line = {start, len};
+    if (content_length(line) <= max_candump_line) return true;
+    report(line_, overlong_message(content_length(line), std::memchr(start, 0, len) != nullptr));
   }
 }
 
-void CandumpReader::report(std::string message) {
+// Consumes the rest of an overlong line, across refills, and reports it once its end is seen.
+void CandumpReader::skip_overlong() {
+  const char* start = buffer_.data() + begin_;
+  const std::size_t avail = end_ - begin_;
+  const auto* nl = static_cast<const char*>(std::memchr(start, '\n', avail));
+  const std::size_t len = nl != nullptr ? static_cast<std::size_t>(nl - start) : avail;
+  overlong_chars_ += len;
+  overlong_nul_ = overlong_nul_ || std::memchr(start, 0, len) != nullptr;
+  if (len != 0) overlong_cr_ = start[len - 1] == '\r';
+  begin_ += len;
+  if (nl == nullptr && !eof_) {
+    refill();
+    return;
+  }
+  if (nl != nullptr) ++begin_;
+  skipping_ = false;
+  ++line_;
+  report(line_, overlong_message(overlong_chars_ - (overlong_cr_ ? 1U : 0U), overlong_nul_));
+}
+
+// At the end of the input: a read error is reported, once, on the line it cut
+// off (whose bytes are not parsed: a cut line can look valid and be wrong) or the next one.
+bool CandumpReader::finish_input() {
+  if (input_error_.empty()) return false;
+  const bool cut = begin_ != end_;
+  begin_ = end_;
+  if (cut) ++line_;
+  report(cut ? line_ : line_ + 1, input_error_ + "; nothing after this point is read");
+  input_error_.clear();
+  return false;
+}
+
+// Keeps the unread tail at the front and appends what the input gives; eof_ when it gives nothing.
+void CandumpReader::refill() {
+  std::memmove(buffer_.data(), buffer_.data() + begin_, end_ - begin_);
+  end_ -= begin_;
+  begin_ = 0;
+  const std::size_t got = read_input(buffer_.data() + end_, buffer_.size() - end_);
+  end_ += got;
+  eof_ = got == 0;
+}
+
+std::size_t CandumpReader::read_input(char* dst, std::size_t capacity) {
+  const std::size_t got = std::fread(dst, 1, capacity, file_);
+  if (got == 0 && std::ferror(file_) != 0) input_error_ = std::string("read error: ") + std::strerror(errno);
+  return got;
+}
+
+void CandumpReader::report(std::uint64_t line, std::string message) {
   ++error_count_;
-  LogDiagnostic d{path_, line_, std::move(message)};
+  LogDiagnostic d{path_, line, std::move(message)};
   if (handler_) {
     handler_(d);
   } else if (diagnostics_.size() < kept_diagnostics) {
@@ -362,13 +429,13 @@ bool CandumpReader::next(CanFrame& out) {
     if (line.empty() || (line.size() == 1 && line[0] == '\r')) continue;  // blank lines are harmless
     CandumpLine parsed;
     if (const char* error = parse_candump_line(line, parsed)) {
-      report(error);
+      report(line_, malformed_message(line, error));
       continue;
     }
     bool ok = true;
     parsed.frame.channel = channel_of(parsed.iface, ok);
     if (!ok) {
-      report("more than " + std::to_string(max_interfaces) + " distinct interface names");
+      report(line_, "more than " + std::to_string(max_interfaces) + " distinct interface names");
       continue;
     }
     out = parsed.frame;

@@ -15,10 +15,14 @@
 // `%010lu.%06lu` for every epoch time. An optional direction suffix ` R` / ` T` (candump -x) is
 // accepted and not kept.
 //
-// The reader streams through a fixed buffer, so memory stays constant on multi-GB files. A
-// malformed line never stops it: the line is skipped, counted, and reported with file:line and
-// what was wrong; the frames around it still read. The writer prints exactly what candump -l
-// prints, so write(read(x)) == x for any log candump made.
+// The reader streams through a fixed buffer, so memory stays constant on multi-GB files. Nothing
+// is lost silently: every byte of input becomes a frame, a blank line, or sits in a line reported
+// as malformed with file:line and what was wrong (a line longer than max_candump_line wherever
+// the buffer's refills fall, NUL or control bytes with their column, a last line without a
+// newline like any other). A malformed line never stops the reader; the frames around it still
+// read. A read error ends the log: the frames before it are delivered, then it is reported on
+// the line it cut off. The writer prints exactly what candump -l prints, so write(read(x)) == x
+// for any log candump made.
 #pragma once
 
 #include <cstdint>
@@ -37,6 +41,8 @@ namespace dl::can {
 inline constexpr std::size_t max_candump_line = 512;
 // Interfaces we track per file; frames on more distinct interfaces are errors.
 inline constexpr std::size_t max_interfaces = 255;
+// Bytes the reader takes from the file at a time.
+inline constexpr std::size_t default_candump_chunk = 1U << 20;
 
 struct CandumpLine {
   CanFrame frame;
@@ -61,15 +67,17 @@ struct LogDiagnostic {
 
 class CandumpReader {
  public:
-  // Opens `path` ("-" reads standard input). Throws std::runtime_error naming the file and the
-  // errno text when it cannot be opened.
-  explicit CandumpReader(const std::string& path);
+  // Opens `path` ("-" reads standard input); nothing is read before the first next(). Throws
+  // std::runtime_error naming the file and the errno text when it cannot be opened. `chunk_bytes`
+  // (at least 4 × max_candump_line) is what one read takes; smaller only to test refills.
+  explicit CandumpReader(const std::string& path, std::size_t chunk_bytes = default_candump_chunk);
   ~CandumpReader();
   CandumpReader(const CandumpReader&) = delete;
   CandumpReader& operator=(const CandumpReader&) = delete;
 
-  // Reads the next frame; false at end of file. Malformed lines are skipped and counted; each
-  // one is passed to the diagnostic handler (default: keep the first 100 in diagnostics()).
+  // Reads the next frame; false at end of file. Malformed lines and a read error are counted in
+  // error_count(); each is passed to the diagnostic handler (default: keep the first 100 in
+  // diagnostics()).
   bool next(CanFrame& out);
 
   void on_diagnostic(std::function<void(const LogDiagnostic&)> handler) { handler_ = std::move(handler); }
@@ -83,7 +91,11 @@ class CandumpReader {
 
  private:
   bool read_line(std::string_view& line);
-  void report(std::string message);
+  void skip_overlong();
+  bool finish_input();
+  void refill();
+  std::size_t read_input(char* dst, std::size_t capacity);
+  void report(std::uint64_t line, std::string message);
   std::uint8_t channel_of(std::string_view iface, bool& ok);
 
   std::string path_;
@@ -93,6 +105,11 @@ class CandumpReader {
   std::size_t begin_ = 0;
   std::size_t end_ = 0;
   bool eof_ = false;
+  std::string input_error_;  // a read error, reported once the lines before it are
+  bool skipping_ = false;    // inside a line longer than max_candump_line, reading to its newline
+  std::uint64_t overlong_chars_ = 0;
+  bool overlong_nul_ = false;
+  bool overlong_cr_ = false;
   std::uint64_t line_ = 0;
   std::uint64_t error_count_ = 0;
   std::uint64_t frame_count_ = 0;

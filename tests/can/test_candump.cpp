@@ -8,6 +8,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "can/candump.hpp"
@@ -135,6 +136,8 @@ TEST_CASE("malformed lines are rejected with a message naming the problem") {
       {"(1700000000.1) can0 20000004##000", "cannot be CAN FD"},
       {"(1700000000.1) can0 123#00 trailing", "unexpected text"},
       {"(1700000000.1) averyveryveryverylonginterfacename0 123#00", "longer than 31"},
+      {"(1700000000.1) ca\x01" "n0 123#00", "not printable ASCII"},
+      {"(1700000000.1) can\xC3\xA9 123#00", "not printable ASCII"},
   };
   for (const auto& [line, expected] : cases) {
     INFO(line);
@@ -281,5 +284,181 @@ TEST_CASE("can-utils log2asc and asc2log accept what we write") {
     CHECK(frames[i].len == written[i].len);
     CHECK(std::equal(frames[i].data.begin(), frames[i].data.begin() + frames[i].len, written[i].data.begin()));
     CHECK(frames[i].timestamp_ns - frames[0].timestamp_ns == written[i].timestamp_ns - written[0].timestamp_ns);
+  }
+}
+
+// ---- no silent loss: every byte becomes a frame or sits in a line reported as malformed --------
+
+namespace {
+
+// A line the grammar accepts however long it is: '.' may separate data bytes, so dots pad it
+// to `length` characters exactly.
+std::string dotted_line(std::size_t length, int second) {
+  std::string line = "(" + std::to_string(second) + ".000000) can0 123#";
+  line += std::string(length - line.size() - 2, '.') + "AB";
+  return line;
+}
+
+struct Outcome {
+  std::vector<CanFrame> frames;
+  std::vector<std::uint64_t> error_lines;
+  std::vector<std::string> messages;
+};
+
+Outcome read_outcome(const std::string& path, std::size_t chunk_bytes = dl::can::default_candump_chunk) {
+  CandumpReader reader(path, chunk_bytes);
+  Outcome o;
+  reader.on_diagnostic([&](const dl::can::LogDiagnostic& d) {
+    o.error_lines.push_back(d.line);
+    o.messages.push_back(d.message);
+  });
+  o.frames = read_all(reader);
+  CHECK(reader.error_count() == o.error_lines.size());
+  return o;
+}
+
+// The slow, obviously correct reader: split on '\n', a line longer than max_candump_line
+// (a CR before the newline not counted) is malformed, anything else is what the parser says.
+Outcome reference_outcome(const std::string& text) {
+  Outcome o;
+  std::size_t start = 0;
+  std::uint64_t line_no = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    std::string_view line(text.data() + start, end - start);
+    start = end + 1;
+    ++line_no;
+    if (line.empty() || line == "\r") continue;
+    std::string_view content = line;
+    if (content.back() == '\r') content.remove_suffix(1);
+    CandumpLine p;
+    if (content.size() > dl::can::max_candump_line || dl::can::parse_candump_line(line, p) != nullptr) {
+      o.error_lines.push_back(line_no);
+    } else {
+      o.frames.push_back(p.frame);
+    }
+  }
+  return o;
+}
+
+void check_same(const Outcome& got, const Outcome& want) {
+  CHECK(got.error_lines == want.error_lines);
+  REQUIRE(got.frames.size() == want.frames.size());
+  for (std::size_t i = 0; i < got.frames.size(); ++i) {
+    INFO("frame " << i);
+    CHECK(got.frames[i].timestamp_ns == want.frames[i].timestamp_ns);
+    CHECK(got.frames[i].id == want.frames[i].id);
+    CHECK(got.frames[i].len == want.frames[i].len);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("an unterminated last line over max_candump_line is reported, not dropped") {
+  const auto path = temp_file("overlong-last.log");
+  write_text(path, "(1.000000) can0 123#01\n" + std::string(600, 'A'));
+  const auto o = read_outcome(path.string());
+  CHECK(o.frames.size() == 1);
+  REQUIRE(o.error_lines == std::vector<std::uint64_t>{2});
+  CHECK_THAT(o.messages[0], Catch::Contains("longer than 512 characters"));
+}
+
+TEST_CASE("a file of NUL bytes is reported as binary data on its line") {
+  for (const std::size_t n : {std::size_t{100}, std::size_t{5000}, std::size_t{3U << 20}}) {
+    INFO(n << " NUL bytes");
+    const auto path = temp_file("nul.log");
+    write_text(path, std::string(n, '\0'));
+    const auto o = read_outcome(path.string());
+    CHECK(o.frames.empty());
+    REQUIRE(o.error_lines == std::vector<std::uint64_t>{1});
+    CHECK_THAT(o.messages[0], Catch::Contains("NUL"));
+  }
+}
+
+TEST_CASE("a line longer than max_candump_line is malformed wherever it is, even if the grammar takes it") {
+  const auto path = temp_file("overlong-valid.log");
+  write_text(path, dotted_line(512, 1) + "\n" + dotted_line(513, 2) + "\n" + dotted_line(512, 3) + "\r\n" +
+                       dotted_line(4000, 4) + "\n(5.000000) can0 123#05\n");
+  const auto o = read_outcome(path.string());
+  REQUIRE(o.frames.size() == 3);
+  CHECK(o.frames[0].timestamp_ns == 1'000'000'000);
+  CHECK(o.frames[1].timestamp_ns == 3'000'000'000);
+  CHECK(o.frames[2].timestamp_ns == 5'000'000'000);
+  REQUIRE(o.error_lines == std::vector<std::uint64_t>{2, 4});
+  CHECK(o.messages[0] == "line of 513 characters is longer than 512 characters");
+  CHECK(o.messages[1] == "line of 4000 characters is longer than 512 characters");
+}
+
+TEST_CASE("NUL and control bytes inside a line are reported with their column") {
+  const auto path = temp_file("binary-inside.log");
+  using namespace std::string_literals;
+  write_text(path, "(1.000000) can0 123#01\n"
+                   "(2.000000) ca\0n0 123#02\n"s
+                   "(3.000000) can0 123#03\0\n"s
+                   "(4.000000) can\x01 123#04\n"
+                   "(5.000000) can\x7f 123#05\n"
+                   "(6.000000) can0 123#06\n");
+  const auto o = read_outcome(path.string());
+  REQUIRE(o.frames.size() == 2);
+  CHECK(o.frames[1].timestamp_ns == 6'000'000'000);
+  REQUIRE(o.error_lines == std::vector<std::uint64_t>{2, 3, 4, 5});
+  CHECK(o.messages[0] == "NUL byte at column 14 (binary data)");
+  CHECK(o.messages[1] == "NUL byte at column 23 (binary data)");
+  CHECK(o.messages[2] == "control byte 0x01 at column 15 (binary data)");
+  CHECK(o.messages[3] == "control byte 0x7F at column 15 (binary data)");
+}
+
+TEST_CASE("CR-LF logs and a final line without a newline read like LF logs") {
+  const auto crlf = temp_file("crlf.log");
+  write_text(crlf, "(1.000000) can0 123#01\r\n\r\n(2.000000) can0 123#02\r\n(3.000000) can0 123#03");
+  const auto o = read_outcome(crlf.string());
+  CHECK(o.error_lines.empty());
+  REQUIRE(o.frames.size() == 3);
+  CHECK(o.frames[2].timestamp_ns == 3'000'000'000);
+  const auto bad_last = temp_file("bad-last.log");
+  write_text(bad_last, "(1.000000) can0 123#01\r\n(2.000000) can0 123#0");
+  const auto b = read_outcome(bad_last.string());
+  CHECK(b.frames.size() == 1);
+  CHECK(b.error_lines == std::vector<std::uint64_t>{2});
+}
+
+TEST_CASE("an empty file reads as no frames and no lines") {
+  const auto path = temp_file("empty.log");
+  write_text(path, "");
+  CandumpReader reader(path.string());
+  CHECK(read_all(reader).empty());
+  CHECK(reader.error_count() == 0);
+  CHECK(reader.line_number() == 0);
+  CHECK(reader.frame_count() == 0);
+}
+
+TEST_CASE("long, overlong, CR-LF and binary lines across buffer refills read as the reference reader says (property)") {
+  std::mt19937_64 rng(12);
+  std::string text;
+  int second = 1;
+  while (text.size() < (5U << 20)) {
+    const auto kind = rng() % 8;
+    if (kind == 0) {
+      text += dotted_line(500 + rng() % 13, second++);  // 500..512: a frame
+    } else if (kind == 1) {
+      text += dotted_line(513 + rng() % 600, second++);  // overlong
+    } else if (kind == 2) {
+      text += std::string(rng() % 1500, '\0');
+    } else if (kind == 3) {
+      text += dotted_line(512, second++) + "\r";  // 512 characters and CR-LF: a frame
+    } else {
+      text += "(" + std::to_string(second++) + ".000000) can0 123#0102";
+    }
+    text += rng() % 50 == 0 ? "\r\n" : "\n";
+  }
+  text += dotted_line(300, second);  // unterminated
+  const auto path = temp_file("refills.log");
+  write_text(path, text);
+  const Outcome want = reference_outcome(text);
+  // Small chunks put a refill inside many lines, at every kind of place in them.
+  for (const std::size_t chunk : {dl::can::default_candump_chunk, std::size_t{2048}, std::size_t{2053}, std::size_t{4096}}) {
+    INFO("chunk " << chunk);
+    check_same(read_outcome(path.string(), chunk), want);
   }
 }
