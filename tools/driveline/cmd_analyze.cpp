@@ -225,6 +225,7 @@ int run_analyze(const AnalyzeOptions& opt) {
   }
   pipeline->finish();
   drain();
+  if (reader.frame_count() == 0) std::fprintf(stderr, "warning: %s: no frames\n", reader.path().c_str());
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (csv != nullptr) std::fclose(csv);
 

@@ -185,6 +185,7 @@ int run_decode(const DecodeOptions& opt) {
     write_frame(json, f, reader.interfaces()[f.channel], codec, values, opt.numeric);
     std::fwrite(json.text().data(), 1, json.text().size(), stdout);
   }
+  if (reader.frame_count() == 0) std::fprintf(stderr, "warning: %s: no frames\n", reader.path().c_str());
   if (std::fflush(stdout) != 0) {
     std::fprintf(stderr, "driveline decode: error writing standard output\n");
     return exit_failed;

@@ -21,7 +21,8 @@ struct LogSummary {
   std::int64_t last_ns = 0;
 };
 
-// Reads one log, printing each malformed line as file:line: message. Returns false on errors.
+// Reads one log, printing each malformed line as file:line: message. Returns false on errors and
+// on a log without frames (empty, or nothing but bad lines): checking one is never a pass.
 bool check_log(const std::string& path, std::size_t max_errors_shown) {
   can::CandumpReader reader(path);
   std::size_t shown = 0;
@@ -49,7 +50,8 @@ bool check_log(const std::string& path, std::size_t max_errors_shown) {
               "%.3f s, %" PRIu64 " timestamps backwards, %" PRIu64 " malformed lines\n",
               reader.path().c_str(), reader.line_number(), s.frames, s.fd_frames, s.error_frames, ids.size(),
               reader.interfaces().size(), span_s, s.backwards, reader.error_count());
-  return reader.error_count() == 0;
+  if (s.frames == 0) std::fprintf(stderr, "warning: %s: no frames\n", reader.path().c_str());
+  return reader.error_count() == 0 && s.frames != 0;
 }
 
 void register_check(CLI::App& log) {
@@ -78,6 +80,7 @@ void register_cat(CLI::App& log) {
     can::CanFrame f;
     while (reader.next(f)) writer.write(f, reader.interfaces()[f.channel]);
     writer.close();
+    if (reader.frame_count() == 0) std::fprintf(stderr, "warning: %s: no frames\n", reader.path().c_str());
     if (reader.error_count() != 0) throw CLI::RuntimeError(exit_failed);
   });
 }
