@@ -23,6 +23,9 @@ find_package(Boost 1.74 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+# Compressed candump logs (.xz, .gz), read by lib/can only.
+find_package(LibLZMA REQUIRED)
+find_package(ZLIB REQUIRED)
 
 # Where the shared corpus (DBC files, candump logs, the dissertation) lives: beside the checkout.
 set(DRIVELINE_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder holding dbc-corpus/ and reference/")

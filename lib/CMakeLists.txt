@@ -34,7 +34,8 @@ function(driveline_stage name)
 endfunction()
 
 driveline_stage(config PUBLIC yaml-cpp)
-driveline_stage(can PRIVATE driveline_config)  # the file reader and number formatter; no YAML in can's headers
+# config: the file reader and number formatter; liblzma, zlib: compressed logs. None in can's headers.
+driveline_stage(can PRIVATE driveline_config LibLZMA::LibLZMA ZLIB::ZLIB)
 driveline_stage(rt PUBLIC Boost::headers)
 driveline_stage(dsp PUBLIC Eigen3::Eigen)
 driveline_stage(detect PUBLIC driveline_dsp driveline_config)  # config: max_gears

@@ -6,6 +6,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "can/decompress.hpp"
+
 namespace dl::can {
 namespace {
 
@@ -277,6 +279,7 @@ constexpr std::size_t kept_diagnostics = 100;
 // window without one starts an overlong line, wherever the buffer's refills fall.
 constexpr std::size_t line_window = max_candump_line + 2;
 constexpr std::size_t min_chunk = 4 * max_candump_line;
+constexpr const char* ends_log = "; nothing after this point is read";
 
 // A line's length without the '\r' of a CR-LF ending.
 std::size_t content_length(std::string_view line) noexcept {
@@ -323,7 +326,7 @@ CandumpReader::~CandumpReader() {
 }
 
 // Yields the next line (without '\n'). A line longer than max_candump_line is reported and
-// skipped whole; a line cut off by a read error is not parsed.
+// skipped whole; a line cut off by a read or decompression error is not parsed.
 bool CandumpReader::read_line(std::string_view& line) {
   for (;;) {
     if (skipping_) {
@@ -373,14 +376,14 @@ void CandumpReader::skip_overlong() {
   report(line_, overlong_message(overlong_chars_ - (overlong_cr_ ? 1U : 0U), overlong_nul_));
 }
 
-// At the end of the input: a read error is reported, once, on the line it cut
+// At the end of the input: a read or decompression error is reported, once, on the line it cut
 // off (whose bytes are not parsed: a cut line can look valid and be wrong) or the next one.
 bool CandumpReader::finish_input() {
   if (input_error_.empty()) return false;
   const bool cut = begin_ != end_;
   begin_ = end_;
   if (cut) ++line_;
-  report(cut ? line_ : line_ + 1, input_error_ + "; nothing after this point is read");
+  report(cut ? line_ : line_ + 1, input_error_);
   input_error_.clear();
   return false;
 }
@@ -396,9 +399,30 @@ void CandumpReader::refill() {
 }
 
 std::size_t CandumpReader::read_input(char* dst, std::size_t capacity) {
+  if (decompressor_) {
+    const std::size_t got = decompressor_->read(dst, capacity);
+    if (got == 0 && !decompressor_->error().empty()) input_error_ = decompressor_->error() + ends_log;
+    return got;
+  }
   const std::size_t got = std::fread(dst, 1, capacity, file_);
-  if (got == 0 && std::ferror(file_) != 0) input_error_ = std::string("read error: ") + std::strerror(errno);
-  return got;
+  if (got == 0 && std::ferror(file_) != 0) input_error_ = std::string("read error: ") + std::strerror(errno) + ends_log;
+  if (started_) return got;
+  started_ = true;
+  return start_input(dst, got, capacity);
+}
+
+// The first bytes say whether the log is compressed: if so they become the decompressor's
+// input and what it decodes takes their place. Returns the log bytes now at `dst`.
+std::size_t CandumpReader::start_input(char* dst, std::size_t got, std::size_t capacity) {
+  const Compression kind = sniff_compression({dst, got});
+  if (kind == Compression::none) return got;
+  if (!is_readable(kind)) {
+    input_error_ = std::string(compression_name(kind)) +
+                   "-compressed log: only xz and gzip are decompressed; decompress it first and read standard input";
+    return 0;
+  }
+  decompressor_ = std::make_unique<Decompressor>(kind, file_, std::string_view(dst, got), buffer_.size());
+  return read_input(dst, capacity);
 }
 
 void CandumpReader::report(std::uint64_t line, std::string message) {

@@ -15,14 +15,16 @@
 // `%010lu.%06lu` for every epoch time. An optional direction suffix ` R` / ` T` (candump -x) is
 // accepted and not kept.
 //
-// The reader streams through a fixed buffer, so memory stays constant on multi-GB files. Nothing
-// is lost silently: every byte of input becomes a frame, a blank line, or sits in a line reported
-// as malformed with file:line and what was wrong (a line longer than max_candump_line wherever
-// the buffer's refills fall, NUL or control bytes with their column, a last line without a
-// newline like any other). A malformed line never stops the reader; the frames around it still
-// read. A read error ends the log: the frames before it are delivered, then it is reported on
-// the line it cut off. The writer prints exactly what candump -l prints, so write(read(x)) == x
-// for any log candump made.
+// The reader streams through a fixed buffer, so memory stays constant on multi-GB files. xz and
+// gzip logs are decompressed as they are read, told by their first bytes and not by their name,
+// so standard input may be compressed too (can/decompress.hpp). Nothing is lost silently: every
+// byte of input becomes a frame, a blank line, or sits in a line reported as malformed with
+// file:line and what was wrong (a line longer than max_candump_line wherever the buffer's
+// refills fall, NUL or control bytes with their column, a last line without a newline like any
+// other). A malformed line never stops the reader; the frames around it still read. A read or
+// decompression error (a truncated or corrupt .xz / .gz) ends the log: the frames before it are
+// delivered, then it is reported, naming the compressed byte, on the line it cut off. The writer
+// prints exactly what candump -l prints, so write(read(x)) == x for any log candump made.
 #pragma once
 
 #include <cstdint>
@@ -41,8 +43,10 @@ namespace dl::can {
 inline constexpr std::size_t max_candump_line = 512;
 // Interfaces we track per file; frames on more distinct interfaces are errors.
 inline constexpr std::size_t max_interfaces = 255;
-// Bytes the reader takes from the file at a time.
+// Bytes the reader takes from the file (or the decompressor) at a time.
 inline constexpr std::size_t default_candump_chunk = 1U << 20;
+
+class Decompressor;
 
 struct CandumpLine {
   CanFrame frame;
@@ -75,9 +79,9 @@ class CandumpReader {
   CandumpReader(const CandumpReader&) = delete;
   CandumpReader& operator=(const CandumpReader&) = delete;
 
-  // Reads the next frame; false at end of file. Malformed lines and a read error are counted in
-  // error_count(); each is passed to the diagnostic handler (default: keep the first 100 in
-  // diagnostics()).
+  // Reads the next frame; false at end of file. Malformed lines and a read or decompression
+  // error are counted in error_count(); each is passed to the diagnostic handler (default: keep
+  // the first 100 in diagnostics()).
   bool next(CanFrame& out);
 
   void on_diagnostic(std::function<void(const LogDiagnostic&)> handler) { handler_ = std::move(handler); }
@@ -95,17 +99,20 @@ class CandumpReader {
   bool finish_input();
   void refill();
   std::size_t read_input(char* dst, std::size_t capacity);
+  std::size_t start_input(char* dst, std::size_t got, std::size_t capacity);
   void report(std::uint64_t line, std::string message);
   std::uint8_t channel_of(std::string_view iface, bool& ok);
 
   std::string path_;
   std::FILE* file_ = nullptr;
   bool owns_file_ = false;
+  std::unique_ptr<Decompressor> decompressor_;  // set by the first read when the bytes say so
+  bool started_ = false;                        // the first bytes were looked at
   std::vector<char> buffer_;
   std::size_t begin_ = 0;
   std::size_t end_ = 0;
   bool eof_ = false;
-  std::string input_error_;  // a read error, reported once the lines before it are
+  std::string input_error_;  // a read or decompression error, reported once the lines before it are
   bool skipping_ = false;    // inside a line longer than max_candump_line, reading to its newline
   std::uint64_t overlong_chars_ = 0;
   bool overlong_nul_ = false;

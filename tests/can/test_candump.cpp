@@ -9,6 +9,9 @@
 #include <sstream>
 #include <string>
 #include <string_view>
+#include <thread>
+#include <unistd.h>
+#include <utility>
 #include <vector>
 
 #include "can/candump.hpp"
@@ -461,4 +464,193 @@ TEST_CASE("long, overlong, CR-LF and binary lines across buffer refills read as 
     INFO("chunk " << chunk);
     check_same(read_outcome(path.string(), chunk), want);
   }
+}
+
+// ---- compressed logs: .xz and .gz read as the plain log, by their bytes, streaming ------------
+
+namespace {
+
+// Compresses with the command line tools (packages xz-utils, gzip): an encoder independent of
+// the reader's liblzma / zlib decoding.
+fs::path compressed(const fs::path& plain, const std::string& tool, const std::string& name) {
+  const fs::path out = temp_file(name);
+  REQUIRE(run(tool + " -c " + plain.string() + " > " + out.string()) == 0);
+  return out;
+}
+
+// A log of a few MiB (several reads) with a malformed line and a second interface.
+fs::path sample_log() {
+  const fs::path path = temp_file("sample.log");
+  CandumpWriter writer(path.string());
+  std::mt19937_64 rng(31);
+  for (int i = 0; i < 80000; ++i) {
+    CanFrame f;
+    f.timestamp_ns = 1'700'000'000'000'000'000 + static_cast<std::int64_t>(i) * 250'000;
+    f.id = static_cast<std::uint32_t>(rng()) & dl::can::max_standard_id;
+    f.len = static_cast<std::uint8_t>(rng() % 9);
+    for (std::size_t b = 0; b < f.len; ++b) f.data[b] = static_cast<std::uint8_t>(rng());
+    writer.write(f, i % 3 == 0 ? "can1" : "can0");
+  }
+  writer.close();
+  std::ofstream(path, std::ios::app) << "not a frame\n(9.000000) can0 123#11\n";
+  return path;
+}
+
+const fs::path& sample() {
+  static const fs::path p = sample_log();
+  return p;
+}
+
+void check_same_log(const Outcome& got, const Outcome& want) {
+  CHECK(got.error_lines == want.error_lines);
+  CHECK(got.messages == want.messages);
+  REQUIRE(got.frames.size() == want.frames.size());
+  CHECK(got.frames == want.frames);
+}
+
+std::string cut(const std::string& bytes, std::size_t n) { return bytes.substr(0, n); }
+
+}  // namespace
+
+TEST_CASE(".xz and .gz logs read exactly as the plain log, told by their bytes, not their name") {
+  const Outcome plain = read_outcome(sample().string());
+  REQUIRE(plain.frames.size() == 80001);
+  REQUIRE(plain.error_lines == std::vector<std::uint64_t>{80001});
+  for (const auto& [tool, name] : {std::pair{"xz", "sample.log.xz"}, std::pair{"gzip", "sample.log.gz"},
+                                   std::pair{"gzip", "gzip-named-plain.log"}, std::pair{"xz -1", "xz-named.txt"}}) {
+    INFO(tool << " -> " << name);
+    const fs::path z = compressed(sample(), tool, name);
+    for (const std::size_t chunk : {dl::can::default_candump_chunk, std::size_t{2048}}) {
+      INFO("chunk " << chunk);
+      check_same_log(read_outcome(z.string(), chunk), plain);
+    }
+    CandumpReader reader(z.string());
+    read_all(reader);
+    CHECK(reader.line_number() == 80002);
+    CHECK(reader.interfaces() == std::vector<std::string>{"can1", "can0"});
+  }
+  const fs::path named_xz = temp_file("plain-named.log.xz");  // a plain log named .xz is plain
+  fs::copy_file(sample(), named_xz, fs::copy_options::overwrite_existing);
+  check_same_log(read_outcome(named_xz.string()), plain);
+}
+
+TEST_CASE("a compressed log on standard input (a pipe) reads as the plain log") {
+  const Outcome plain = read_outcome(sample().string());
+  for (const char* tool : {"xz", "gzip"}) {
+    INFO(tool);
+    const std::string bytes = slurp(compressed(sample(), tool, "stdin.log.z"));
+    int fds[2];
+    REQUIRE(::pipe(fds) == 0);
+    const int saved_stdin = ::dup(0);
+    REQUIRE(::dup2(fds[0], 0) == 0);
+    ::close(fds[0]);
+    std::thread writer([&] {
+      std::size_t done = 0;
+      while (done < bytes.size()) {
+        const ssize_t n = ::write(fds[1], bytes.data() + done, std::min<std::size_t>(bytes.size() - done, 65536));
+        if (n <= 0) break;
+        done += static_cast<std::size_t>(n);
+      }
+      ::close(fds[1]);
+    });
+    Outcome got;
+    {
+      CandumpReader reader("-");
+      reader.on_diagnostic([&](const dl::can::LogDiagnostic& d) {
+        got.error_lines.push_back(d.line);
+        got.messages.push_back(d.message);
+        CHECK(d.file == "<stdin>");
+      });
+      got.frames = read_all(reader);
+    }
+    writer.join();
+    ::dup2(saved_stdin, 0);
+    ::close(saved_stdin);
+    std::clearerr(stdin);
+    check_same_log(got, plain);
+  }
+}
+
+TEST_CASE("a truncated .xz gives the frames before the cut, then one error naming the file, line and byte") {
+  const Outcome plain = read_outcome(sample().string());
+  const std::string xz = slurp(compressed(sample(), "xz", "whole.log.xz"));
+  for (const std::size_t n : {xz.size() / 2, xz.size() - 1, std::size_t{6}, std::size_t{20}}) {
+    INFO("first " << n << " of " << xz.size() << " bytes");
+    const fs::path path = temp_file("truncated.log.xz");
+    write_text(path, cut(xz, n));
+    CandumpReader reader(path.string());
+    const auto frames = read_all(reader);
+    REQUIRE(!reader.diagnostics().empty());
+    const auto& d = reader.diagnostics().back();
+    // Before it at most the log's own malformed line, when the cut came after it.
+    CHECK(reader.error_count() == reader.diagnostics().size());
+    CHECK(reader.diagnostics().size() <= 2);
+    CHECK(reader.diagnostics().front().line == (reader.diagnostics().size() == 2 ? 80001U : d.line));
+    CHECK(d.file == path.string());
+    CHECK(d.message == "xz: the file ends inside the compressed stream (truncated) at compressed byte " +
+                           std::to_string(n) + "; nothing after this point is read");
+    // On the line the cut went through, or the next one when it fell between lines.
+    CHECK(d.line >= reader.line_number());
+    CHECK(d.line <= reader.line_number() + 1);
+    REQUIRE(frames.size() <= plain.frames.size());
+    CHECK(std::equal(frames.begin(), frames.end(), plain.frames.begin()));
+    if (n == xz.size() / 2) CHECK(frames.size() > plain.frames.size() / 4);
+  }
+}
+
+TEST_CASE("a corrupted .gz gives the frames before the damage, then an error naming the file and byte") {
+  const Outcome plain = read_outcome(sample().string());
+  const std::string gz = slurp(compressed(sample(), "gzip", "whole.log.gz"));
+  SECTION("a wrong CRC in the trailer: every frame, then the check fails") {
+    std::string bad = gz;
+    bad[bad.size() - 6] = static_cast<char>(bad[bad.size() - 6] ^ 0x5A);
+    const fs::path path = temp_file("bad-crc.log.gz");
+    write_text(path, bad);
+    CandumpReader reader(path.string());
+    const auto frames = read_all(reader);
+    CHECK(frames == plain.frames);
+    REQUIRE(reader.diagnostics().size() == 2);  // the log's own malformed line, then the CRC
+    CHECK(reader.diagnostics()[1].to_string() == path.string() + ":80003: gzip: incorrect data check at compressed byte " +
+                                                     std::to_string(gz.size() - 4) + "; nothing after this point is read");
+  }
+  SECTION("damaged deflate data in the middle: the frames before it, the error last") {
+    std::string bad = gz;
+    for (std::size_t i = gz.size() / 2; i < gz.size() / 2 + 64; ++i) bad[i] = static_cast<char>(0xFF);
+    const fs::path path = temp_file("bad-middle.log.gz");
+    write_text(path, bad);
+    const Outcome o = read_outcome(path.string());  // every diagnostic: garbage lines may come first
+    const auto& frames = o.frames;
+    REQUIRE(!o.messages.empty());
+    CHECK_THAT(o.messages.back(), Catch::StartsWith("gzip: ") && Catch::Contains(" at compressed byte ") &&
+                                      Catch::EndsWith("; nothing after this point is read"));
+    REQUIRE(frames.size() > plain.frames.size() / 4);
+    CHECK(std::equal(plain.frames.begin(), plain.frames.begin() + static_cast<std::ptrdiff_t>(plain.frames.size() / 4), frames.begin()));
+    CHECK(frames.size() < plain.frames.size());
+  }
+}
+
+TEST_CASE("concatenated gzip members and xz streams read whole, as gzip -dc and xz -dc read them") {
+  const fs::path a = temp_file("part-a.log");
+  const fs::path b = temp_file("part-b.log");
+  write_text(a, "(1.000000) can0 123#01\n(2.000000) can0 123#02");  // a member may end mid-line
+  write_text(b, "03\n(3.000000) can1 124#04\n");
+  const fs::path whole = temp_file("whole.log");
+  write_text(whole, slurp(a) + slurp(b));
+  const Outcome want = read_outcome(whole.string());
+  REQUIRE(want.frames.size() == 3);
+  for (const char* tool : {"gzip", "xz"}) {
+    INFO(tool);
+    const fs::path joined = temp_file("joined.log.z");
+    write_text(joined, slurp(compressed(a, tool, "a.z")) + slurp(compressed(b, tool, "b.z")));
+    check_same_log(read_outcome(joined.string()), want);
+  }
+}
+
+TEST_CASE("a log compressed with a format we do not read says so once, on line 1") {
+  const fs::path path = temp_file("log.zst");
+  write_text(path, std::string("\x28\xB5\x2F\xFD") + std::string(5000, 'x'));
+  const auto o = read_outcome(path.string());
+  CHECK(o.frames.empty());
+  REQUIRE(o.error_lines == std::vector<std::uint64_t>{1});
+  CHECK_THAT(o.messages[0], Catch::StartsWith("zstd-compressed log: only xz and gzip are decompressed"));
 }
