@@ -12,9 +12,8 @@ bin=build/default/bin/driveline
 rec=data/recordings/mixed_drive
 out=build/demo
 mkdir -p "$out"
-xz -dc "$rec.log.xz" > "$out/mixed_drive.log"
 "$bin" dbc check dbc/vehicle.dbc
-"$bin" log check "$out/mixed_drive.log"
-"$bin" analyze --config config/analyzer.yaml --log "$out/mixed_drive.log" --json "$out/mixed_drive.analysis.json"
+"$bin" log check "$rec.log.xz"
+"$bin" analyze --config config/analyzer.yaml --log "$rec.log.xz" --json "$out/mixed_drive.analysis.json"
 echo "analysis JSON: $out/mixed_drive.analysis.json (truth: $rec.truth.json)"
 "$bin" modes --config config/vehicle.yaml

@@ -8,11 +8,11 @@ packages=(
   build-essential cmake ninja-build pkg-config git clang libclang-rt-14-dev clang-format
   # libraries (see README "Dependencies")
   catch2 libspdlog-dev libfmt-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
-  libboost-dev libeigen3-dev libsystemd-dev libfftw3-dev libbenchmark-dev
+  libboost-dev libeigen3-dev libsystemd-dev libfftw3-dev libbenchmark-dev liblzma-dev zlib1g-dev
   # independent numerical references and plotting
   python3 python3-numpy python3-scipy python3-mpmath python3-yaml python3-matplotlib
   # CAN interoperability and the SocketCAN VM harness
-  xz-utils can-utils qemu-system-x86 linux-image-amd64 busybox-static kmod cpio
+  xz-utils gzip can-utils qemu-system-x86 linux-image-amd64 busybox-static kmod cpio
 )
 
 missing=()

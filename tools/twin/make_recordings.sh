@@ -1,8 +1,8 @@
 #!/bin/sh
 # Regenerates the bundled twin recordings in data/recordings/: one Table 2 run per gear 3-6 and
-# a mixed drive, each a candump -l log (xz-compressed; `xz -dc F.log.xz | canplayer` or
-# `driveline log check -` read it from a pipe) with its truth JSON. Deterministic: the scenario
-# seeds fix the sensor noise and bus timing, so re-running gives identical files.
+# a mixed drive, each a candump -l log (xz-compressed; `driveline log check F.log.xz` reads it
+# as it is, `xz -dc F.log.xz | canplayer` replays it) with its truth JSON. Deterministic: the
+# scenario seeds fix the sensor noise and bus timing, so re-running gives identical files.
 #
 # usage: tools/twin/make_recordings.sh [path/to/driveline]   (default build/default/bin/driveline)
 set -eu
