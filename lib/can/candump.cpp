@@ -60,11 +60,7 @@ const char* parse_iface(std::string_view line, std::size_t& pos, std::string_vie
   if (pos >= line.size() || line[pos] != ' ') return "expected a space after the timestamp";
   ++pos;
   const std::size_t start = pos;
-  while (pos < line.size() && line[pos] != ' ') {
-    // Printable ASCII only: a byte outside it is damage or binary data, never an interface.
-    if (line[pos] < '!' || line[pos] > '~') return "interface name has a byte that is not printable ASCII";
-    ++pos;
-  }
+  while (pos < line.size() && line[pos] != ' ') ++pos;
   if (pos == start) return "expected an interface name";
   if (pos - start > 31) return "interface name longer than 31 characters";
   iface = line.substr(start, pos - start);
@@ -336,23 +332,31 @@ bool CandumpReader::read_line(std::string_view& line) {
     const char* start = buffer_.data() + begin_;
     const std::size_t avail = end_ - begin_;
     const auto* nl = static_cast<const char*>(std::memchr(start, '\n', std::min(avail, line_window)));
-    if (nl == nullptr && avail >= line_window) {
+    if (nl != nullptr) {  // the common case first: a plain log costs what it did before
+      const auto len = static_cast<std::size_t>(nl - start);
+      begin_ += len + 1;
+      ++line_;
+      line = {start, len};
+      if (len <= max_candump_line || content_length(line) <= max_candump_line) return true;
+      report(line_, overlong_message(content_length(line), std::memchr(start, 0, len) != nullptr));
+      continue;
+    }
+    if (avail >= line_window) {
       skipping_ = true;
       overlong_chars_ = 0;
       overlong_nul_ = false;
       continue;
     }
-    if (nl == nullptr && !eof_) {
+    if (!eof_) {
       refill();
       continue;
     }
-    if (nl == nullptr && (avail == 0 || !input_error_.empty())) return finish_input();
-    const std::size_t len = nl != nullptr ? static_cast<std::size_t>(nl - start) : avail;  // else: the last line
-    begin_ += nl != nullptr ? len + 1 : len;
+    if (avail == 0 || !input_error_.empty()) return finish_input();
+    begin_ = end_;  // the last line, without a newline
     ++line_;
-    line = {start, len};
+    line = {start, avail};
     if (content_length(line) <= max_candump_line) return true;
-    report(line_, overlong_message(content_length(line), std::memchr(start, 0, len) != nullptr));
+    report(line_, overlong_message(content_length(line), std::memchr(start, 0, avail) != nullptr));
   }
 }
 
@@ -435,16 +439,24 @@ void CandumpReader::report(std::uint64_t line, std::string message) {
   }
 }
 
-std::uint8_t CandumpReader::channel_of(std::string_view iface, bool& ok) {
+// The channel index of `iface`, added on first sight; nullptr, or what is wrong with the name.
+const char* CandumpReader::channel_of(std::string_view iface, std::uint8_t& channel) {
   for (std::size_t i = 0; i < interfaces_.size(); ++i) {
-    if (interfaces_[i] == iface) return static_cast<std::uint8_t>(i);
+    if (interfaces_[i] == iface) {
+      channel = static_cast<std::uint8_t>(i);
+      return nullptr;
+    }
   }
-  if (interfaces_.size() >= max_interfaces) {
-    ok = false;
-    return 0;
+  // Checked once per name rather than per frame in the parser, where it would cost every line:
+  // printable ASCII only, a byte outside it is damage or binary data, never an interface.
+  for (const char c : iface) {
+    if (static_cast<std::uint8_t>(c - '!') > '~' - '!') return "interface name has a byte that is not printable ASCII";
   }
+  static const std::string too_many = "more than " + std::to_string(max_interfaces) + " distinct interface names";
+  if (interfaces_.size() >= max_interfaces) return too_many.c_str();
   interfaces_.emplace_back(iface);
-  return static_cast<std::uint8_t>(interfaces_.size() - 1);
+  channel = static_cast<std::uint8_t>(interfaces_.size() - 1);
+  return nullptr;
 }
 
 bool CandumpReader::next(CanFrame& out) {
@@ -456,10 +468,8 @@ bool CandumpReader::next(CanFrame& out) {
       report(line_, malformed_message(line, error));
       continue;
     }
-    bool ok = true;
-    parsed.frame.channel = channel_of(parsed.iface, ok);
-    if (!ok) {
-      report(line_, "more than " + std::to_string(max_interfaces) + " distinct interface names");
+    if (const char* error = channel_of(parsed.iface, parsed.frame.channel)) {
+      report(line_, malformed_message(line, error));
       continue;
     }
     out = parsed.frame;

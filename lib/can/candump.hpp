@@ -54,7 +54,8 @@ struct CandumpLine {
 };
 
 // Parses one line (no trailing newline; a trailing '\r' is accepted). Returns nullptr on success,
-// else a static message naming what was wrong. No allocation.
+// else a static message naming what was wrong. No allocation. The interface name is only
+// delimited here; CandumpReader checks each new name once (printable ASCII).
 [[nodiscard]] const char* parse_candump_line(std::string_view line, CandumpLine& out) noexcept;
 
 // Formats one frame as candump -l does, without the newline, into `buf` (>= max_candump_line).
@@ -101,7 +102,7 @@ class CandumpReader {
   std::size_t read_input(char* dst, std::size_t capacity);
   std::size_t start_input(char* dst, std::size_t got, std::size_t capacity);
   void report(std::uint64_t line, std::string message);
-  std::uint8_t channel_of(std::string_view iface, bool& ok);
+  const char* channel_of(std::string_view iface, std::uint8_t& channel);
 
   std::string path_;
   std::FILE* file_ = nullptr;

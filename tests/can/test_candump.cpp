@@ -1,6 +1,7 @@
 // test_candump.cpp — the candump -l reader and writer: exact forms, errors, round trips, can-utils.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -139,8 +140,6 @@ TEST_CASE("malformed lines are rejected with a message naming the problem") {
       {"(1700000000.1) can0 20000004##000", "cannot be CAN FD"},
       {"(1700000000.1) can0 123#00 trailing", "unexpected text"},
       {"(1700000000.1) averyveryveryverylonginterfacename0 123#00", "longer than 31"},
-      {"(1700000000.1) ca\x01" "n0 123#00", "not printable ASCII"},
-      {"(1700000000.1) can\xC3\xA9 123#00", "not printable ASCII"},
   };
   for (const auto& [line, expected] : cases) {
     INFO(line);
@@ -321,7 +320,12 @@ Outcome read_outcome(const std::string& path, std::size_t chunk_bytes = dl::can:
 }
 
 // The slow, obviously correct reader: split on '\n', a line longer than max_candump_line
-// (a CR before the newline not counted) is malformed, anything else is what the parser says.
+// (a CR before the newline not counted) is malformed, anything else is what the parser says,
+// with interface names of printable ASCII only.
+bool printable(std::string_view name) {
+  return std::all_of(name.begin(), name.end(), [](char c) { return c > ' ' && c < 127; });
+}
+
 Outcome reference_outcome(const std::string& text) {
   Outcome o;
   std::size_t start = 0;
@@ -336,7 +340,8 @@ Outcome reference_outcome(const std::string& text) {
     std::string_view content = line;
     if (content.back() == '\r') content.remove_suffix(1);
     CandumpLine p;
-    if (content.size() > dl::can::max_candump_line || dl::can::parse_candump_line(line, p) != nullptr) {
+    if (content.size() > dl::can::max_candump_line || dl::can::parse_candump_line(line, p) != nullptr ||
+        !printable(p.iface)) {
       o.error_lines.push_back(line_no);
     } else {
       o.frames.push_back(p.frame);
@@ -401,15 +406,17 @@ TEST_CASE("NUL and control bytes inside a line are reported with their column") 
                    "(3.000000) can0 123#03\0\n"s
                    "(4.000000) can\x01 123#04\n"
                    "(5.000000) can\x7f 123#05\n"
-                   "(6.000000) can0 123#06\n");
+                   "(6.000000) can0 123#06\n"
+                   "(7.000000) can\xC3\xA9 123#07\n");
   const auto o = read_outcome(path.string());
   REQUIRE(o.frames.size() == 2);
   CHECK(o.frames[1].timestamp_ns == 6'000'000'000);
-  REQUIRE(o.error_lines == std::vector<std::uint64_t>{2, 3, 4, 5});
+  REQUIRE(o.error_lines == std::vector<std::uint64_t>{2, 3, 4, 5, 7});
   CHECK(o.messages[0] == "NUL byte at column 14 (binary data)");
   CHECK(o.messages[1] == "NUL byte at column 23 (binary data)");
   CHECK(o.messages[2] == "control byte 0x01 at column 15 (binary data)");
   CHECK(o.messages[3] == "control byte 0x7F at column 15 (binary data)");
+  CHECK(o.messages[4] == "interface name has a byte that is not printable ASCII");
 }
 
 TEST_CASE("CR-LF logs and a final line without a newline read like LF logs") {
