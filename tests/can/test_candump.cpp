@@ -32,10 +32,22 @@ std::string slurp(const fs::path& p) {
   return ss.str();
 }
 
+// Per process, removed at exit: ctest runs each test case as its own process, in parallel, and
+// several of them write the same sample log.
+struct TempDir {
+  fs::path path = fs::temp_directory_path() / ("driveline-tests-" + std::to_string(::getpid()));
+  TempDir() { fs::create_directories(path); }
+  ~TempDir() {
+    std::error_code ignored;
+    fs::remove_all(path, ignored);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+};
+
 fs::path temp_file(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / "driveline-tests";
-  fs::create_directories(dir);
-  return dir / name;
+  static const TempDir dir;
+  return dir.path / name;
 }
 
 void write_text(const fs::path& p, const std::string& text) {
