@@ -246,6 +246,7 @@ int run_analyze(const AnalyzeOptions& opt) {
   if (time_shown > opt.max_errors)
     std::fprintf(stderr, "warning: %s: %zu time glitches and jumps in all\n", reader.path().c_str(), time_shown);
   drain();
+  if (reader.frame_count() == 0) std::fprintf(stderr, "warning: %s: no frames\n", reader.path().c_str());
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (csv != nullptr) std::fclose(csv);
 
