@@ -58,7 +58,8 @@ void report(benchmark::State& state, const dl::pipeline::PipelineDiagnostics& d,
   state.counters["rows"] = benchmark::Counter(static_cast<double>(d.rows) * n, benchmark::Counter::kIsRate);
   state.counters["values"] = benchmark::Counter(static_cast<double>(values) * n, benchmark::Counter::kIsRate);
   // CPU seconds per recorded second, times 3600.
-  state.counters["hour_s"] = benchmark::Counter(recording_s * n / 3600.0, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["hour_s"] =
+      benchmark::Counter(recording_s * n / 3600.0, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["events"] = static_cast<double>(d.detector.events);
 }
 

@@ -7,8 +7,7 @@ namespace dl::daemon {
 
 using namespace can;
 
-SocketCanReader::SocketCanReader(SocketCanOptions options, FrameRing& ring, LinkBackoff backoff,
-                                 int poll_timeout_ms)
+SocketCanReader::SocketCanReader(SocketCanOptions options, FrameRing& ring, LinkBackoff backoff, int poll_timeout_ms)
     : link_(std::move(options), backoff),
       ring_(ring),
       poll_timeout_ms_(poll_timeout_ms),

@@ -22,8 +22,8 @@ namespace dl::daemon {
 struct ReaderStats {
   std::uint64_t frames_received = 0;  // from the kernel (data and error frames)
   std::uint64_t error_frames = 0;
-  std::uint64_t kernel_drops = 0;     // SO_RXQ_OVFL
-  std::uint64_t ring_drops = 0;       // found the ring full
+  std::uint64_t kernel_drops = 0;  // SO_RXQ_OVFL
+  std::uint64_t ring_drops = 0;    // found the ring full
   std::uint64_t bad_size_reads = 0;
   std::uint64_t link_downs = 0;
   std::uint64_t reconnects = 0;
@@ -35,14 +35,15 @@ class SocketCanReader {
  public:
   // Opens the link (throws SocketCanError on a setup failure) and starts the thread. The ring
   // must outlive the reader; the reader is its only producer.
-  SocketCanReader(can::SocketCanOptions options, FrameRing& ring, can::LinkBackoff backoff = {}, int poll_timeout_ms = 50);
+  SocketCanReader(can::SocketCanOptions options, FrameRing& ring, can::LinkBackoff backoff = {},
+                  int poll_timeout_ms = 50);
   ~SocketCanReader();  // stops and joins
   SocketCanReader(const SocketCanReader&) = delete;
   SocketCanReader& operator=(const SocketCanReader&) = delete;
   SocketCanReader(SocketCanReader&&) = delete;
   SocketCanReader& operator=(SocketCanReader&&) = delete;
 
-  void stop() noexcept;                          // idempotent; returns once the thread has ended
+  void stop() noexcept;                              // idempotent; returns once the thread has ended
   [[nodiscard]] ReaderStats stats() const noexcept;  // any thread
 
  private:

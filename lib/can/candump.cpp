@@ -115,8 +115,8 @@ const char* parse_data(std::string_view text, std::size_t& pos, CanFrame& f, std
     if (pos + 1 >= text.size()) return "odd number of hex digits in the data";
     const int lo = hex_value(text[pos + 1]);
     if (lo < 0) return "expected a hex digit in the data";
-    if (len >= max_len) return max_len == max_classic_len ? "classic CAN data longer than 8 bytes"
-                                                          : "CAN FD data longer than 64 bytes";
+    if (len >= max_len)
+      return max_len == max_classic_len ? "classic CAN data longer than 8 bytes" : "CAN FD data longer than 64 bytes";
     f.data[len++] = static_cast<std::uint8_t>((hi << 4) | lo);
     pos += 2;
   }

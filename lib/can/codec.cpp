@@ -306,7 +306,8 @@ void MessageCodec::init_frame(CanFrame& frame) const noexcept {
   frame.id = id_;
   if (extended_) frame.flags = static_cast<std::uint8_t>(frame.flags | flag_extended);
   if (is_fd_) frame.flags = static_cast<std::uint8_t>(frame.flags | flag_fd);
-  frame.len = is_fd_ ? fd_dlc_to_len(len_to_fd_dlc(length_)) : static_cast<std::uint8_t>(std::min<std::uint32_t>(length_, 8));
+  frame.len =
+      is_fd_ ? fd_dlc_to_len(len_to_fd_dlc(length_)) : static_cast<std::uint8_t>(std::min<std::uint32_t>(length_, 8));
 }
 
 EncodeStatus MessageCodec::to_raw(std::size_t i, double physical, std::uint64_t& raw) const noexcept {
@@ -366,7 +367,8 @@ EncodeStatus MessageCodec::set_raw(CanFrame& frame, std::size_t i, std::uint64_t
   const SignalLayout& l = layouts_[i];
   if (l.kind == SignalLayout::Kind::outside) return {EncodeErrc::not_encodable, index, static_cast<double>(raw)};
   const bool signed_int = l.is_signed && l.value_type == ValueType::integer;
-  const bool fits = signed_int ? sign_extend(raw & low_mask(l.length), l.length) == raw : (raw & ~low_mask(l.length)) == 0;
+  const bool fits =
+      signed_int ? sign_extend(raw & low_mask(l.length), l.length) == raw : (raw & ~low_mask(l.length)) == 0;
   if (!fits) {
     const double shown = signed_int ? static_cast<double>(static_cast<std::int64_t>(raw)) : static_cast<double>(raw);
     return {EncodeErrc::raw_out_of_range, index, shown};
@@ -584,7 +586,8 @@ namespace {
 std::uint32_t field_group(const MessageCodec& m, std::uint32_t signal) noexcept {
   const SignalLayout& l = m.layout(signal);
   const bool simple = (l.kind == SignalLayout::Kind::intel || l.kind == SignalLayout::Kind::motorola) &&
-                      l.value_type == ValueType::integer && (l.is_signed || l.length < 64) && !m.is_muxed_signal(signal);
+                      l.value_type == ValueType::integer && (l.is_signed || l.length < 64) &&
+                      !m.is_muxed_signal(signal);
   if (!simple) return 4;
   return (l.kind == SignalLayout::Kind::motorola ? 2U : 0U) + (l.is_signed ? 1U : 0U);
 }
@@ -644,7 +647,8 @@ std::size_t SignalSelection::bound_count(std::int32_t index) const noexcept {
   return (g.field_begin[4] - g.field_begin[0]) + (g.general_end - g.general_begin);
 }
 
-std::size_t SignalSelection::decode(std::int32_t index, const CanFrame& frame, std::span<SlotValue> out) const noexcept {
+std::size_t SignalSelection::decode(std::int32_t index, const CanFrame& frame,
+                                    std::span<SlotValue> out) const noexcept {
   if (out.size() < bound_count(index) || bound_count(index) == 0) return 0;
   const Group& g = groups_[static_cast<std::size_t>(index)];
   const std::uint8_t* d = frame.data.data();

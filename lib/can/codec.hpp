@@ -53,13 +53,13 @@ struct SignalValue {
 
 enum class EncodeErrc : std::uint8_t {
   ok,
-  not_finite,          // NaN or infinity given
-  below_minimum,       // under the DBC minimum
-  above_maximum,       // over the DBC maximum
-  raw_out_of_range,    // the raw value does not fit the signal's bits
-  bad_signal,          // signal index out of range
-  too_few_values,      // encode()/encode_raw() given fewer values than the message has signals
-  not_encodable,       // factor 0, or the signal lies outside the 64-byte frame
+  not_finite,        // NaN or infinity given
+  below_minimum,     // under the DBC minimum
+  above_maximum,     // over the DBC maximum
+  raw_out_of_range,  // the raw value does not fit the signal's bits
+  bad_signal,        // signal index out of range
+  too_few_values,    // encode()/encode_raw() given fewer values than the message has signals
+  not_encodable,     // factor 0, or the signal lies outside the 64-byte frame
 };
 
 struct EncodeStatus {
@@ -196,8 +196,8 @@ class Codec {
  private:
   void index_message(std::uint32_t id, bool extended, std::uint32_t index);
 
-  std::vector<MessageCodec> messages_;  // in DBC order; the pseudo-message is left out
-  std::vector<std::uint32_t> standard_;  // 2048 entries: message index + 1, 0 = none
+  std::vector<MessageCodec> messages_;        // in DBC order; the pseudo-message is left out
+  std::vector<std::uint32_t> standard_;       // 2048 entries: message index + 1, 0 = none
   std::vector<std::uint32_t> extended_keys_;  // open addressing, key = id + 1 (0 = empty)
   std::vector<std::uint32_t> extended_values_;
   std::size_t max_signals_ = 0;

@@ -82,8 +82,8 @@ const AttributeValue* find_attribute(const Database& db, const std::vector<Attri
 }
 
 std::size_t DbcParseResult::warning_count() const noexcept {
-  return static_cast<std::size_t>(std::count_if(diagnostics.begin(), diagnostics.end(),
-                                                [](const DbcDiagnostic& d) { return d.severity == Severity::warning; }));
+  return static_cast<std::size_t>(std::count_if(
+      diagnostics.begin(), diagnostics.end(), [](const DbcDiagnostic& d) { return d.severity == Severity::warning; }));
 }
 
 std::size_t DbcParseResult::error_count() const noexcept {

@@ -70,14 +70,14 @@ using AttributeValue = std::variant<std::int64_t, double, std::string>;
 
 enum class AttributeObject : std::uint8_t {
   network,
-  node,              // BU_
-  message,           // BO_
-  signal,            // SG_
-  env_var,           // EV_
-  node_signal,       // BU_SG_REL_
-  node_env_var,      // BU_EV_REL_
-  node_message,      // BU_BO_REL_
-  signal_type,       // BA_DEF_SGTYPE_
+  node,          // BU_
+  message,       // BO_
+  signal,        // SG_
+  env_var,       // EV_
+  node_signal,   // BU_SG_REL_
+  node_env_var,  // BU_EV_REL_
+  node_message,  // BU_BO_REL_
+  signal_type,   // BA_DEF_SGTYPE_
 };
 
 enum class AttributeType : std::uint8_t { integer, hex, floating, string, enumeration };
@@ -156,17 +156,17 @@ struct SignalGroup {  // SIG_GROUP_
 };
 
 struct Message {
-  std::string name;        // long name when SystemMessageLongSymbol gives one
-  std::string short_name;  // as written on the BO_ line
+  std::string name;          // long name when SystemMessageLongSymbol gives one
+  std::string short_name;    // as written on the BO_ line
   std::uint32_t dbc_id = 0;  // as written in the file (bit 31 = extended)
   std::uint32_t id = 0;      // on-wire identifier
   bool extended = false;
-  std::uint32_t length = 0;  // bytes, from the BO_ line
-  bool is_fd = false;        // VFrameFormat says CAN FD, or the length needs FD
-  std::uint32_t cycle_time_ms = 0;  // GenMsgCycleTime (message or default); 0 = not cyclic/unknown
-  bool is_pseudo = false;  // VECTOR__INDEPENDENT_SIG_MSG: holds unassigned signals, never decoded
-  bool invalid_id = false;  // the id does not fit in 29 bits: never on the bus, never decoded
-  std::string transmitter;               // "" for Vector__XXX
+  std::uint32_t length = 0;               // bytes, from the BO_ line
+  bool is_fd = false;                     // VFrameFormat says CAN FD, or the length needs FD
+  std::uint32_t cycle_time_ms = 0;        // GenMsgCycleTime (message or default); 0 = not cyclic/unknown
+  bool is_pseudo = false;                 // VECTOR__INDEPENDENT_SIG_MSG: holds unassigned signals, never decoded
+  bool invalid_id = false;                // the id does not fit in 29 bits: never on the bus, never decoded
+  std::string transmitter;                // "" for Vector__XXX
   std::vector<std::string> transmitters;  // BO_TX_BU_
   std::vector<Signal> signals;
   std::vector<SignalGroup> signal_groups;
@@ -206,8 +206,8 @@ struct EnvironmentVariable {  // EV_ (+ ENVVAR_DATA_)
 };
 
 struct Database {
-  std::string file;     // name given to the parser, used in diagnostics
-  std::string version;  // VERSION
+  std::string file;                      // name given to the parser, used in diagnostics
+  std::string version;                   // VERSION
   std::vector<std::string> new_symbols;  // NS_
   std::uint32_t baudrate = 0;            // BS_ (rarely given)
   std::uint32_t btr1 = 0;
@@ -219,7 +219,7 @@ struct Database {
   std::vector<AttributeDefinition> attribute_definitions;
   std::vector<Attribute> attributes;  // network attributes
   std::vector<RelationAttribute> relation_attributes;
-  std::string comment;  // network comment
+  std::string comment;                 // network comment
   bool converted_from_cp1252 = false;  // the file was not UTF-8 and was read as CP1252
 
   [[nodiscard]] const Message* find_message(std::uint32_t id, bool extended) const noexcept;

@@ -32,16 +32,43 @@ struct ParseError {
 };
 
 // Every keyword of the format (the NS_ list plus the sections themselves).
-constexpr std::array<std::string_view, 35> keywords{
-    "VERSION", "NS_", "NS_DESC_", "BS_", "BU_", "BO_", "SG_", "EV_", "CM_", "BA_DEF_", "BA_", "VAL_",
-    "CAT_DEF_", "CAT_", "FILTER", "BA_DEF_DEF_", "EV_DATA_", "ENVVAR_DATA_", "SGTYPE_", "SGTYPE_VAL_",
-    "BA_DEF_SGTYPE_", "BA_SGTYPE_", "SIG_TYPE_REF_", "VAL_TABLE_", "SIG_GROUP_", "SIG_VALTYPE_",
-    "SIGTYPE_VALTYPE_", "BO_TX_BU_", "BA_DEF_REL_", "BA_REL_", "BA_DEF_DEF_REL_", "BU_SG_REL_", "BU_EV_REL_",
-    "BU_BO_REL_", "SG_MUL_VAL_"};
+constexpr std::array<std::string_view, 35> keywords{"VERSION",
+                                                    "NS_",
+                                                    "NS_DESC_",
+                                                    "BS_",
+                                                    "BU_",
+                                                    "BO_",
+                                                    "SG_",
+                                                    "EV_",
+                                                    "CM_",
+                                                    "BA_DEF_",
+                                                    "BA_",
+                                                    "VAL_",
+                                                    "CAT_DEF_",
+                                                    "CAT_",
+                                                    "FILTER",
+                                                    "BA_DEF_DEF_",
+                                                    "EV_DATA_",
+                                                    "ENVVAR_DATA_",
+                                                    "SGTYPE_",
+                                                    "SGTYPE_VAL_",
+                                                    "BA_DEF_SGTYPE_",
+                                                    "BA_SGTYPE_",
+                                                    "SIG_TYPE_REF_",
+                                                    "VAL_TABLE_",
+                                                    "SIG_GROUP_",
+                                                    "SIG_VALTYPE_",
+                                                    "SIGTYPE_VALTYPE_",
+                                                    "BO_TX_BU_",
+                                                    "BA_DEF_REL_",
+                                                    "BA_REL_",
+                                                    "BA_DEF_DEF_REL_",
+                                                    "BU_SG_REL_",
+                                                    "BU_EV_REL_",
+                                                    "BU_BO_REL_",
+                                                    "SG_MUL_VAL_"};
 
-bool is_keyword(std::string_view word) {
-  return std::find(keywords.begin(), keywords.end(), word) != keywords.end();
-}
+bool is_keyword(std::string_view word) { return std::find(keywords.begin(), keywords.end(), word) != keywords.end(); }
 
 bool is_ident_start(char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || c == '_'; }
 bool is_ident_char(char c) { return is_ident_start(c) || (c >= '0' && c <= '9'); }
@@ -201,8 +228,8 @@ class Parser {
     const SourcePos length_pos = next_pos();
     signal.length = read_u32("the signal length (bits)");
     if (signal.length < 1 || signal.length > 64) {
-      fail(length_pos, "signal '" + signal.name + "' has length " + std::to_string(signal.length) +
-                           "; expected 1..64 bits");
+      fail(length_pos,
+           "signal '" + signal.name + "' has length " + std::to_string(signal.length) + "; expected 1..64 bits");
     }
     expect_char('@', "after the signal length");
     const char order = read_char("byte order 0 (Motorola) or 1 (Intel) after '@'", "01");
@@ -373,8 +400,8 @@ class Parser {
 
   AttributeObject read_object_kind(bool relation) {
     const SourcePos pos = next_pos();
-    const std::string_view kind = read_identifier(relation ? "BU_SG_REL_, BU_EV_REL_ or BU_BO_REL_"
-                                                           : "BU_, BO_, SG_, EV_ or the attribute name");
+    const std::string_view kind =
+        read_identifier(relation ? "BU_SG_REL_, BU_EV_REL_ or BU_BO_REL_" : "BU_, BO_, SG_, EV_ or the attribute name");
     if (!relation) {
       if (kind == "BU_") return AttributeObject::node;
       if (kind == "BO_") return AttributeObject::message;
@@ -655,8 +682,8 @@ class Parser {
     if (message == nullptr) return nullptr;
     const std::int32_t index = signal_in(*message, name);
     if (index == no_signal) {
-      warn(pos, std::string(where) + " names unknown signal '" + std::string(name) + "' in message '" +
-                    message->name + "'");
+      warn(pos,
+           std::string(where) + " names unknown signal '" + std::string(name) + "' in message '" + message->name + "'");
       return nullptr;
     }
     return &message->signals[static_cast<std::size_t>(index)];
@@ -898,7 +925,8 @@ class Parser {
   std::uint32_t read_u32(const std::string& what) {
     const SourcePos pos = next_pos();
     const std::uint64_t value = read_u64(what);
-    if (value > std::numeric_limits<std::uint32_t>::max()) fail(pos, what + " is too large (" + std::to_string(value) + ")");
+    if (value > std::numeric_limits<std::uint32_t>::max())
+      fail(pos, what + " is too large (" + std::to_string(value) + ")");
     return static_cast<std::uint32_t>(value);
   }
 

@@ -60,8 +60,8 @@ void resolve_frame_kind(const Database& db, Message& m, const DiagnosticSink& si
                          " does not fit in 29 bits; it cannot be on the bus and is never decoded");
     m.invalid_id = true;
   } else if (!m.extended && m.id > max_standard_id) {
-    sink.warn(m.pos, "message '" + m.name + "' has standard id " + std::to_string(m.id) +
-                         " above 0x7FF; treated as extended");
+    sink.warn(m.pos,
+              "message '" + m.name + "' has standard id " + std::to_string(m.id) + " above 0x7FF; treated as extended");
     m.extended = true;
   }
   m.cycle_time_ms = cycle_time_ms(db, m);
@@ -96,8 +96,10 @@ void assign_default_multiplexor(Message& m, const DiagnosticSink& sink) {
       continue;
     }
     if (plain.size() > 1) {
-      sink.warn(s.pos, "signal '" + s.name + "' in message '" + m.name + "' has several candidate multiplexors "
-                           "and no SG_MUL_VAL_; using '" + m.signals[static_cast<std::size_t>(plain[0])].name + "'");
+      sink.warn(s.pos, "signal '" + s.name + "' in message '" + m.name +
+                           "' has several candidate multiplexors "
+                           "and no SG_MUL_VAL_; using '" +
+                           m.signals[static_cast<std::size_t>(plain[0])].name + "'");
     }
     s.multiplexor = plain[0];
   }
@@ -138,7 +140,8 @@ void resolve_multiplexing(Message& m, const DiagnosticSink& sink) {
     }
     Signal& mux = m.signals[static_cast<std::size_t>(s.multiplexor)];
     if (!mux.is_multiplexor) {
-      sink.warn(mux.pos, "signal '" + mux.name + "' multiplexes '" + s.name + "' but is not marked M; now a multiplexor");
+      sink.warn(mux.pos,
+                "signal '" + mux.name + "' multiplexes '" + s.name + "' but is not marked M; now a multiplexor");
       mux.is_multiplexor = true;
     }
   }

@@ -16,8 +16,8 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstring>
 #include <chrono>
+#include <cstring>
 #include <thread>
 #include <utility>
 
@@ -57,8 +57,8 @@ std::string errno_text(int error) {
 // --- errors and counters -------------------------------------------------------------------
 
 SocketCanError::SocketCanError(const std::string& interface, const std::string& step, int error)
-    : std::runtime_error("socketcan " + (interface.empty() ? std::string("(no interface)") : interface) + ": " +
-                         step + ": " + errno_text(error)),
+    : std::runtime_error("socketcan " + (interface.empty() ? std::string("(no interface)") : interface) + ": " + step +
+                         ": " + errno_text(error)),
       error_(error) {}
 
 SocketCanCounters& SocketCanCounters::operator+=(const SocketCanCounters& o) noexcept {
@@ -77,22 +77,32 @@ SocketCanCounters& SocketCanCounters::operator+=(const SocketCanCounters& o) noe
 
 IoStatus status_of_errno(int error) noexcept {
   switch (error) {
-    case ENETDOWN: return IoStatus::link_down;
+    case ENETDOWN:
+      return IoStatus::link_down;
     case ENODEV:
-    case ENXIO: return IoStatus::no_device;
-    default: return IoStatus::error;
+    case ENXIO:
+      return IoStatus::no_device;
+    default:
+      return IoStatus::error;
   }
 }
 
 const char* to_string(IoStatus status) noexcept {
   switch (status) {
-    case IoStatus::ok: return "ok";
-    case IoStatus::timeout: return "timeout";
-    case IoStatus::buffer_full: return "buffer full";
-    case IoStatus::link_down: return "link down";
-    case IoStatus::no_device: return "no device";
-    case IoStatus::invalid: return "invalid frame";
-    case IoStatus::error: return "error";
+    case IoStatus::ok:
+      return "ok";
+    case IoStatus::timeout:
+      return "timeout";
+    case IoStatus::buffer_full:
+      return "buffer full";
+    case IoStatus::link_down:
+      return "link down";
+    case IoStatus::no_device:
+      return "no device";
+    case IoStatus::invalid:
+      return "invalid frame";
+    case IoStatus::error:
+      return "error";
   }
   return "?";
 }
@@ -213,8 +223,8 @@ void SocketCan::configure_timestamps() {
     constexpr std::uint32_t hw = SOF_TIMESTAMPING_RX_HARDWARE | SOF_TIMESTAMPING_RAW_HARDWARE;
     if (::ioctl(fd_, SIOCETHTOOL, &ifr) == 0 && (info.so_timestamping & hw) == hw) {
       // Software stamps too, so a frame the device did not stamp still gets a kernel time.
-      const int flags = SOF_TIMESTAMPING_RX_HARDWARE | SOF_TIMESTAMPING_RAW_HARDWARE |
-                        SOF_TIMESTAMPING_RX_SOFTWARE | SOF_TIMESTAMPING_SOFTWARE;
+      const int flags = SOF_TIMESTAMPING_RX_HARDWARE | SOF_TIMESTAMPING_RAW_HARDWARE | SOF_TIMESTAMPING_RX_SOFTWARE |
+                        SOF_TIMESTAMPING_SOFTWARE;
       if (::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPING, &flags, sizeof flags) == 0) {
         stamp_source_ = TimestampSource::hardware;
         return;
@@ -480,9 +490,8 @@ LinkResult CanLink::send(const CanFrame& frame) noexcept {
 
 std::vector<can_filter> build_filters(std::span<const CanId> ids) {
   std::vector<CanId> unique(ids.begin(), ids.end());
-  std::sort(unique.begin(), unique.end(), [](const CanId& a, const CanId& b) {
-    return a.extended != b.extended ? b.extended : a.id < b.id;
-  });
+  std::sort(unique.begin(), unique.end(),
+            [](const CanId& a, const CanId& b) { return a.extended != b.extended ? b.extended : a.id < b.id; });
   unique.erase(std::unique(unique.begin(), unique.end()), unique.end());
   std::vector<can_filter> filters;
   filters.reserve(unique.size());
@@ -506,7 +515,8 @@ bool from_kernel(const void* bytes, std::size_t size, CanFrame& out) noexcept {
     std::memcpy(&cf, bytes, sizeof cf);
     can_id = cf.can_id;
     out.len = std::min<std::uint8_t>(cf.len, CAN_MAX_DLEN);
-    if (out.len == CAN_MAX_DLEN && cf.len8_dlc > CAN_MAX_DLEN && cf.len8_dlc <= CAN_MAX_RAW_DLC) out.len8_dlc = cf.len8_dlc;
+    if (out.len == CAN_MAX_DLEN && cf.len8_dlc > CAN_MAX_DLEN && cf.len8_dlc <= CAN_MAX_RAW_DLC)
+      out.len8_dlc = cf.len8_dlc;
     if ((can_id & CAN_RTR_FLAG) == 0 || (can_id & CAN_ERR_FLAG) != 0) std::memcpy(out.data.data(), cf.data, out.len);
   } else if (size == CANFD_MTU) {
     canfd_frame cf{};
@@ -620,11 +630,16 @@ CanErrorInfo decode_error_frame(const CanFrame& frame) noexcept {
 
 const char* to_string(ControllerState state) noexcept {
   switch (state) {
-    case ControllerState::unknown: return "unknown";
-    case ControllerState::active: return "error-active";
-    case ControllerState::warning: return "error-warning";
-    case ControllerState::passive: return "error-passive";
-    case ControllerState::bus_off: return "bus-off";
+    case ControllerState::unknown:
+      return "unknown";
+    case ControllerState::active:
+      return "error-active";
+    case ControllerState::warning:
+      return "error-warning";
+    case ControllerState::passive:
+      return "error-passive";
+    case ControllerState::bus_off:
+      return "bus-off";
   }
   return "?";
 }
@@ -644,26 +659,38 @@ void append_bits(std::string& out, std::uint32_t bits, std::span<const std::pair
 
 const char* protocol_location_name(std::uint8_t loc) noexcept {
   switch (loc) {
-    case CAN_ERR_PROT_LOC_SOF: return "sof";
+    case CAN_ERR_PROT_LOC_SOF:
+      return "sof";
     case CAN_ERR_PROT_LOC_ID28_21:
     case CAN_ERR_PROT_LOC_ID20_18:
     case CAN_ERR_PROT_LOC_ID17_13:
     case CAN_ERR_PROT_LOC_ID12_05:
-    case CAN_ERR_PROT_LOC_ID04_00: return "id";
+    case CAN_ERR_PROT_LOC_ID04_00:
+      return "id";
     case CAN_ERR_PROT_LOC_SRTR:
-    case CAN_ERR_PROT_LOC_RTR: return "rtr";
-    case CAN_ERR_PROT_LOC_IDE: return "ide";
+    case CAN_ERR_PROT_LOC_RTR:
+      return "rtr";
+    case CAN_ERR_PROT_LOC_IDE:
+      return "ide";
     case CAN_ERR_PROT_LOC_RES0:
-    case CAN_ERR_PROT_LOC_RES1: return "reserved";
-    case CAN_ERR_PROT_LOC_DLC: return "dlc";
-    case CAN_ERR_PROT_LOC_DATA: return "data";
+    case CAN_ERR_PROT_LOC_RES1:
+      return "reserved";
+    case CAN_ERR_PROT_LOC_DLC:
+      return "dlc";
+    case CAN_ERR_PROT_LOC_DATA:
+      return "data";
     case CAN_ERR_PROT_LOC_CRC_SEQ:
-    case CAN_ERR_PROT_LOC_CRC_DEL: return "crc";
+    case CAN_ERR_PROT_LOC_CRC_DEL:
+      return "crc";
     case CAN_ERR_PROT_LOC_ACK:
-    case CAN_ERR_PROT_LOC_ACK_DEL: return "ack";
-    case CAN_ERR_PROT_LOC_EOF: return "eof";
-    case CAN_ERR_PROT_LOC_INTERM: return "intermission";
-    default: return "unspecified";
+    case CAN_ERR_PROT_LOC_ACK_DEL:
+      return "ack";
+    case CAN_ERR_PROT_LOC_EOF:
+      return "eof";
+    case CAN_ERR_PROT_LOC_INTERM:
+      return "intermission";
+    default:
+      return "unspecified";
   }
 }
 
@@ -671,15 +698,17 @@ const char* protocol_location_name(std::uint8_t loc) noexcept {
 
 std::string describe(const CanErrorInfo& info) {
   using Names = std::pair<std::uint32_t, const char*>;
-  static constexpr Names controller_names[] = {
-      {CAN_ERR_CRTL_RX_OVERFLOW, "rx-overflow"}, {CAN_ERR_CRTL_TX_OVERFLOW, "tx-overflow"},
-      {CAN_ERR_CRTL_RX_WARNING, "rx-warning"},   {CAN_ERR_CRTL_TX_WARNING, "tx-warning"},
-      {CAN_ERR_CRTL_RX_PASSIVE, "rx-passive"},   {CAN_ERR_CRTL_TX_PASSIVE, "tx-passive"},
-      {CAN_ERR_CRTL_ACTIVE, "active"}};
-  static constexpr Names protocol_names[] = {
-      {CAN_ERR_PROT_BIT, "bit"},         {CAN_ERR_PROT_FORM, "form"},   {CAN_ERR_PROT_STUFF, "stuff"},
-      {CAN_ERR_PROT_BIT0, "bit0"},       {CAN_ERR_PROT_BIT1, "bit1"},   {CAN_ERR_PROT_OVERLOAD, "overload"},
-      {CAN_ERR_PROT_ACTIVE, "active"},   {CAN_ERR_PROT_TX, "tx"}};
+  static constexpr Names controller_names[] = {{CAN_ERR_CRTL_RX_OVERFLOW, "rx-overflow"},
+                                               {CAN_ERR_CRTL_TX_OVERFLOW, "tx-overflow"},
+                                               {CAN_ERR_CRTL_RX_WARNING, "rx-warning"},
+                                               {CAN_ERR_CRTL_TX_WARNING, "tx-warning"},
+                                               {CAN_ERR_CRTL_RX_PASSIVE, "rx-passive"},
+                                               {CAN_ERR_CRTL_TX_PASSIVE, "tx-passive"},
+                                               {CAN_ERR_CRTL_ACTIVE, "active"}};
+  static constexpr Names protocol_names[] = {{CAN_ERR_PROT_BIT, "bit"},       {CAN_ERR_PROT_FORM, "form"},
+                                             {CAN_ERR_PROT_STUFF, "stuff"},   {CAN_ERR_PROT_BIT0, "bit0"},
+                                             {CAN_ERR_PROT_BIT1, "bit1"},     {CAN_ERR_PROT_OVERLOAD, "overload"},
+                                             {CAN_ERR_PROT_ACTIVE, "active"}, {CAN_ERR_PROT_TX, "tx"}};
   std::string out;
   auto word = [&out](const char* w) {
     if (!out.empty()) out += ' ';

@@ -58,19 +58,19 @@ struct CanId {
 inline constexpr std::uint32_t all_error_classes = CAN_ERR_MASK;
 
 struct SocketCanOptions {
-  std::string interface;               // e.g. "can0", "vcan0"
-  bool fd = false;                     // ask for CAN FD frames (CAN_RAW_FD_FRAMES)
-  std::vector<CanId> ids;              // data frames to receive; empty = all of them
-  bool receive = true;                 // false: a send-only socket (kernel filter passes nothing)
+  std::string interface;                         // e.g. "can0", "vcan0"
+  bool fd = false;                               // ask for CAN FD frames (CAN_RAW_FD_FRAMES)
+  std::vector<CanId> ids;                        // data frames to receive; empty = all of them
+  bool receive = true;                           // false: a send-only socket (kernel filter passes nothing)
   std::uint32_t error_mask = all_error_classes;  // CAN_ERR_* classes to receive; 0 = none
-  bool loopback = true;                // CAN_RAW_LOOPBACK: other local sockets see what we send
-  bool receive_own = false;            // CAN_RAW_RECV_OWN_MSGS: this socket sees what it sends
-  bool hardware_timestamps = true;     // use device stamps when the device advertises them
-  int receive_buffer_bytes = 0;        // SO_RCVBUF(FORCE) request; 0 = kernel default
-  std::size_t batch = 32;              // frames per recvmmsg call (buffers allocated once)
-  int send_retries = 3;                // extra attempts after ENOBUFS/EAGAIN before dropping
-  std::int64_t send_retry_wait_ns = 200'000;  // wait for POLLOUT between attempts
-  std::uint8_t channel = 0;            // stamped into CanFrame::channel of received frames
+  bool loopback = true;                          // CAN_RAW_LOOPBACK: other local sockets see what we send
+  bool receive_own = false;                      // CAN_RAW_RECV_OWN_MSGS: this socket sees what it sends
+  bool hardware_timestamps = true;               // use device stamps when the device advertises them
+  int receive_buffer_bytes = 0;                  // SO_RCVBUF(FORCE) request; 0 = kernel default
+  std::size_t batch = 32;                        // frames per recvmmsg call (buffers allocated once)
+  int send_retries = 3;                          // extra attempts after ENOBUFS/EAGAIN before dropping
+  std::int64_t send_retry_wait_ns = 200'000;     // wait for POLLOUT between attempts
+  std::uint8_t channel = 0;                      // stamped into CanFrame::channel of received frames
 };
 
 enum class TimestampSource : std::uint8_t { software, hardware };
@@ -83,21 +83,21 @@ struct SocketCanCounters {
   std::uint64_t bad_size_reads = 0;    // reads of neither CAN_MTU nor CANFD_MTU bytes, or truncated
   std::uint64_t hw_stamp_missing = 0;  // hardware mode, frame without a hardware stamp
   std::uint64_t frames_sent = 0;
-  std::uint64_t send_retries = 0;      // ENOBUFS/EAGAIN met and retried
-  std::uint64_t send_dropped = 0;      // gave up after send_retries: frame not sent
-  std::uint64_t send_invalid = 0;      // frame refused before the kernel (see validate_for_send)
-  std::uint64_t send_errors = 0;       // other send failures (link down included)
+  std::uint64_t send_retries = 0;  // ENOBUFS/EAGAIN met and retried
+  std::uint64_t send_dropped = 0;  // gave up after send_retries: frame not sent
+  std::uint64_t send_invalid = 0;  // frame refused before the kernel (see validate_for_send)
+  std::uint64_t send_errors = 0;   // other send failures (link down included)
   SocketCanCounters& operator+=(const SocketCanCounters& other) noexcept;
 };
 
 enum class IoStatus : std::uint8_t {
-  ok,          // receive: frames (possibly 0 on EINTR) delivered; send: sent
-  timeout,     // receive: nothing within the timeout
-  buffer_full, // send: still ENOBUFS/EAGAIN after the retries; the frame was dropped (counted)
-  link_down,   // ENETDOWN: the interface went down
-  no_device,   // ENODEV/ENXIO: the interface went away
-  invalid,     // send: the frame cannot be sent on this socket (see validate_for_send)
-  error,       // anything else; `error` holds errno
+  ok,           // receive: frames (possibly 0 on EINTR) delivered; send: sent
+  timeout,      // receive: nothing within the timeout
+  buffer_full,  // send: still ENOBUFS/EAGAIN after the retries; the frame was dropped (counted)
+  link_down,    // ENETDOWN: the interface went down
+  no_device,    // ENODEV/ENXIO: the interface went away
+  invalid,      // send: the frame cannot be sent on this socket (see validate_for_send)
+  error,        // anything else; `error` holds errno
 };
 [[nodiscard]] const char* to_string(IoStatus status) noexcept;
 
@@ -142,8 +142,8 @@ class SocketCan {
   [[nodiscard]] int native_handle() const noexcept { return fd_; }
   [[nodiscard]] const SocketCanOptions& options() const noexcept { return options_; }
   [[nodiscard]] int interface_index() const noexcept { return ifindex_; }
-  [[nodiscard]] bool fd_enabled() const noexcept { return fd_enabled_; }            // granted by the kernel
-  [[nodiscard]] bool interface_fd_capable() const noexcept { return iface_fd_; }    // MTU == CANFD_MTU
+  [[nodiscard]] bool fd_enabled() const noexcept { return fd_enabled_; }          // granted by the kernel
+  [[nodiscard]] bool interface_fd_capable() const noexcept { return iface_fd_; }  // MTU == CANFD_MTU
   [[nodiscard]] bool kernel_filter_active() const noexcept { return filter_active_; }
   [[nodiscard]] TimestampSource timestamp_source() const noexcept { return stamp_source_; }
   [[nodiscard]] int receive_buffer_bytes() const noexcept { return rcvbuf_bytes_; }  // as granted
@@ -174,8 +174,8 @@ class SocketCan {
 // --- CanLink: a socket that comes back ------------------------------------------------------
 
 struct LinkBackoff {
-  std::int64_t initial_ns = 10'000'000;   // first retry after 10 ms (the first is immediate)
-  std::int64_t max_ns = 1'000'000'000;    // doubling up to 1 s
+  std::int64_t initial_ns = 10'000'000;  // first retry after 10 ms (the first is immediate)
+  std::int64_t max_ns = 1'000'000'000;   // doubling up to 1 s
 };
 
 enum class LinkEvent : std::uint8_t { none, down, up };
@@ -294,13 +294,13 @@ enum class ControllerState : std::uint8_t { unknown, active, warning, passive, b
 // An error frame taken apart (linux/can/error.h). Fields that the frame's classes do not cover
 // are zero.
 struct CanErrorInfo {
-  std::uint32_t classes = 0;           // CAN_ERR_* class bits
+  std::uint32_t classes = 0;              // CAN_ERR_* class bits
   std::uint8_t lost_arbitration_bit = 0;  // CAN_ERR_LOSTARB: bit number, 0 = unspecified
-  std::uint8_t controller = 0;         // CAN_ERR_CRTL: CAN_ERR_CRTL_* bits
-  std::uint8_t protocol_type = 0;      // CAN_ERR_PROT: CAN_ERR_PROT_* bits
-  std::uint8_t protocol_location = 0;  // CAN_ERR_PROT: CAN_ERR_PROT_LOC_*
-  std::uint8_t transceiver = 0;        // CAN_ERR_TRX: CAN_ERR_TRX_*
-  bool counters_valid = false;         // CAN_ERR_CNT
+  std::uint8_t controller = 0;            // CAN_ERR_CRTL: CAN_ERR_CRTL_* bits
+  std::uint8_t protocol_type = 0;         // CAN_ERR_PROT: CAN_ERR_PROT_* bits
+  std::uint8_t protocol_location = 0;     // CAN_ERR_PROT: CAN_ERR_PROT_LOC_*
+  std::uint8_t transceiver = 0;           // CAN_ERR_TRX: CAN_ERR_TRX_*
+  bool counters_valid = false;            // CAN_ERR_CNT
   std::uint8_t tx_errors = 0;
   std::uint8_t rx_errors = 0;
   ControllerState state = ControllerState::unknown;  // what the frame says the controller is in

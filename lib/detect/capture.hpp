@@ -33,7 +33,7 @@ struct Capture {
   std::size_t contact = 0;  // first lash crossing completed after the trigger (SB: release); 0 none
   std::int64_t t0_ns = 0;
   std::size_t mismatch_run = 0;  // consecutive rows off the gear ratio
-  int tcc_min = -1;  // least-locked TCM state seen in the window
+  int tcc_min = -1;              // least-locked TCM state seen in the window
   std::array<std::vector<double>, window_signal_count> data{};
   std::array<std::uint32_t, window_signal_count> invalid{};
 };

@@ -6,7 +6,8 @@ namespace dl::detect {
 namespace {
 
 void check_range(std::vector<std::string>& problems, const char* name, double v, double lo, double hi) {
-  if (!(std::isfinite(v) && v >= lo && v <= hi)) problems.push_back(text_format("{} = {} is outside [{}, {}]", name, v, lo, hi));
+  if (!(std::isfinite(v) && v >= lo && v <= hi))
+    problems.push_back(text_format("{} = {} is outside [{}, {}]", name, v, lo, hi));
 }
 
 }  // namespace
@@ -46,7 +47,8 @@ std::vector<std::string> validate(const DetectorConfig& c) {
   check_range(p, "lash_band_nm", c.lash_band_nm, 0.0, 1000.0);
   check_range(p, "lash_exit_nm", c.lash_exit_nm, c.lash_band_nm, 1000.0);
   check_range(p, "lash_min_flat_s", c.lash_min_flat_s, 0.0, 1.0);
-  if (c.gear_source == GearSource::ratio && !c.ratios.valid()) p.push_back("gear_source ratio needs valid gear and final-drive ratios");
+  if (c.gear_source == GearSource::ratio && !c.ratios.valid())
+    p.push_back("gear_source ratio needs valid gear and final-drive ratios");
   return p;
 }
 

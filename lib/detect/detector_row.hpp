@@ -20,9 +20,9 @@ struct DetectorRow {
   std::int64_t t_ns = 0;
   std::array<double, window_signal_count> value{};  // read only where valid
   std::array<bool, window_signal_count> valid{};
-  int gear_channel = 0;        // as reported (0 when invalid)
+  int gear_channel = 0;  // as reported (0 when invalid)
   bool gear_channel_valid = false;
-  int tcc_state = -1;          // TCM lock-up state 0 open, 1 slipping, 2 locked; -1 unknown
+  int tcc_state = -1;  // TCM lock-up state 0 open, 1 slipping, 2 locked; -1 unknown
 };
 
 struct DetectorCounters {
@@ -31,7 +31,7 @@ struct DetectorCounters {
   std::uint64_t triggers_ti = 0;
   std::uint64_t triggers_to = 0;
   std::uint64_t triggers_sb = 0;
-  std::uint64_t events = 0;              // completed and handed on
+  std::uint64_t events = 0;  // completed and handed on
   std::uint64_t rejected_no_gear = 0;
   std::uint64_t rejected_shift = 0;      // gear change near or inside the window
   std::uint64_t rejected_ratio = 0;      // TIS/TOS left the gear ratio inside the window
@@ -39,7 +39,7 @@ struct DetectorCounters {
   std::uint64_t rejected_truncated = 0;  // the input ended before a TI/SB could be told apart
   std::uint64_t truncated_events = 0;    // emitted with a window the input cut short
   std::uint64_t gear_changes = 0;
-  std::uint64_t gear_unknown_rows = 0;    // no valid gear source: the last gear was held
+  std::uint64_t gear_unknown_rows = 0;     // no valid gear source: the last gear was held
   std::uint64_t windows_with_invalid = 0;  // completed with invalid samples in some signal
   std::uint64_t filter_failures = 0;       // a zero-phase filter refused a window (metric invalid)
 };

@@ -21,10 +21,10 @@ enum class TriggerSource : std::uint8_t { pedal, torque };
 enum class TccClass : std::uint8_t { unknown, locked, controlled_slip, open };
 enum class ImpactSide : std::uint8_t { unknown, none, differential, transmission };
 
-[[nodiscard]] std::string_view to_string(EventType t) noexcept;       // "TI", "TO", "SB"
-[[nodiscard]] std::string_view to_string(TriggerSource s) noexcept;   // "pedal", "torque"
-[[nodiscard]] std::string_view to_string(TccClass c) noexcept;        // "locked", "controlled_slip", "open", "unknown"
-[[nodiscard]] std::string_view to_string(ImpactSide s) noexcept;      // "differential", "transmission", "none", "unknown"
+[[nodiscard]] std::string_view to_string(EventType t) noexcept;      // "TI", "TO", "SB"
+[[nodiscard]] std::string_view to_string(TriggerSource s) noexcept;  // "pedal", "torque"
+[[nodiscard]] std::string_view to_string(TccClass c) noexcept;       // "locked", "controlled_slip", "open", "unknown"
+[[nodiscard]] std::string_view to_string(ImpactSide s) noexcept;  // "differential", "transmission", "none", "unknown"
 
 // The signals captured in every event window (speeds on the TIS plane).
 enum class WindowSignal : std::uint8_t {
@@ -54,10 +54,10 @@ struct Metric {
 // A read-only view of one captured window; valid until the detector's next process() call.
 struct EventWindow {
   double sample_rate_hz = 0.0;
-  std::int64_t t0_ns = 0;        // time of sample 0
-  std::size_t size = 0;          // samples captured
-  std::size_t trigger = 0;       // index of the first sample at or after the trigger time
-  std::size_t sb_release = 0;    // SB only: index of the first sample at or after the TO crossing
+  std::int64_t t0_ns = 0;      // time of sample 0
+  std::size_t size = 0;        // samples captured
+  std::size_t trigger = 0;     // index of the first sample at or after the trigger time
+  std::size_t sb_release = 0;  // SB only: index of the first sample at or after the TO crossing
   // Where the free decay can begin: the CAN torque has settled (settle_fraction of its change
   // after the trigger, or after an SB's release) and the lock-up clutch has closed again.
   std::size_t onset = 0;
@@ -93,8 +93,8 @@ struct Event {
   TccClass tcc = TccClass::unknown;
   std::array<Metric, speed_channel_count> pp_rpm{};  // band-passed peak-to-peak, TIS plane
   Metric pp_seat_g;
-  int lash_crossings = -1;  // full torque reversals through a flat near-zero region; -1 unknown
-  int lash_entries = -1;    // flat regions left on the side they were entered (no crossing)
+  int lash_crossings = -1;                       // full torque reversals through a flat near-zero region; -1 unknown
+  int lash_entries = -1;                         // flat regions left on the side they were entered (no crossing)
   ImpactSide impact_side = ImpactSide::unknown;  // of the first crossing (Fig. 14-15)
 };
 

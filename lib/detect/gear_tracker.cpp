@@ -37,11 +37,13 @@ int GearTracker::gear_of(const DetectorRow& row, DetectorCounters& counters) con
   const bool channel_ok = row.gear_channel_valid && row.gear_channel >= 0 && row.gear_channel <= max_gears;
   const std::size_t tos = index(WindowSignal::tos_rpm);
   const bool speeds_ok = row.valid[tos] && row.valid[index(WindowSignal::tis_rpm)];
-  if (source_ != GearSource::ratio && channel_ok && (row.gear_channel > 0 || source_ == GearSource::channel || !speeds_ok)) {
+  if (source_ != GearSource::ratio && channel_ok &&
+      (row.gear_channel > 0 || source_ == GearSource::channel || !speeds_ok)) {
     return row.gear_channel;
   }
   if (source_ != GearSource::channel && speeds_ok) {
-    return gear_from_speeds(ratios_, row.value[index(WindowSignal::tis_rpm)], row.value[tos], ratio_tolerance_, min_tos_rpm_);
+    return gear_from_speeds(ratios_, row.value[index(WindowSignal::tis_rpm)], row.value[tos], ratio_tolerance_,
+                            min_tos_rpm_);
   }
   ++counters.gear_unknown_rows;
   return gear_;

@@ -14,7 +14,7 @@
 namespace dl::detect {
 
 struct Edge {
-  int direction = 0;     // +1 rise, -1 fall, 0 none
+  int direction = 0;      // +1 rise, -1 fall, 0 none
   std::int64_t t_ns = 0;  // interpolated crossing (direction != 0 only)
 };
 

@@ -61,7 +61,7 @@ Metric ramp_rate(std::span<const double> x, std::size_t base_begin, std::size_t 
 // change after `start`; `start` when the change is too small to tell.
 std::size_t torque_settled(const EventWindow& w, MetricContext m, std::size_t start, bool falling) noexcept {
   const WindowSignal q = usable(w, m.config, WindowSignal::engine_torque_nm) ? WindowSignal::engine_torque_nm
-                                                                              : WindowSignal::prop_torque_nm;
+                                                                             : WindowSignal::prop_torque_nm;
   const auto y = filtered(w, m, m.filters.lowpass(), q);
   if (!y) return start;
   const std::span<const double> f = *y;
@@ -160,7 +160,8 @@ bool lash_metrics(const EventWindow& w, MetricContext m, Event& e, std::size_t& 
   const auto y = filtered(w, m, m.filters.lowpass(), WindowSignal::prop_torque_nm);
   if (!y) return false;
   const std::span<const double> f = *y;
-  const std::size_t min_flat = std::max<std::size_t>(grid_samples(m.config.lash_min_flat_s, m.config.sample_rate_hz), 1);
+  const std::size_t min_flat =
+      std::max<std::size_t>(grid_samples(m.config.lash_min_flat_s, m.config.sample_rate_hz), 1);
   int side = 0;  // sign of the contact last seen outside the exit band
   std::size_t flat = 0;
   int crossings = 0;

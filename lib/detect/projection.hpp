@@ -44,7 +44,7 @@ struct TisScale {
 
 // The gear whose ratio is closest to tis_rpm / tos_rpm, when it lies within `tolerance`
 // (relative); 0 otherwise (slipping shift, clutch open, standstill below min_tos_rpm).
-[[nodiscard]] int gear_from_speeds(const DrivelineRatios& ratios, double tis_rpm, double tos_rpm,
-                                   double tolerance, double min_tos_rpm) noexcept;
+[[nodiscard]] int gear_from_speeds(const DrivelineRatios& ratios, double tis_rpm, double tos_rpm, double tolerance,
+                                   double min_tos_rpm) noexcept;
 
 }  // namespace dl::detect

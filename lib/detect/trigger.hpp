@@ -34,7 +34,9 @@ class Trigger {
     edge_.interrupt();
     boxcar_.reset();
   }
-  [[nodiscard]] TriggerSource source() const noexcept { return use_pedal_ ? TriggerSource::pedal : TriggerSource::torque; }
+  [[nodiscard]] TriggerSource source() const noexcept {
+    return use_pedal_ ? TriggerSource::pedal : TriggerSource::torque;
+  }
 
  private:
   TriggerStep pedal(const DetectorRow& row) noexcept;

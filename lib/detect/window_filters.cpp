@@ -22,8 +22,9 @@ void WindowFilters::configure(const DetectorConfig& config, std::size_t window_s
   band_ = design_or_throw({dsp::FilterFamily::butterworth, dsp::FilterBand::bandpass, config.shuffle_band_order, fs,
                            config.shuffle_band_low_hz, config.shuffle_band_high_hz, 40.0},
                           "shuffle band-pass");
-  lowpass_ = design_or_throw({dsp::FilterFamily::butterworth, dsp::FilterBand::lowpass, 2, fs, config.torque_lowpass_hz, 0.0, 40.0},
-                             "torque low-pass");
+  lowpass_ = design_or_throw(
+      {dsp::FilterFamily::butterworth, dsp::FilterBand::lowpass, 2, fs, config.torque_lowpass_hz, 0.0, 40.0},
+      "torque low-pass");
   const std::size_t pad = std::max(dsp::sosfiltfilt_default_padlen(band_), dsp::sosfiltfilt_default_padlen(lowpass_));
   scratch_.assign(dsp::sosfiltfilt_scratch_size(window_samples, pad), 0.0);
   out_.assign(window_samples, 0.0);

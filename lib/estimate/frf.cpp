@@ -28,11 +28,16 @@ struct FftwPlanDestroy {
 
 std::string_view to_string(FrfReject r) noexcept {
   switch (r) {
-    case FrfReject::none: return "none";
-    case FrfReject::not_configured: return "not configured";
-    case FrfReject::mismatched: return "input and output lengths differ";
-    case FrfReject::too_short: return "shorter than one segment";
-    case FrfReject::nonfinite: return "non-finite sample";
+    case FrfReject::none:
+      return "none";
+    case FrfReject::not_configured:
+      return "not configured";
+    case FrfReject::mismatched:
+      return "input and output lengths differ";
+    case FrfReject::too_short:
+      return "shorter than one segment";
+    case FrfReject::nonfinite:
+      return "non-finite sample";
   }
   return "unknown";
 }
@@ -44,7 +49,7 @@ struct FrfAccumulator::Plan {
   std::unique_ptr<double, FftwFree> in;
   std::unique_ptr<fftw_complex, FftwFree> out;
   std::unique_ptr<std::remove_pointer_t<fftw_plan>, FftwPlanDestroy> plan;
-  std::vector<double> window;               // periodic Hann
+  std::vector<double> window;                // periodic Hann
   std::vector<std::complex<double>> x_bins;  // the input segment's spectrum, kept for Sxy
   double window_power = 0.0;                 // sum(w^2)
 
@@ -72,7 +77,8 @@ bool FrfAccumulator::configure(const FrfConfig& config, std::string_view* error)
     if (error != nullptr) *error = why;
     return false;
   };
-  if (!(std::isfinite(config.sample_rate_hz) && config.sample_rate_hz > 0.0)) return fail("frf: sample rate must be finite and positive");
+  if (!(std::isfinite(config.sample_rate_hz) && config.sample_rate_hz > 0.0))
+    return fail("frf: sample rate must be finite and positive");
   if (config.segment_length < 8) return fail("frf: segment length must be at least 8 samples");
   if (config.segment_length > max_segment_length) return fail("frf: segment length above 2^22 samples");
   if (config.overlap_samples >= config.segment_length) return fail("frf: overlap must be shorter than a segment");
@@ -160,7 +166,8 @@ FrfResult FrfAccumulator::result() const {
   r.pxy.assign(bins, {});
   r.h1.assign(bins, {});
   r.coherence.assign(bins, 0.0);
-  for (std::size_t k = 0; k < bins; ++k) r.freq_hz[k] = static_cast<double>(k) * config_.sample_rate_hz / static_cast<double>(n);
+  for (std::size_t k = 0; k < bins; ++k)
+    r.freq_hz[k] = static_cast<double>(k) * config_.sample_rate_hz / static_cast<double>(n);
   if (segments_ == 0) return r;
   const double density = 1.0 / (config_.sample_rate_hz * plan_->window_power * static_cast<double>(segments_));
   for (std::size_t k = 0; k < bins; ++k) {

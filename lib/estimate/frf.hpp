@@ -37,8 +37,8 @@ namespace dl::estimate {
 
 struct FrfConfig {
   double sample_rate_hz = 500.0;
-  std::size_t segment_length = 512;  // nperseg, >= 8
-  std::size_t overlap_samples = 256; // noverlap, < segment_length
+  std::size_t segment_length = 512;   // nperseg, >= 8
+  std::size_t overlap_samples = 256;  // noverlap, < segment_length
 };
 
 // Why add() refused a window (each cause is counted).
@@ -74,7 +74,9 @@ class FrfAccumulator {
   void reset();
 
   [[nodiscard]] std::uint64_t rejected_windows() const noexcept { return rejected_; }
-  [[nodiscard]] std::uint64_t rejected(FrfReject why) const noexcept { return rejected_by_[static_cast<std::size_t>(why)]; }
+  [[nodiscard]] std::uint64_t rejected(FrfReject why) const noexcept {
+    return rejected_by_[static_cast<std::size_t>(why)];
+  }
   [[nodiscard]] FrfReject last_reject() const noexcept { return last_reject_; }  // of the latest add()
   [[nodiscard]] std::uint64_t windows() const noexcept { return windows_; }
   [[nodiscard]] std::uint64_t segments() const noexcept { return segments_; }

@@ -84,8 +84,11 @@ class FrameClock {
  private:
   // Within the limits, computed without overflow for any pair of int64 times.
   [[nodiscard]] bool in_line(std::int64_t reference_ns, std::int64_t t_ns) const noexcept {
-    if (t_ns >= reference_ns) return static_cast<std::uint64_t>(t_ns) - static_cast<std::uint64_t>(reference_ns) <= static_cast<std::uint64_t>(forward_ns_);
-    return static_cast<std::uint64_t>(reference_ns) - static_cast<std::uint64_t>(t_ns) <= static_cast<std::uint64_t>(backward_ns_);
+    if (t_ns >= reference_ns)
+      return static_cast<std::uint64_t>(t_ns) - static_cast<std::uint64_t>(reference_ns) <=
+             static_cast<std::uint64_t>(forward_ns_);
+    return static_cast<std::uint64_t>(reference_ns) - static_cast<std::uint64_t>(t_ns) <=
+           static_cast<std::uint64_t>(backward_ns_);
   }
   void take(std::int64_t t_ns) noexcept {
     if (t_ns > newest_ns_) newest_ns_ = t_ns;

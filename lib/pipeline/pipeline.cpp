@@ -12,8 +12,8 @@ namespace dl::pipeline {
 using detect::text_format;
 namespace {
 
-using dsp::Channel;
 using detect::WindowSignal;
+using dsp::Channel;
 
 constexpr double nan = std::numeric_limits<double>::quiet_NaN();
 
@@ -21,11 +21,16 @@ std::size_t wi(WindowSignal s) noexcept { return detect::index(s); }
 
 WindowSignal shuffle_window_signal(ShuffleSignal s) noexcept {
   switch (s) {
-    case ShuffleSignal::tos: return WindowSignal::tos_rpm;
-    case ShuffleSignal::diff: return WindowSignal::diff_rpm;
-    case ShuffleSignal::prop_torque: return WindowSignal::prop_torque_nm;
-    case ShuffleSignal::engine: return WindowSignal::engine_rpm;
-    case ShuffleSignal::tis: break;
+    case ShuffleSignal::tos:
+      return WindowSignal::tos_rpm;
+    case ShuffleSignal::diff:
+      return WindowSignal::diff_rpm;
+    case ShuffleSignal::prop_torque:
+      return WindowSignal::prop_torque_nm;
+    case ShuffleSignal::engine:
+      return WindowSignal::engine_rpm;
+    case ShuffleSignal::tis:
+      break;
   }
   return WindowSignal::tis_rpm;
 }
@@ -38,7 +43,8 @@ Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : conf
   if (!bank_.configure(config_.bank)) throw std::invalid_argument("pipeline: invalid grid rate or latency");
   const double fs = bank_.grid_rate_hz();
   const auto has = [&](Channel c) { return present(c); };
-  if (!has(Channel::tiss_rpm)) throw std::invalid_argument("channels: tiss_rpm must be bound (the shuffle and lash signal)");
+  if (!has(Channel::tiss_rpm))
+    throw std::invalid_argument("channels: tiss_rpm must be bound (the shuffle and lash signal)");
   if (!has(Channel::pedal_pct) && !has(Channel::engine_torque_nm))
     throw std::invalid_argument("channels: bind pedal_pct, or engine_torque_nm for the torque trigger");
   const bool ratios = config_.detector.ratios.valid();
@@ -87,7 +93,8 @@ Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : conf
   if (!tossd_.configure(tc)) throw std::invalid_argument("vdv: invalid tire radius or final drive for TOSSd");
 
   rom_.configure(config_.stats);
-  if (!clock_.configure(config_.clock)) throw std::invalid_argument("time: the jump limits must be finite and positive");
+  if (!clock_.configure(config_.clock))
+    throw std::invalid_argument("time: the jump limits must be finite and positive");
   lash_torque_.assign(detector_.window_samples(), 0.0);
   events_.reserve(config_.event_queue);
   windows_.reserve(config_.window_queue);
@@ -100,9 +107,11 @@ void Pipeline::bind(const can::Codec& codec) {
     if (!b) continue;
     const std::string_view name = dsp::channel_name(static_cast<Channel>(c));
     const can::MessageCodec* m = codec.find(b->message);
-    if (m == nullptr) throw std::invalid_argument(text_format("channels.{}: message '{}' is not in the DBC", name, b->message));
+    if (m == nullptr)
+      throw std::invalid_argument(text_format("channels.{}: message '{}' is not in the DBC", name, b->message));
     if (m->signal_index(b->signal) == can::no_signal)
-      throw std::invalid_argument(text_format("channels.{}: message '{}' has no signal '{}'", name, b->message, b->signal));
+      throw std::invalid_argument(
+          text_format("channels.{}: message '{}' has no signal '{}'", name, b->message, b->signal));
     if (!(std::isfinite(b->scale) && std::isfinite(b->offset) && b->scale != 0.0))
       throw std::invalid_argument(text_format("channels.{}: scale must be finite and non-zero, offset finite", name));
     refs.push_back({b->message, b->signal});
@@ -291,7 +300,8 @@ void Pipeline::handle_event() noexcept {
   if (r.event.type == detect::EventType::sb) {
     if (r.shuffle.ok()) ++diag_.sb_not_in_rom;
   } else if (r.shuffle.ok()) {
-    const estimate::EventKind kind = r.event.type == detect::EventType::ti ? estimate::EventKind::tip_in : estimate::EventKind::tip_out;
+    const estimate::EventKind kind =
+        r.event.type == detect::EventType::ti ? estimate::EventKind::tip_in : estimate::EventKind::tip_out;
     r.in_rom_shuffle = true;
     r.rom_shuffle = rom_.add_shuffle(gear, kind, r.shuffle.freq_hz, r.shuffle.zeta, r.shuffle.amplitude);
     if (r.rom_shuffle == estimate::AddResult::accepted) ++diag_.rom_shuffle_accepted;
@@ -326,7 +336,8 @@ void Pipeline::run_shuffle(const detect::EventWindow& w, EventResult& r) noexcep
 
 void Pipeline::run_lash(const detect::EventWindow& w, EventResult& r) noexcept {
   if (!config_.lash_enabled || r.event.type != detect::EventType::ti) return;
-  const WindowSignal down = config_.lash_downstream == LashDownstream::wheel ? WindowSignal::wheel_rpm : WindowSignal::diff_rpm;
+  const WindowSignal down =
+      config_.lash_downstream == LashDownstream::wheel ? WindowSignal::wheel_rpm : WindowSignal::diff_rpm;
   const double ratio = config_.detector.ratios.gear_ratio(r.event.gear);
   if (!w.clean(WindowSignal::tis_rpm) || !w.clean(down) || !w.clean(WindowSignal::prop_torque_nm) || !(ratio > 0.0)) {
     ++diag_.lash_skipped;

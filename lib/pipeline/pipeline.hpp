@@ -62,7 +62,8 @@ struct PipelineConfig {
   bool shuffle_onset_from_detector = true;  // false: the estimator searches the onset itself
   estimate::LashConfig lash{};
   bool lash_enabled = true;
-  LashDownstream lash_downstream = LashDownstream::diff;  // the ring gear: past every rear lash, before the half-shaft wind-up
+  LashDownstream lash_downstream =
+      LashDownstream::diff;  // the ring gear: past every rear lash, before the half-shaft wind-up
   estimate::RobustStatsConfig stats{};
   dsp::TwvdvConfig twvdv{};
   double tire_radius_m = 0.0;  // TOSSd (Eq. 21) when there is no seat accelerometer; no default (the
@@ -78,7 +79,7 @@ struct EventResult {
   estimate::ShuffleEstimate shuffle{};
   bool shuffle_run = false;  // false: skipped (signal absent or invalid in the window)
   estimate::LashEstimate lash{};
-  bool lash_run = false;     // TI events only, when the channels are there
+  bool lash_run = false;                                             // TI events only, when the channels are there
   estimate::AddResult rom_shuffle = estimate::AddResult::nonfinite;  // what the ROM store did with the estimate
   estimate::AddResult rom_lash = estimate::AddResult::nonfinite;
   bool in_rom_shuffle = false;  // offered to the store at all
@@ -100,18 +101,18 @@ struct PipelineDiagnostics {
   std::uint64_t error_frames = 0;
   std::uint64_t remote_frames = 0;
   std::uint64_t unknown_ids = 0;
-  std::uint64_t unbound_frames = 0;    // known message, no bound signal
-  std::uint64_t decode_failures = 0;   // bound signals a bound frame did not carry (short, muxed out)
-  std::uint64_t time_backwards = 0;    // frames older than the newest one, within the backward limit
-  std::uint64_t time_glitches = 0;     // frames out of line with their neighbours (dropped)
-  std::uint64_t time_jumps = 0;        // discontinuities: a new segment started there
+  std::uint64_t unbound_frames = 0;   // known message, no bound signal
+  std::uint64_t decode_failures = 0;  // bound signals a bound frame did not carry (short, muxed out)
+  std::uint64_t time_backwards = 0;   // frames older than the newest one, within the backward limit
+  std::uint64_t time_glitches = 0;    // frames out of line with their neighbours (dropped)
+  std::uint64_t time_jumps = 0;       // discontinuities: a new segment started there
   std::uint64_t rows = 0;
   std::array<dsp::ResamplerCounters, dsp::channel_count> channel{};
   std::array<bool, dsp::channel_count> present{};
   detect::DetectorCounters detector{};
   std::array<std::uint64_t, 16> shuffle_status{};  // by estimate::ShuffleStatus
   std::array<std::uint64_t, 16> lash_status{};     // by estimate::LashStatus
-  std::uint64_t shuffle_skipped = 0;  // signal absent/invalid in the window
+  std::uint64_t shuffle_skipped = 0;               // signal absent/invalid in the window
   std::uint64_t lash_skipped = 0;
   std::uint64_t rom_shuffle_accepted = 0;
   std::uint64_t rom_shuffle_rejected = 0;  // 2-sigma outliers
@@ -122,7 +123,7 @@ struct PipelineDiagnostics {
   std::uint64_t sb_not_in_rom = 0;  // stabs are reported but not averaged (their decay is mixed)
   std::uint64_t vdv_windows = 0;
   std::uint64_t vdv_invalid_windows = 0;
-  std::uint64_t events_dropped = 0;   // output ring full
+  std::uint64_t events_dropped = 0;  // output ring full
   std::uint64_t windows_dropped = 0;
 };
 
@@ -130,7 +131,10 @@ struct PipelineDiagnostics {
 template <class T>
 class OutputRing {
  public:
-  void reserve(std::size_t capacity) { items_.assign(capacity + 1, T{}); head_ = tail_ = 0; }
+  void reserve(std::size_t capacity) {
+    items_.assign(capacity + 1, T{});
+    head_ = tail_ = 0;
+  }
   bool push(const T& v) noexcept {
     if (items_.empty()) return false;  // never reserved: the modulo below would divide by zero
     const std::size_t next = (tail_ + 1) % items_.size();
@@ -166,7 +170,8 @@ struct TimeEvent {
 // its captured window; the window is valid only during the call. The observer runs inside push()
 // and finish(), so it must not throw; it may allocate, which keeps it off the daemon's real-time
 // path. Off by default: then the cost is one null test per event, nothing per frame.
-using EventWindowObserver = void (*)(void* context, const EventResult& result, const detect::EventWindow& window) noexcept;
+using EventWindowObserver = void (*)(void* context, const EventResult& result,
+                                     const detect::EventWindow& window) noexcept;
 
 class Pipeline {
  public:
@@ -239,7 +244,7 @@ class Pipeline {
   dsp::TwvdvMeter twvdv_;
   dsp::TossdEstimator tossd_;
   bool seat_for_vdv_ = true;
-  std::vector<double> lash_torque_;      // scratch: prop torque at the TIS plane
+  std::vector<double> lash_torque_;  // scratch: prop torque at the TIS plane
 
   std::array<RecentWindow, 16> recent_{};
   std::size_t recent_head_ = 0;

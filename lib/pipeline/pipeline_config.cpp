@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <numbers>
 
-#include "detect/text_format.hpp"
 #include <yaml-cpp/yaml.h>
+#include "detect/text_format.hpp"
 
 #include "config/gears.hpp"
 #include "config/text.hpp"
@@ -40,11 +40,10 @@ constexpr std::array<std::string_view, 6> weighting_names{"Wk", "Wd", "Wf", "Wc"
         [](const PipelineConfig& c) { return static_cast<double>(c.member); },                           \
         [](PipelineConfig& c, double v) { c.member = static_cast<decltype(c.member)>(std::llround(v)); } \
   }
-#define DL_FLAG(key, member, help)                                    \
-  Tunable {                                                           \
-    {key, "", 0, 1, help}, TunableKind::flag, {},                     \
-        [](const PipelineConfig& c) { return c.member ? 1.0 : 0.0; }, \
-        [](PipelineConfig& c, double v) { c.member = v != 0.0; }      \
+#define DL_FLAG(key, member, help)                                                                              \
+  Tunable {                                                                                                     \
+    {key, "", 0, 1, help}, TunableKind::flag, {}, [](const PipelineConfig& c) { return c.member ? 1.0 : 0.0; }, \
+        [](PipelineConfig& c, double v) { c.member = v != 0.0; }                                                \
   }
 #define DL_CHOICE(key, member, names, help)                                                                  \
   Tunable {                                                                                                  \
@@ -66,65 +65,119 @@ void set_gap(PipelineConfig& c, double v) {
 const std::array registry{
     DL_REAL("grid.rate_hz", bank.grid_rate_hz, 50.0, 5000.0, "Hz", "analysis grid every channel is resampled onto"),
     DL_REAL("grid.max_latency_s", bank.max_latency_s, 0.01, 5.0, "s", "longest a grid row waits for a slow channel"),
-    Tunable{{"grid.stale_cycles", "cycles", 1.0, 100.0, "a value older than this many input cycles is invalid"}, TunableKind::real, {}, get_stale, set_stale},
-    Tunable{{"grid.gap_cycles", "cycles", 1.0, 100.0, "an input interval above this many cycles counts as a gap"}, TunableKind::real, {}, get_gap, set_gap},
-    DL_REAL("detector.pedal_on_pct", detector.pedal_on_pct, 0.1, 90.0, "%", "Eq. 8 threshold: a TI when the pedal rises above it"),
-    DL_REAL("detector.pedal_off_pct", detector.pedal_off_pct, 0.0, 90.0, "%", "a TO when the pedal falls below it (hysteresis, <= on)"),
-    DL_REAL("detector.sb_max_s", detector.sb_max_s, 0.05, 5.0, "s", "a TI followed by a TO within this is one throttle stab (SB)"),
-    DL_REAL("detector.torque_on_nm", detector.torque_on_nm, -500.0, 2000.0, "Nm", "torque trigger (no pedal): TI above this boxcar mean"),
-    DL_REAL("detector.torque_off_nm", detector.torque_off_nm, -500.0, 2000.0, "Nm", "torque trigger: TO below this (<= on)"),
-    DL_REAL("detector.torque_mean_s", detector.torque_mean_s, 0.0, 1.0, "s", "boxcar of the torque trigger (torqtrigz: 50 samples)"),
-    DL_CHOICE("detector.gear_source", detector.gear_source, gear_source_names, "gear from the gear channel, from TIS/TOS, or channel else ratio"),
-    DL_REAL("detector.shift_guard_s", detector.shift_guard_s, 0.0, 10.0, "s", "reject a trigger this soon after a gear change"),
-    DL_REAL("detector.ratio_tolerance", detector.ratio_tolerance, 0.001, 0.5, "1", "TIS/TOS may differ from the gear ratio by this (relative)"),
-    DL_REAL("detector.ratio_mismatch_s", detector.ratio_mismatch_s, 0.0, 5.0, "s", "a longer ratio mismatch inside a window rejects the event"),
-    DL_REAL("detector.min_tos_rpm", detector.min_tos_rpm, 0.0, 10000.0, "rpm", "the ratio is not checked below this output speed"),
-    DL_REAL("detector.pre_s", detector.pre_s, 0.0, 5.0, "s", "window before the trigger (raised to what the lash estimator needs)"),
-    DL_REAL("detector.post_s", detector.post_s, 0.2, 10.0, "s", "window after the trigger (raised to what the shuffle estimator needs)"),
-    DL_REAL("detector.metric_window_s", detector.metric_window_s, 0.1, 10.0, "s", "per-event metrics span after the trigger (the 1.5 s truncation)"),
-    DL_INT("detector.max_captures", detector.max_captures, 1.0, 32.0, "windows", "events captured at the same time; more are rejected (counted)"),
-    DL_INT("detector.max_invalid_samples", detector.max_invalid_samples, 0.0, 100000.0, "samples", "invalid samples a signal may have in a window and still be used"),
-    DL_REAL("detector.shuffle_band_low_hz", detector.shuffle_band_low_hz, 0.01, 100.0, "Hz", "band-pass for peak-to-peak metrics, lower edge"),
-    DL_REAL("detector.shuffle_band_high_hz", detector.shuffle_band_high_hz, 0.1, 200.0, "Hz", "band-pass for peak-to-peak metrics, upper edge"),
-    DL_INT("detector.shuffle_band_order", detector.shuffle_band_order, 1.0, 8.0, "1", "Butterworth band-pass order (zero-phase)"),
-    DL_REAL("detector.torque_lowpass_hz", detector.torque_lowpass_hz, 0.1, 200.0, "Hz", "zero-phase low-pass of the torques before ramp, peak and lash metrics"),
-    DL_REAL("detector.ramp_base_s", detector.ramp_base_s, 0.0, 5.0, "s", "pre-trigger torque level: mean over this span"),
-    DL_REAL("detector.min_ramp_delta_nm", detector.min_ramp_delta_nm, 0.0, 5000.0, "Nm", "smaller torque changes give no ramp rate"),
-    DL_REAL("detector.slip_locked_rpm_s", detector.slip_locked_rpm_s, 0.0, 1000.0, "rpm s", "slip factor (Eq. 10) up to this: lock-up clutch locked"),
-    DL_REAL("detector.flare_open_fraction", detector.flare_open_fraction, 0.0, 1.0, "1", "engine flare (Eq. 16) above this fraction of TIS: open"),
-    DL_REAL("detector.settle_fraction", detector.settle_fraction, 0.5, 1.0, "1", "the torque has settled once this fraction of its change is done"),
-    DL_REAL("detector.lock_flare_rpm", detector.lock_flare_rpm, 0.0, 1000.0, "rpm", "|engine - TIS| below this (for lock_hold_s): clutch locked again"),
+    Tunable{{"grid.stale_cycles", "cycles", 1.0, 100.0, "a value older than this many input cycles is invalid"},
+            TunableKind::real,
+            {},
+            get_stale,
+            set_stale},
+    Tunable{{"grid.gap_cycles", "cycles", 1.0, 100.0, "an input interval above this many cycles counts as a gap"},
+            TunableKind::real,
+            {},
+            get_gap,
+            set_gap},
+    DL_REAL("detector.pedal_on_pct", detector.pedal_on_pct, 0.1, 90.0, "%",
+            "Eq. 8 threshold: a TI when the pedal rises above it"),
+    DL_REAL("detector.pedal_off_pct", detector.pedal_off_pct, 0.0, 90.0, "%",
+            "a TO when the pedal falls below it (hysteresis, <= on)"),
+    DL_REAL("detector.sb_max_s", detector.sb_max_s, 0.05, 5.0, "s",
+            "a TI followed by a TO within this is one throttle stab (SB)"),
+    DL_REAL("detector.torque_on_nm", detector.torque_on_nm, -500.0, 2000.0, "Nm",
+            "torque trigger (no pedal): TI above this boxcar mean"),
+    DL_REAL("detector.torque_off_nm", detector.torque_off_nm, -500.0, 2000.0, "Nm",
+            "torque trigger: TO below this (<= on)"),
+    DL_REAL("detector.torque_mean_s", detector.torque_mean_s, 0.0, 1.0, "s",
+            "boxcar of the torque trigger (torqtrigz: 50 samples)"),
+    DL_CHOICE("detector.gear_source", detector.gear_source, gear_source_names,
+              "gear from the gear channel, from TIS/TOS, or channel else ratio"),
+    DL_REAL("detector.shift_guard_s", detector.shift_guard_s, 0.0, 10.0, "s",
+            "reject a trigger this soon after a gear change"),
+    DL_REAL("detector.ratio_tolerance", detector.ratio_tolerance, 0.001, 0.5, "1",
+            "TIS/TOS may differ from the gear ratio by this (relative)"),
+    DL_REAL("detector.ratio_mismatch_s", detector.ratio_mismatch_s, 0.0, 5.0, "s",
+            "a longer ratio mismatch inside a window rejects the event"),
+    DL_REAL("detector.min_tos_rpm", detector.min_tos_rpm, 0.0, 10000.0, "rpm",
+            "the ratio is not checked below this output speed"),
+    DL_REAL("detector.pre_s", detector.pre_s, 0.0, 5.0, "s",
+            "window before the trigger (raised to what the lash estimator needs)"),
+    DL_REAL("detector.post_s", detector.post_s, 0.2, 10.0, "s",
+            "window after the trigger (raised to what the shuffle estimator needs)"),
+    DL_REAL("detector.metric_window_s", detector.metric_window_s, 0.1, 10.0, "s",
+            "per-event metrics span after the trigger (the 1.5 s truncation)"),
+    DL_INT("detector.max_captures", detector.max_captures, 1.0, 32.0, "windows",
+           "events captured at the same time; more are rejected (counted)"),
+    DL_INT("detector.max_invalid_samples", detector.max_invalid_samples, 0.0, 100000.0, "samples",
+           "invalid samples a signal may have in a window and still be used"),
+    DL_REAL("detector.shuffle_band_low_hz", detector.shuffle_band_low_hz, 0.01, 100.0, "Hz",
+            "band-pass for peak-to-peak metrics, lower edge"),
+    DL_REAL("detector.shuffle_band_high_hz", detector.shuffle_band_high_hz, 0.1, 200.0, "Hz",
+            "band-pass for peak-to-peak metrics, upper edge"),
+    DL_INT("detector.shuffle_band_order", detector.shuffle_band_order, 1.0, 8.0, "1",
+           "Butterworth band-pass order (zero-phase)"),
+    DL_REAL("detector.torque_lowpass_hz", detector.torque_lowpass_hz, 0.1, 200.0, "Hz",
+            "zero-phase low-pass of the torques before ramp, peak and lash metrics"),
+    DL_REAL("detector.ramp_base_s", detector.ramp_base_s, 0.0, 5.0, "s",
+            "pre-trigger torque level: mean over this span"),
+    DL_REAL("detector.min_ramp_delta_nm", detector.min_ramp_delta_nm, 0.0, 5000.0, "Nm",
+            "smaller torque changes give no ramp rate"),
+    DL_REAL("detector.slip_locked_rpm_s", detector.slip_locked_rpm_s, 0.0, 1000.0, "rpm s",
+            "slip factor (Eq. 10) up to this: lock-up clutch locked"),
+    DL_REAL("detector.flare_open_fraction", detector.flare_open_fraction, 0.0, 1.0, "1",
+            "engine flare (Eq. 16) above this fraction of TIS: open"),
+    DL_REAL("detector.settle_fraction", detector.settle_fraction, 0.5, 1.0, "1",
+            "the torque has settled once this fraction of its change is done"),
+    DL_REAL("detector.lock_flare_rpm", detector.lock_flare_rpm, 0.0, 1000.0, "rpm",
+            "|engine - TIS| below this (for lock_hold_s): clutch locked again"),
     DL_REAL("detector.lock_hold_s", detector.lock_hold_s, 0.0, 2.0, "s", "how long the flare must stay small"),
-    DL_REAL("detector.onset_delay_s", detector.onset_delay_s, 0.0, 2.0, "s", "added to the free-decay onset handed to the shuffle estimator"),
-    DL_REAL("detector.lash_band_nm", detector.lash_band_nm, 0.0, 1000.0, "Nm", "|prop torque| below this is a flat lash region (Fig. 12)"),
-    DL_REAL("detector.lash_exit_nm", detector.lash_exit_nm, 0.0, 1000.0, "Nm", "|prop torque| above this is contact on one side (>= band)"),
-    DL_REAL("detector.lash_min_flat_s", detector.lash_min_flat_s, 0.0, 1.0, "s", "shortest flat region counted as a lash entry"),
-    DL_CHOICE("shuffle.method", shuffle.method, method_names, "peaks: the dissertation's decfit; pencil: matrix pencil + refinement"),
-    DL_CHOICE("shuffle.signal", shuffle_signal, shuffle_signal_names, "signal the shuffle is estimated from (TIS plane)"),
-    DL_FLAG("shuffle.onset_from_detector", shuffle_onset_from_detector, "fit from where torque settled and the clutch re-locked (else search)"),
+    DL_REAL("detector.onset_delay_s", detector.onset_delay_s, 0.0, 2.0, "s",
+            "added to the free-decay onset handed to the shuffle estimator"),
+    DL_REAL("detector.lash_band_nm", detector.lash_band_nm, 0.0, 1000.0, "Nm",
+            "|prop torque| below this is a flat lash region (Fig. 12)"),
+    DL_REAL("detector.lash_exit_nm", detector.lash_exit_nm, 0.0, 1000.0, "Nm",
+            "|prop torque| above this is contact on one side (>= band)"),
+    DL_REAL("detector.lash_min_flat_s", detector.lash_min_flat_s, 0.0, 1.0, "s",
+            "shortest flat region counted as a lash entry"),
+    DL_CHOICE("shuffle.method", shuffle.method, method_names,
+              "peaks: the dissertation's decfit; pencil: matrix pencil + refinement"),
+    DL_CHOICE("shuffle.signal", shuffle_signal, shuffle_signal_names,
+              "signal the shuffle is estimated from (TIS plane)"),
+    DL_FLAG("shuffle.onset_from_detector", shuffle_onset_from_detector,
+            "fit from where torque settled and the clutch re-locked (else search)"),
     DL_REAL("shuffle.band_low_hz", shuffle.band_low_hz, 0.5, 50.0, "Hz", "accepted damped frequency band, lower edge"),
-    DL_REAL("shuffle.band_high_hz", shuffle.band_high_hz, 0.5, 50.0, "Hz", "accepted damped frequency band, upper edge"),
-    DL_REAL("shuffle.search_s", shuffle.search_s, 0.0, 5.0, "s", "the free decay's onset is searched this long after the trigger"),
+    DL_REAL("shuffle.band_high_hz", shuffle.band_high_hz, 0.5, 50.0, "Hz",
+            "accepted damped frequency band, upper edge"),
+    DL_REAL("shuffle.search_s", shuffle.search_s, 0.0, 5.0, "s",
+            "the free decay's onset is searched this long after the trigger"),
     DL_REAL("shuffle.fit_s", shuffle.fit_s, 0.2, 10.0, "s", "pencil: analysed span of the free decay"),
     DL_INT("shuffle.model_order", shuffle.model_order, 2.0, 16.0, "1", "pencil: model order (even)"),
-    DL_REAL("shuffle.min_quality", shuffle.min_quality, 0.0, 1.0, "1", "pencil: r^2 of the model below this rejects the estimate"),
-    DL_REAL("shuffle.min_r2", shuffle.min_r2, 0.0, 1.0, "1", "peaks: an envelope counts when its log-decrement line has r^2 above this"),
+    DL_REAL("shuffle.min_quality", shuffle.min_quality, 0.0, 1.0, "1",
+            "pencil: r^2 of the model below this rejects the estimate"),
+    DL_REAL("shuffle.min_r2", shuffle.min_r2, 0.0, 1.0, "1",
+            "peaks: an envelope counts when its log-decrement line has r^2 above this"),
     DL_FLAG("lash.enabled", lash_enabled, "estimate lash on TI events"),
-    DL_CHOICE("lash.downstream", lash_downstream, downstream_names, "speed downstream of the lash elements: rear wheels or ring gear"),
-    DL_REAL("lash.lowpass_hz", lash.lowpass_hz, 1.0, 200.0, "Hz", "zero-phase low-pass of speeds and torque (lashest: 32 Hz)"),
+    DL_CHOICE("lash.downstream", lash_downstream, downstream_names,
+              "speed downstream of the lash elements: rear wheels or ring gear"),
+    DL_REAL("lash.lowpass_hz", lash.lowpass_hz, 1.0, 200.0, "Hz",
+            "zero-phase low-pass of speeds and torque (lashest: 32 Hz)"),
     DL_REAL("lash.bias_s", lash.bias_s, 0.01, 2.0, "s", "relative-speed bias averaged over this before the range"),
-    DL_REAL("lash.range_pre_s", lash.range_pre_s, 0.0, 2.0, "s", "range starts this long before the trigger (lashestimator: 0.25 s)"),
+    DL_REAL("lash.range_pre_s", lash.range_pre_s, 0.0, 2.0, "s",
+            "range starts this long before the trigger (lashestimator: 0.25 s)"),
     DL_REAL("lash.range_max_s", lash.range_max_s, 0.05, 5.0, "s", "first displacement maximum looked for within this"),
     DL_REAL("lash.r2_accept", lash.r2_accept, 0.0, 1.0, "1", "both contact lines need r^2 at least this"),
-    DL_REAL("stats.reject_sigma", stats.reject_sigma, 1.0, 10.0, "sigma", "per-gear outlier rejection (the 2-sigma rule)"),
+    DL_REAL("stats.reject_sigma", stats.reject_sigma, 1.0, 10.0, "sigma",
+            "per-gear outlier rejection (the 2-sigma rule)"),
     DL_INT("stats.min_count", stats.min_count, 3.0, 16.0, "events", "warm-up size screened by median/MAD"),
     DL_REAL("vdv.window_s", twvdv.vdv.window_s, 0.1, 60.0, "s", "VDV window (Eq. 20; the dissertation's 1.5 s)"),
     DL_REAL("vdv.overlap", twvdv.vdv.overlap, 0.0, 0.99, "1", "fraction of a window shared with the next"),
-    DL_CHOICE("vdv.weighting", twvdv.weighting, weighting_names, "ISO 2631-1 weighting of acceleration and torque difference"),
-    DL_CHOICE("vdv.form", twvdv.form, form_names, "TWVDV = VDV_a * VDV_tq (Eq. 22) or sqrt of it (the dissertation's code)"),
-    DL_CHOICE("vdv.torque_difference", twvdv.torque_difference, difference_names, "torque difference per sample (code) or per second"),
-    DL_REAL("time.max_forward_jump_s", clock.max_forward_jump_s, 0.01, 3600.0, "s", "a frame this much newer than the newest is out of line: a glitch or a new segment"),
-    DL_REAL("time.max_backward_jump_s", clock.max_backward_jump_s, 0.001, 3600.0, "s", "a frame this much older than the newest is out of line (less: late, dropped)"),
+    DL_CHOICE("vdv.weighting", twvdv.weighting, weighting_names,
+              "ISO 2631-1 weighting of acceleration and torque difference"),
+    DL_CHOICE("vdv.form", twvdv.form, form_names,
+              "TWVDV = VDV_a * VDV_tq (Eq. 22) or sqrt of it (the dissertation's code)"),
+    DL_CHOICE("vdv.torque_difference", twvdv.torque_difference, difference_names,
+              "torque difference per sample (code) or per second"),
+    DL_REAL("time.max_forward_jump_s", clock.max_forward_jump_s, 0.01, 3600.0, "s",
+            "a frame this much newer than the newest is out of line: a glitch or a new segment"),
+    DL_REAL("time.max_backward_jump_s", clock.max_backward_jump_s, 0.001, 3600.0, "s",
+            "a frame this much older than the newest is out of line (less: late, dropped)"),
     DL_INT("pipeline.event_queue", event_queue, 1.0, 100000.0, "events", "output ring of analysed events"),
     DL_INT("pipeline.window_queue", window_queue, 1.0, 1000000.0, "windows", "output ring of VDV windows"),
 };
@@ -159,7 +212,9 @@ struct Loader {
   }
   std::string resolve(const std::string& p) const {
     const std::filesystem::path path(p);
-    return path.is_absolute() || base_dir.empty() ? p : (std::filesystem::path(base_dir) / path).lexically_normal().string();
+    return path.is_absolute() || base_dir.empty()
+               ? p
+               : (std::filesystem::path(base_dir) / path).lexically_normal().string();
   }
 
   void tunable(const Tunable& t, const YAML::Node& v) {
@@ -184,8 +239,10 @@ struct Loader {
       return problem(v, t.row.key, "not a value of the right type");
     }
     if (!(std::isfinite(value) && t.row.in_range(value)))
-      return problem(v, t.row.key, text_format("{} is outside {}", config::format_number(value), config::range_text(t.row)));
-    if (t.kind == TunableKind::integer && value != std::round(value)) return problem(v, t.row.key, "must be an integer");
+      return problem(v, t.row.key,
+                     text_format("{} is outside {}", config::format_number(value), config::range_text(t.row)));
+    if (t.kind == TunableKind::integer && value != std::round(value))
+      return problem(v, t.row.key, "must be an integer");
     t.set(out.pipeline, value);
   }
 
@@ -276,9 +333,11 @@ struct Loader {
   // The inline vehicle block: the analyzer owns its ratios; each field but reverse is required.
   void vehicle(const YAML::Node& key_node, const YAML::Node& node) {
     if (node.IsScalar())
-      return problem(node, "vehicle", "a vehicle file is no longer read: write the block inline "
-                                      "{gear_ratios, reverse_ratio (optional), final_drive, tire_rolling_radius_m}");
-    if (!node.IsMap()) return problem(node, "vehicle", "must be a mapping {gear_ratios, final_drive, tire_rolling_radius_m}");
+      return problem(node, "vehicle",
+                     "a vehicle file is no longer read: write the block inline "
+                     "{gear_ratios, reverse_ratio (optional), final_drive, tire_rolling_radius_m}");
+    if (!node.IsMap())
+      return problem(node, "vehicle", "must be a mapping {gear_ratios, final_drive, tire_rolling_radius_m}");
     bool gears = false;
     bool final_drive = false;
     bool tire = false;
@@ -350,7 +409,8 @@ struct Loader {
         if (unit_scale(ch, s->unit, scale)) {
           b->scale = scale;
         } else {
-          out.notes.push_back(text_format("{}: {}: DBC unit '{}' taken as the channel's unit", config::where(origin, channel_nodes[c]), key, s->unit));
+          out.notes.push_back(text_format("{}: {}: DBC unit '{}' taken as the channel's unit",
+                                          config::where(origin, channel_nodes[c]), key, s->unit));
         }
       }
       if (m->cycle_time_ms > 0) out.pipeline.bank.channel[c].nominal_cycle_s = m->cycle_time_ms * 1e-3;
@@ -375,7 +435,8 @@ struct Loader {
                    key == "vdv" || key == "time" || key == "pipeline") {
           section(key, kv.second);
         } else {
-          problem(kv.first, key, "unknown key (dbc, vehicle, channels, grid, detector, shuffle, lash, stats, vdv, time, pipeline)");
+          problem(kv.first, key,
+                  "unknown key (dbc, vehicle, channels, grid, detector, shuffle, lash, stats, vdv, time, pipeline)");
         }
       } catch (const YAML::Exception& e) {
         problem(kv.second, key, e.what());
@@ -393,9 +454,11 @@ struct Loader {
 std::string vehicle_yaml(const AnalyzerConfig& config) {
   const detect::DrivelineRatios& r = config.pipeline.detector.ratios;
   std::string gears;
-  for (std::size_t g = 0; g < r.gear.size() && r.gear[g] > 0.0; ++g) gears += (g == 0 ? "" : ", ") + config::format_number(r.gear[g]);
+  for (std::size_t g = 0; g < r.gear.size() && r.gear[g] > 0.0; ++g)
+    gears += (g == 0 ? "" : ", ") + config::format_number(r.gear[g]);
   std::string s = "\nvehicle:  # the analysed vehicle (Eq. 2-5, Eq. 21); every field but reverse_ratio is required\n";
-  s += text_format("  gear_ratios: [{}]  # 1, TIS/TOS of gears 1..N (N <= {}), first gear first\n", gears, config::max_gears);
+  s += text_format("  gear_ratios: [{}]  # 1, TIS/TOS of gears 1..N (N <= {}), first gear first\n", gears,
+                   config::max_gears);
   if (config.reverse_ratio)
     s += text_format("  reverse_ratio: {}  # 1, TIS/TOS in reverse\n", config::format_number(*config.reverse_ratio));
   s += text_format("  final_drive: {}  # 1, ring gear / pinion\n", config::format_number(r.final_drive));
@@ -414,7 +477,9 @@ bool unit_scale(Channel channel, std::string_view dbc_unit, double& scale) noexc
     if (ch != ' ') u.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(ch))));
   }
   const std::string_view name = dsp::channel_name(channel);
-  const auto ends = [&](std::string_view suffix) { return name.size() >= suffix.size() && name.substr(name.size() - suffix.size()) == suffix; };
+  const auto ends = [&](std::string_view suffix) {
+    return name.size() >= suffix.size() && name.substr(name.size() - suffix.size()) == suffix;
+  };
   scale = 1.0;
   if (dsp::channel_is_discrete(channel)) return true;
   if (ends("_rpm")) {
@@ -424,7 +489,8 @@ bool unit_scale(Channel channel, std::string_view dbc_unit, double& scale) noexc
     if (u == "nm" || u == "n.m" || u == "n*m" || u == "n m") return true;
   } else if (ends("_g")) {
     if (u == "g") return true;
-    if (u == "m/s^2" || u == "m/s2" || u == "m/s\xc2\xb2" || u == "m/s/s") return (scale = 1.0 / dsp::standard_gravity_mps2), true;
+    if (u == "m/s^2" || u == "m/s2" || u == "m/s\xc2\xb2" || u == "m/s/s")
+      return (scale = 1.0 / dsp::standard_gravity_mps2), true;
   } else if (ends("_kph")) {
     if (u == "km/h" || u == "kph" || u == "kmh") return true;
     if (u == "m/s") return (scale = 3.6), true;
@@ -435,7 +501,8 @@ bool unit_scale(Channel channel, std::string_view dbc_unit, double& scale) noexc
   return false;
 }
 
-AnalyzerConfig load_analyzer_config_text(std::string_view text, const std::string& origin, const std::string& base_dir) {
+AnalyzerConfig load_analyzer_config_text(std::string_view text, const std::string& origin,
+                                         const std::string& base_dir) {
   Loader l;
   l.origin = origin;
   l.base_dir = base_dir;
@@ -467,7 +534,8 @@ std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view 
   for (std::size_t c = 0; c < dsp::channel_count; ++c) {
     const auto& b = config.pipeline.channels[c];
     if (!b) continue;
-    s += text_format("  {}: {{message: {}, signal: {}", dsp::channel_name(static_cast<Channel>(c)), b->message, b->signal);
+    s += text_format("  {}: {{message: {}, signal: {}", dsp::channel_name(static_cast<Channel>(c)), b->message,
+                     b->signal);
     if (config.explicit_scale[c]) s += text_format(", scale: {}", b->scale);
     if (b->offset != 0.0) s += text_format(", offset: {}", b->offset);
     s += "}\n";

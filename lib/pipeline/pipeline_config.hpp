@@ -56,16 +56,16 @@ struct Tunable {
 [[nodiscard]] std::span<const Tunable> tunables() noexcept;
 
 struct AnalyzerConfig {
-  std::string origin;        // the file it came from
-  std::string dbc_given;     // as written in the file
-  std::string dbc_path;      // resolved against the file's folder
+  std::string origin;     // the file it came from
+  std::string dbc_given;  // as written in the file
+  std::string dbc_path;   // resolved against the file's folder
   // vehicle.reverse_ratio when given: written back by analyzer_config_yaml; the pipeline projects
   // forward gears only (the gear ratios and final drive are in pipeline.detector.ratios).
   std::optional<double> reverse_ratio;
   std::array<bool, dsp::channel_count> explicit_scale{};  // `scale:` given in the binding
-  std::vector<std::string> notes;  // not errors, worth telling (units taken as given, ...)
+  std::vector<std::string> notes;                         // not errors, worth telling (units taken as given, ...)
   PipelineConfig pipeline;
-  can::Database dbc;         // parsed, with the cycle times already in pipeline.bank
+  can::Database dbc;  // parsed, with the cycle times already in pipeline.bank
 };
 
 // Reads, validates and resolves the file: parses the DBC, reads the vehicle block, binds the

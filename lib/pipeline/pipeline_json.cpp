@@ -10,17 +10,27 @@ namespace {
 
 using nlohmann::ordered_json;
 
-ordered_json number(const detect::Metric& m) { return m.valid && std::isfinite(m.value) ? ordered_json(m.value) : ordered_json(nullptr); }
-ordered_json number(bool valid, double v) { return valid && std::isfinite(v) ? ordered_json(v) : ordered_json(nullptr); }
+ordered_json number(const detect::Metric& m) {
+  return m.valid && std::isfinite(m.value) ? ordered_json(m.value) : ordered_json(nullptr);
+}
+ordered_json number(bool valid, double v) {
+  return valid && std::isfinite(v) ? ordered_json(v) : ordered_json(nullptr);
+}
 
 ordered_json shuffle_json(const rom::ShuffleParams& p) {
-  return {{"freq_hz", number(p.valid, p.freq_hz)}, {"zeta", number(p.valid, p.zeta)}, {"std_hz", number(p.valid, p.std_hz)},
+  return {{"freq_hz", number(p.valid, p.freq_hz)},
+          {"zeta", number(p.valid, p.zeta)},
+          {"std_hz", number(p.valid, p.std_hz)},
           {"n", p.n}};
 }
 
 ordered_json resampler_json(const dsp::ResamplerCounters& c) {
-  return {{"accepted", c.accepted},   {"gaps", c.gaps},     {"duplicates", c.duplicates},
-          {"backwards", c.backwards}, {"nonfinite", c.nonfinite}, {"stale_outputs", c.stale_outputs},
+  return {{"accepted", c.accepted},
+          {"gaps", c.gaps},
+          {"duplicates", c.duplicates},
+          {"backwards", c.backwards},
+          {"nonfinite", c.nonfinite},
+          {"stale_outputs", c.stale_outputs},
           {"history_misses", c.history_misses}};
 }
 
@@ -121,13 +131,14 @@ ordered_json diagnostics_json(const PipelineDiagnostics& d) {
   j["channels"] = channels;
   j["absent_channels"] = absent;
   j["detector"] = detector_json(d.detector);
-  j["shuffle"] = {{"status", status_json<estimate::ShuffleStatus>(d.shuffle_status)},
-                  {"skipped", d.shuffle_skipped}};
-  j["lash"] = {{"status", status_json<estimate::LashStatus>(d.lash_status)},
-               {"skipped", d.lash_skipped}};
-  j["rom"] = {{"shuffle_accepted", d.rom_shuffle_accepted}, {"shuffle_rejected", d.rom_shuffle_rejected},
-              {"shuffle_pending", d.rom_shuffle_pending},   {"lash_accepted", d.rom_lash_accepted},
-              {"lash_rejected", d.rom_lash_rejected},       {"lash_pending", d.rom_lash_pending},
+  j["shuffle"] = {{"status", status_json<estimate::ShuffleStatus>(d.shuffle_status)}, {"skipped", d.shuffle_skipped}};
+  j["lash"] = {{"status", status_json<estimate::LashStatus>(d.lash_status)}, {"skipped", d.lash_skipped}};
+  j["rom"] = {{"shuffle_accepted", d.rom_shuffle_accepted},
+              {"shuffle_rejected", d.rom_shuffle_rejected},
+              {"shuffle_pending", d.rom_shuffle_pending},
+              {"lash_accepted", d.rom_lash_accepted},
+              {"lash_rejected", d.rom_lash_rejected},
+              {"lash_pending", d.rom_lash_pending},
               {"sb_not_in_rom", d.sb_not_in_rom}};
   j["vdv"] = {{"windows", d.vdv_windows}, {"invalid_windows", d.vdv_invalid_windows}};
   j["dropped"] = {{"events", d.events_dropped}, {"windows", d.windows_dropped}};

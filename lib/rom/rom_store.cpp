@@ -28,7 +28,8 @@ estimate::AddResult RomStore::add_shuffle(int gear, estimate::EventKind kind, do
 estimate::AddResult RomStore::add_lash(int gear, double lash_deg, double k_drive_nm_per_deg,
                                        double k_coast_nm_per_deg) noexcept {
   estimate::AddResult r = estimate::AddResult::rejected;
-  if (!tables_.add_lash(gear, lash_deg, k_drive_nm_per_deg, k_coast_nm_per_deg, &r)) return estimate::AddResult::rejected;
+  if (!tables_.add_lash(gear, lash_deg, k_drive_nm_per_deg, k_coast_nm_per_deg, &r))
+    return estimate::AddResult::rejected;
   return r;
 }
 

@@ -12,8 +12,8 @@
 #include <array>
 #include <cstdint>
 
-#include "estimate/stats.hpp"
 #include "config/gears.hpp"
+#include "estimate/stats.hpp"
 
 namespace dl::rom {
 
@@ -22,7 +22,7 @@ struct ShuffleParams {
   double freq_hz = 0.0;  // median damped frequency of the accepted events
   double mean_hz = 0.0;
   double std_hz = 0.0;
-  double zeta = 0.0;     // median damping ratio of the events accepted on frequency
+  double zeta = 0.0;  // median damping ratio of the events accepted on frequency
   double zeta_std = 0.0;
   std::uint64_t n = 0;
   std::uint64_t rejected = 0;  // 2-sigma outliers
@@ -53,8 +53,10 @@ struct RomSnapshot {
 class RomStore {
  public:
   void configure(const estimate::RobustStatsConfig& config) noexcept { tables_.configure(config); }
-  estimate::AddResult add_shuffle(int gear, estimate::EventKind kind, double freq_hz, double zeta, double amplitude) noexcept;
-  estimate::AddResult add_lash(int gear, double lash_deg, double k_drive_nm_per_deg, double k_coast_nm_per_deg) noexcept;
+  estimate::AddResult add_shuffle(int gear, estimate::EventKind kind, double freq_hz, double zeta,
+                                  double amplitude) noexcept;
+  estimate::AddResult add_lash(int gear, double lash_deg, double k_drive_nm_per_deg,
+                               double k_coast_nm_per_deg) noexcept;
   [[nodiscard]] RomSnapshot snapshot() const noexcept;
   [[nodiscard]] const estimate::EstimateTables& tables() const noexcept { return tables_; }
 

@@ -76,8 +76,8 @@ class SpscRing {
   // Consumer. False when the ring is empty.
   bool try_pop(T& out) noexcept { return pop_bulk(std::span<T>(&out, 1)) == 1; }
 
-  [[nodiscard]] std::size_t read_available() const noexcept { return queue_.read_available(); }   // consumer
-  [[nodiscard]] std::size_t write_available() const noexcept { return queue_.write_available(); } // producer
+  [[nodiscard]] std::size_t read_available() const noexcept { return queue_.read_available(); }    // consumer
+  [[nodiscard]] std::size_t write_available() const noexcept { return queue_.write_available(); }  // producer
 
   [[nodiscard]] std::size_t capacity() const noexcept { return capacity_; }
   [[nodiscard]] std::uint64_t dropped() const noexcept { return producer_.dropped.load(std::memory_order_relaxed); }
@@ -87,8 +87,8 @@ class SpscRing {
  private:
   static std::size_t checked(std::size_t capacity) {
     if (capacity == 0 || capacity > max_ring_capacity) {
-      throw std::invalid_argument("SpscRing: capacity must be 1.." + std::to_string(max_ring_capacity) +
-                                  ", got " + std::to_string(capacity));
+      throw std::invalid_argument("SpscRing: capacity must be 1.." + std::to_string(max_ring_capacity) + ", got " +
+                                  std::to_string(capacity));
     }
     return capacity;
   }

@@ -33,11 +33,16 @@ double to_free(double p, const Bounds& b) {
 
 double frequency_from(const GearModes& g, FitTarget::Kind kind) {
   switch (kind) {
-    case FitTarget::Kind::ti: return g.ti.damped_freq_hz;
-    case FitTarget::Kind::to: return g.to.damped_freq_hz;
-    case FitTarget::Kind::body: return g.body_hz.value_or(0.0);
-    case FitTarget::Kind::pp_pitch: return g.pp_pitch_hz.value_or(0.0);
-    case FitTarget::Kind::diff_pitch: return g.diff_pitch_hz.value_or(0.0);
+    case FitTarget::Kind::ti:
+      return g.ti.damped_freq_hz;
+    case FitTarget::Kind::to:
+      return g.to.damped_freq_hz;
+    case FitTarget::Kind::body:
+      return g.body_hz.value_or(0.0);
+    case FitTarget::Kind::pp_pitch:
+      return g.pp_pitch_hz.value_or(0.0);
+    case FitTarget::Kind::diff_pitch:
+      return g.diff_pitch_hz.value_or(0.0);
   }
   return 0.0;
 }
@@ -63,7 +68,8 @@ struct FitFunctor {
 
   [[nodiscard]] VehicleParams apply(const Eigen::VectorXd& u) const {
     VehicleParams p = *base;
-    for (std::size_t i = 0; i < keys->size(); ++i) set_param(p, (*keys)[i], to_param(u[static_cast<Eigen::Index>(i)], bounds[i]));
+    for (std::size_t i = 0; i < keys->size(); ++i)
+      set_param(p, (*keys)[i], to_param(u[static_cast<Eigen::Index>(i)], bounds[i]));
     return p;
   }
 

@@ -14,9 +14,12 @@ constexpr double phase_timeout_s = 15.0;
 
 const char* event_name(EventType type) noexcept {
   switch (type) {
-    case EventType::ti: return "TI";
-    case EventType::to: return "TO";
-    case EventType::sb: return "SB";
+    case EventType::ti:
+      return "TI";
+    case EventType::to:
+      return "TO";
+    case EventType::sb:
+      return "SB";
   }
   return "?";
 }
@@ -105,8 +108,8 @@ DriverCommand Driver::update(double t_s, double dt_s, double speed_mps, double d
     detect(t_s, c.torque_nm, 0.0, c.gear);
     return c;
   }
-  const double target = s_.profile ? interpolate(s_.profile->t_s, s_.profile->value, t_s)
-                                   : procedure_target(t_s, speed_mps * 3.6);
+  const double target =
+      s_.profile ? interpolate(s_.profile->t_s, s_.profile->value, t_s) : procedure_target(t_s, speed_mps * 3.6);
   const double max_move = s_.pedal_rate_per_s * dt_s;
   pedal_ += std::clamp(target - pedal_, -max_move, max_move);
   c.pedal = pedal_;

@@ -121,10 +121,18 @@ std::optional<Mode> find_mode(const std::vector<Mode>& all, ModeKind kind) {
   for (const Mode& m : all) {
     bool match = false;
     switch (kind) {
-      case ModeKind::shuffle: match = upstream(m.dominant); break;
-      case ModeKind::body: match = m.dominant == dof_body; break;
-      case ModeKind::pp_pitch: match = m.dominant == dof_pp_pitch; break;
-      case ModeKind::diff_pitch: match = m.dominant == dof_axle_pitch; break;
+      case ModeKind::shuffle:
+        match = upstream(m.dominant);
+        break;
+      case ModeKind::body:
+        match = m.dominant == dof_body;
+        break;
+      case ModeKind::pp_pitch:
+        match = m.dominant == dof_pp_pitch;
+        break;
+      case ModeKind::diff_pitch:
+        match = m.dominant == dof_axle_pitch;
+        break;
     }
     if (!match) continue;
     // Shuffle: the lowest such mode. Others: the one most concentrated in its DOF.
@@ -166,7 +174,9 @@ nlohmann::ordered_json mode_json(const Mode& m, const Model& model) {
 
 nlohmann::ordered_json modes_json(const std::map<int, GearModes>& gears, const Model& reference) {
   nlohmann::ordered_json out = nlohmann::ordered_json::object();
-  const auto opt = [](const std::optional<double>& v) { return v ? nlohmann::ordered_json(*v) : nlohmann::ordered_json(nullptr); };
+  const auto opt = [](const std::optional<double>& v) {
+    return v ? nlohmann::ordered_json(*v) : nlohmann::ordered_json(nullptr);
+  };
   for (const auto& [gear, g] : gears) {
     out[std::to_string(gear)] = {{"ti", mode_json(g.ti, reference)},
                                  {"to", mode_json(g.to, reference)},

@@ -55,7 +55,7 @@ struct EigenPair {
 [[nodiscard]] std::vector<EigenPair> oscillatory_eigenpairs(const Eigen::MatrixXd& a, const Eigen::MatrixXd& e);
 
 struct Mode {
-  double freq_hz = 0.0;        // undamped natural frequency
+  double freq_hz = 0.0;  // undamped natural frequency
   double damped_freq_hz = 0.0;
   double zeta = 0.0;
   std::array<double, dof_count> shape{};   // TIS-plane amplitude, signed, max +1
@@ -71,8 +71,8 @@ enum class ModeKind : std::uint8_t { shuffle, body, pp_pitch, diff_pitch };
 [[nodiscard]] std::optional<Mode> find_mode(const std::vector<Mode>& all, ModeKind kind);
 
 struct GearModes {
-  Mode ti;  // shuffle in drive contact
-  Mode to;  // shuffle in coast contact
+  Mode ti;                                                    // shuffle in drive contact
+  Mode to;                                                    // shuffle in coast contact
   std::optional<double> body_hz, pp_pitch_hz, diff_pitch_hz;  // damped, from the drive point
 };
 

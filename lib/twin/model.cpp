@@ -10,7 +10,7 @@ namespace dl::twin {
 
 const char* dof_name(std::size_t dof) noexcept {
   static constexpr std::array<const char*, dof_count> names{
-      "engine",     "piston",  "tis",  "tos",        "prop",       "diff",     "wheel_rl", "wheel_rr",
+      "engine",     "piston",   "tis",     "tos",  "prop",       "diff",       "wheel_rl", "wheel_rr",
       "axle_pitch", "pp_pitch", "chassis", "body", "front_prop", "front_diff", "wheel_fl", "wheel_fr"};
   return dof < dof_count ? names[dof] : "?";
 }
@@ -25,7 +25,9 @@ namespace {
 
 // Damping of an element joining inertias ja and jb (at its plane): a damping ratio of that local
 // two-inertia mode.
-double local_damping(double k, double zeta, double ja, double jb) { return 2.0 * zeta * std::sqrt(k * ja * jb / (ja + jb)); }
+double local_damping(double k, double zeta, double ja, double jb) {
+  return 2.0 * zeta * std::sqrt(k * ja * jb / (ja + jb));
+}
 double local_rate(double k, double ja, double jb) { return std::sqrt(k * (ja + jb) / (ja * jb)); }
 
 LashElement make_lash(double k, double zeta, double coast_ratio, double full_gap_rad, bool gap, double ja, double jb) {
@@ -73,8 +75,8 @@ void Model::configure(const VehicleParams& params, int gear) {
   const double j_fring = p_.awd.front_ring_inertia_kgm2;
   // The transmission element works at the output plane: k_out = k_tis * i^2, gap_out = gap_tis / i.
   const double k_tr_out = p_.transmission.stiffness_nm_per_deg[g] / rad_per_deg * ig_ * ig_;
-  lash_[lash_trans] = make_lash(k_tr_out, p_.transmission.damping_ratio, 1.0, p_.transmission.lash_deg[g] * rad_per_deg / ig_,
-                                gap, j_tis * ig_ * ig_, j_tos);
+  lash_[lash_trans] = make_lash(k_tr_out, p_.transmission.damping_ratio, 1.0,
+                                p_.transmission.lash_deg[g] * rad_per_deg / ig_, gap, j_tis * ig_ * ig_, j_tos);
   lash_[lash_spline] = make_lash(p_.prop_shaft.stiffness_nm_per_rad, p_.prop_shaft.damping_ratio, 1.0,
                                  p_.prop_shaft.spline_lash_deg * rad_per_deg, gap, j_tos, j_prop);
   const double diff_coast = asym ? p_.differential.coast_stiffness_ratio : 1.0;
@@ -147,8 +149,8 @@ void Model::configure(const VehicleParams& params, int gear) {
   set_inertias();
 
   const double road = ig_ * ifd_;
-  to_tis_ = {1.0, 1.0, 1.0, ig_, ig_, road, road, road, road, 1.0, road / r_, road / r_, ig_, ig_ * ifd_f_,
-             ig_ * ifd_f_, ig_ * ifd_f_};
+  to_tis_ = {1.0,  1.0, 1.0,       ig_,       ig_, road,         road,         road,
+             road, 1.0, road / r_, road / r_, ig_, ig_ * ifd_f_, ig_ * ifd_f_, ig_ * ifd_f_};
 }
 
 void Model::set_inertias() {
@@ -254,7 +256,8 @@ void Model::forces(double t_s, const StateVec& x, const StepInputs& in, StateVec
   }
   double t_pump = 0.0, t_turb = 0.0;
   fluid_coupling(v[dof_engine], v[dof_tis], t_pump, t_turb);
-  const double t_dmp = damper_spring(q[dof_piston] - q[dof_tis]) + d_c_ * (v[dof_piston] - v[dof_tis]) + in.hysteresis_nm;
+  const double t_dmp =
+      damper_spring(q[dof_piston] - q[dof_tis]) + d_c_ * (v[dof_piston] - v[dof_tis]) + in.hysteresis_nm;
   const double f_pair = t_eng - t_pump - t_dmp;
   if (in.clutch == ClutchMode::locked) {
     f[vel(dof_engine)] = f_pair;
@@ -264,8 +267,8 @@ void Model::forces(double t_s, const StateVec& x, const StepInputs& in, StateVec
     f[vel(dof_piston)] = in.clutch_torque_nm - t_dmp;
   }
 
-  const double t_tr =
-      contact_torque(lash_[lash_trans], (q[dof_tis] - tis_ref_) * inv_ig_ - q[dof_tos], v[dof_tis] * inv_ig_ - v[dof_tos]);
+  const double t_tr = contact_torque(lash_[lash_trans], (q[dof_tis] - tis_ref_) * inv_ig_ - q[dof_tos],
+                                     v[dof_tis] * inv_ig_ - v[dof_tos]);
   f[vel(dof_tis)] = t_dmp + t_turb - t_tr * inv_ig_ - drag_in_ * v[dof_tis];
   const double t_sp = contact_torque(lash_[lash_spline], q[dof_tos] - q[dof_prop], v[dof_tos] - v[dof_prop]);
   const double t_ch =
@@ -354,7 +357,8 @@ double Model::locked_clutch_demand(double t_s, const StateVec& x, const StepInpu
   const double t_eng = torque_lag_ ? x[st_engine_torque] : in.command_at(t_s);
   double t_pump = 0.0, t_turb = 0.0;
   fluid_coupling(x[vel(dof_engine)], x[vel(dof_tis)], t_pump, t_turb);
-  const double t_dmp = damper_spring(x[dof_piston] - x[dof_tis]) + d_c_ * (x[vel(dof_piston)] - x[vel(dof_tis)]) + in.hysteresis_nm;
+  const double t_dmp =
+      damper_spring(x[dof_piston] - x[dof_tis]) + d_c_ * (x[vel(dof_piston)] - x[vel(dof_tis)]) + in.hysteresis_nm;
   const double j_pd = p_.torque_converter.piston_inertia_kgm2;
   return j_pd * (t_eng - t_pump - t_dmp) / (p_.engine.inertia_kgm2 + j_pd) + t_dmp;
 }
@@ -386,7 +390,9 @@ void Model::lash_deflection(std::size_t id, const StateVec& x, double& d, double
       d = q[dof_front_prop] * inv_ifd_f_ - q[dof_front_ring];
       w = v[dof_front_prop] * inv_ifd_f_ - v[dof_front_ring];
       break;
-    default: d = w = 0.0; break;
+    default:
+      d = w = 0.0;
+      break;
   }
 }
 
@@ -426,7 +432,8 @@ StateVec Model::quasi_static(double speed_mps, double engine_torque_nm) const no
     f_rear = 0.5 * t_out * ifd_ / r_;
     w_tos = (speed_mps + (slip_ ? f_rear / cs : 0.0)) / r_ * ifd_;
   } else if (slip_) {
-    w_tos = (t_out / (2.0 * r_ * cs) + speed_mps * (inv_ifd_ + inv_ifd_f_)) / (r_ * (inv_ifd_ * inv_ifd_ + inv_ifd_f_ * inv_ifd_f_));
+    w_tos = (t_out / (2.0 * r_ * cs) + speed_mps * (inv_ifd_ + inv_ifd_f_)) /
+            (r_ * (inv_ifd_ * inv_ifd_ + inv_ifd_f_ * inv_ifd_f_));
     f_rear = cs * (r_ * w_tos * inv_ifd_ - speed_mps);
     f_front = cs * (r_ * w_tos * inv_ifd_f_ - speed_mps);
   } else {

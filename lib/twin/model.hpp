@@ -86,7 +86,9 @@ struct StepInputs {
   double hysteresis_nm = 0.0;     // damper friction torque (frozen over the step)
   double grade_rad = 0.0;
   double sin_grade = 0.0;  // sin(grade_rad), computed once per step
-  [[nodiscard]] double command_at(double t_s) const noexcept { return cmd_start_nm + cmd_slope_nm_per_s * (t_s - cmd_t0_s); }
+  [[nodiscard]] double command_at(double t_s) const noexcept {
+    return cmd_start_nm + cmd_slope_nm_per_s * (t_s - cmd_t0_s);
+  }
 };
 
 // Internal torques of one evaluation, for observation (not needed to integrate).
@@ -95,15 +97,15 @@ struct ModelProbe {
   double pump_torque_nm = 0.0;
   double turbine_torque_nm = 0.0;
   double damper_torque_nm = 0.0;
-  double trans_torque_nm = 0.0;   // output plane
-  double prop_torque_nm = 0.0;    // spline/prop element
-  double diff_torque_nm = 0.0;    // ring plane
+  double trans_torque_nm = 0.0;       // output plane
+  double prop_torque_nm = 0.0;        // spline/prop element
+  double diff_torque_nm = 0.0;        // ring plane
   double half_shaft_torque_nm = 0.0;  // sum of the rear pair
   double chain_torque_nm = 0.0;
   double front_diff_torque_nm = 0.0;
-  double tire_force_n = 0.0;      // sum over driven tires
+  double tire_force_n = 0.0;  // sum over driven tires
   double body_mount_force_n = 0.0;
-  double pitch_force_n = 0.0;     // recoil of the two pitching assemblies on the chassis
+  double pitch_force_n = 0.0;            // recoil of the two pitching assemblies on the chassis
   double locked_clutch_demand_nm = 0.0;  // torque the locked clutch must carry
 };
 

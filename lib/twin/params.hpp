@@ -104,14 +104,14 @@ struct EcuSection {
 
 // One driveability calibration (the dissertation's Normal and Sport modes, Fig. 23 and 60).
 struct CalibrationMode {
-  double lash_band_low_nm;      // the slow "lash" ramp applies while the torque is in
-  double lash_band_high_nm;     //   [low, high] (engine plane)
+  double lash_band_low_nm;   // the slow "lash" ramp applies while the torque is in
+  double lash_band_high_nm;  //   [low, high] (engine plane)
   double lash_rate_nm_per_s;
-  double rise_rate_nm_per_s;    // after the lash band
-  double fall_rate_nm_per_s;    // tip-out outside the lash band
-  double hold_torque_nm;        // a rising ramp pauses here for hold_time_s (Fig. 60 A)
-  double hold_time_s;           //   0 disables the pause
-  double lockup_apply_time_s;   // time constant of the lock-up capacity build-up
+  double rise_rate_nm_per_s;   // after the lash band
+  double fall_rate_nm_per_s;   // tip-out outside the lash band
+  double hold_torque_nm;       // a rising ramp pauses here for hold_time_s (Fig. 60 A)
+  double hold_time_s;          //   0 disables the pause
+  double lockup_apply_time_s;  // time constant of the lock-up capacity build-up
 };
 
 struct CalibrationSection {
@@ -171,7 +171,7 @@ struct DifferentialSection {
   double ring_inertia_kgm2;
   double stiffness_nm_per_rad;  // drive contact, ring plane
   double coast_stiffness_ratio;
-  double lash_deg;              // ring plane
+  double lash_deg;  // ring plane
   double damping_ratio;
 };
 

@@ -22,10 +22,37 @@ namespace dl::twin {
 namespace {
 
 enum class Source : std::uint8_t {
-  zero, constant, noise, walk, counter, checksum,
-  engine_speed, eng_tq_actual, eng_tq_request, tis_speed, tos_speed, gear, tcc_state, drive_mode, four_wd, tcc_slip,
-  wheel_fl, wheel_fr, wheel_rl, wheel_rr, vehicle_speed, diff_speed, prop_torque, pedal_pct, seat_accel, long_accel,
-  time_ms, odometer_km, fuel_rate, manifold_kpa, throttle_pct,
+  zero,
+  constant,
+  noise,
+  walk,
+  counter,
+  checksum,
+  engine_speed,
+  eng_tq_actual,
+  eng_tq_request,
+  tis_speed,
+  tos_speed,
+  gear,
+  tcc_state,
+  drive_mode,
+  four_wd,
+  tcc_slip,
+  wheel_fl,
+  wheel_fr,
+  wheel_rl,
+  wheel_rr,
+  vehicle_speed,
+  diff_speed,
+  prop_torque,
+  pedal_pct,
+  seat_accel,
+  long_accel,
+  time_ms,
+  odometer_km,
+  fuel_rate,
+  manifold_kpa,
+  throttle_pct,
 };
 
 struct SourceSpec {
@@ -38,36 +65,72 @@ struct SourceSpec {
 // The daemon's inputs, then the background traffic. Background values are plausible and change
 // slowly; they only have to look like a vehicle's bus.
 constexpr std::array<SourceSpec, 60> source_table{{
-    {"EngineSpeed", Source::engine_speed}, {"EngineTorqueActual", Source::eng_tq_actual},
-    {"EngineTorqueRequest", Source::eng_tq_request}, {"TransInputSpeed", Source::tis_speed},
-    {"TransOutputSpeed", Source::tos_speed}, {"GearEngaged", Source::gear}, {"TccState", Source::tcc_state},
-    {"DriveMode", Source::drive_mode}, {"FourWheelDrive", Source::four_wd}, {"TccSlipSpeed", Source::tcc_slip},
-    {"WheelSpeedFL", Source::wheel_fl}, {"WheelSpeedFR", Source::wheel_fr}, {"WheelSpeedRL", Source::wheel_rl},
-    {"WheelSpeedRR", Source::wheel_rr}, {"VehicleSpeed", Source::vehicle_speed},
-    {"VehicleSpeedValid", Source::constant, 1}, {"DiffSpeed", Source::diff_speed},
-    {"PropShaftTorque", Source::prop_torque}, {"AccelPedalPosition", Source::pedal_pct},
-    {"SeatTrackAccelX", Source::seat_accel}, {"LongitudinalAccel", Source::long_accel}, {"TimeMs", Source::time_ms},
-    {"Odometer", Source::odometer_km, 48213.7}, {"FuelRate", Source::fuel_rate}, {"ManifoldPressure", Source::manifold_kpa},
+    {"EngineSpeed", Source::engine_speed},
+    {"EngineTorqueActual", Source::eng_tq_actual},
+    {"EngineTorqueRequest", Source::eng_tq_request},
+    {"TransInputSpeed", Source::tis_speed},
+    {"TransOutputSpeed", Source::tos_speed},
+    {"GearEngaged", Source::gear},
+    {"TccState", Source::tcc_state},
+    {"DriveMode", Source::drive_mode},
+    {"FourWheelDrive", Source::four_wd},
+    {"TccSlipSpeed", Source::tcc_slip},
+    {"WheelSpeedFL", Source::wheel_fl},
+    {"WheelSpeedFR", Source::wheel_fr},
+    {"WheelSpeedRL", Source::wheel_rl},
+    {"WheelSpeedRR", Source::wheel_rr},
+    {"VehicleSpeed", Source::vehicle_speed},
+    {"VehicleSpeedValid", Source::constant, 1},
+    {"DiffSpeed", Source::diff_speed},
+    {"PropShaftTorque", Source::prop_torque},
+    {"AccelPedalPosition", Source::pedal_pct},
+    {"SeatTrackAccelX", Source::seat_accel},
+    {"LongitudinalAccel", Source::long_accel},
+    {"TimeMs", Source::time_ms},
+    {"Odometer", Source::odometer_km, 48213.7},
+    {"FuelRate", Source::fuel_rate},
+    {"ManifoldPressure", Source::manifold_kpa},
     {"ThrottlePosition", Source::throttle_pct},
-    {"SteeringWheelAngle", Source::walk, 0.0, 0.05}, {"SteeringWheelRate", Source::noise, 0.0, 1.5},
-    {"BrakePressure", Source::constant, 0}, {"BrakePedalApplied", Source::constant, 0},
-    {"YawRate", Source::noise, 0.0, 0.15}, {"LateralAccel", Source::noise, 0.0, 0.04},
-    {"CoolantTemp", Source::walk, 91, 0.02}, {"OilTemp", Source::walk, 98, 0.02}, {"IntakeAirTemp", Source::walk, 29, 0.02},
-    {"TransFluidTemp", Source::walk, 79, 0.01}, {"HeadlampsOn", Source::constant, 1}, {"TurnSignal", Source::constant, 0},
-    {"AmbientLight", Source::walk, 140, 0.5}, {"DoorsOpen", Source::constant, 0}, {"SeatbeltDriver", Source::constant, 1},
-    {"BatteryVoltage", Source::walk, 14.1, 0.01}, {"FuelLevel", Source::constant, 62}, {"CabinTemp", Source::walk, 21.5, 0.01},
-    {"BlowerSpeed", Source::constant, 3}, {"AcCompressorOn", Source::constant, 1}, {"RearDistance", Source::constant, 510},
-    {"FrontDistance", Source::constant, 510}, {"PressureFL", Source::constant, 240}, {"PressureFR", Source::constant, 240},
-    {"PressureRL", Source::constant, 250}, {"PressureRR", Source::constant, 250}, {"Obj1Range", Source::walk, 45, 0.05},
-    {"Obj1RangeRate", Source::noise, 0.0, 0.1}, {"Obj1Angle", Source::walk, 0.5, 0.02}, {"Obj2Range", Source::walk, 82, 0.05},
-    {"Obj2RangeRate", Source::noise, 0.0, 0.1}, {"Obj2Angle", Source::walk, -3.0, 0.02},
-    {"AirbagWarning", Source::constant, 0}, {"PassengerOccupied", Source::constant, 0},
+    {"SteeringWheelAngle", Source::walk, 0.0, 0.05},
+    {"SteeringWheelRate", Source::noise, 0.0, 1.5},
+    {"BrakePressure", Source::constant, 0},
+    {"BrakePedalApplied", Source::constant, 0},
+    {"YawRate", Source::noise, 0.0, 0.15},
+    {"LateralAccel", Source::noise, 0.0, 0.04},
+    {"CoolantTemp", Source::walk, 91, 0.02},
+    {"OilTemp", Source::walk, 98, 0.02},
+    {"IntakeAirTemp", Source::walk, 29, 0.02},
+    {"TransFluidTemp", Source::walk, 79, 0.01},
+    {"HeadlampsOn", Source::constant, 1},
+    {"TurnSignal", Source::constant, 0},
+    {"AmbientLight", Source::walk, 140, 0.5},
+    {"DoorsOpen", Source::constant, 0},
+    {"SeatbeltDriver", Source::constant, 1},
+    {"BatteryVoltage", Source::walk, 14.1, 0.01},
+    {"FuelLevel", Source::constant, 62},
+    {"CabinTemp", Source::walk, 21.5, 0.01},
+    {"BlowerSpeed", Source::constant, 3},
+    {"AcCompressorOn", Source::constant, 1},
+    {"RearDistance", Source::constant, 510},
+    {"FrontDistance", Source::constant, 510},
+    {"PressureFL", Source::constant, 240},
+    {"PressureFR", Source::constant, 240},
+    {"PressureRL", Source::constant, 250},
+    {"PressureRR", Source::constant, 250},
+    {"Obj1Range", Source::walk, 45, 0.05},
+    {"Obj1RangeRate", Source::noise, 0.0, 0.1},
+    {"Obj1Angle", Source::walk, 0.5, 0.02},
+    {"Obj2Range", Source::walk, 82, 0.05},
+    {"Obj2RangeRate", Source::noise, 0.0, 0.1},
+    {"Obj2Angle", Source::walk, -3.0, 0.02},
+    {"AirbagWarning", Source::constant, 0},
+    {"PassengerOccupied", Source::constant, 0},
 }};
 
 constexpr std::array<std::string_view, 13> required_signals{
-    "EngineSpeed",     "EngineTorqueActual", "TransInputSpeed", "TransOutputSpeed",   "DiffSpeed",
-    "WheelSpeedRL",    "WheelSpeedRR",       "PropShaftTorque", "SeatTrackAccelX",    "AccelPedalPosition",
-    "GearEngaged",     "TccState",           "VehicleSpeed"};
+    "EngineSpeed",  "EngineTorqueActual", "TransInputSpeed", "TransOutputSpeed", "DiffSpeed",
+    "WheelSpeedRL", "WheelSpeedRR",       "PropShaftTorque", "SeatTrackAccelX",  "AccelPedalPosition",
+    "GearEngaged",  "TccState",           "VehicleSpeed"};
 
 struct Binding {
   std::uint32_t signal = 0;
@@ -85,7 +148,9 @@ struct TxMessage {
 };
 
 struct Later {
-  bool operator()(const can::CanFrame& a, const can::CanFrame& b) const noexcept { return a.timestamp_ns > b.timestamp_ns; }
+  bool operator()(const can::CanFrame& a, const can::CanFrame& b) const noexcept {
+    return a.timestamp_ns > b.timestamp_ns;
+  }
 };
 
 // The earliest next transmission time. Four independent minima: this runs every few steps, and a
@@ -124,14 +189,18 @@ struct Recorder::Impl {
   bool ran = false;
 
   Impl(const ScenarioRun& r, const can::Database& db, RecorderOptions o)
-      : run(r), options(o), codec(db), sim(r.params, r.scenario.gear, r.scenario.calibration), driver(r.scenario),
+      : run(r),
+        options(o),
+        codec(db),
+        sim(r.params, r.scenario.gear, r.scenario.calibration),
+        driver(r.scenario),
         rng(r.scenario.seed) {
     for (int g : run.scenario.gears_used()) {
       if (g != run.scenario.gear) (void)Simulator(run.params, g);  // throws now, not mid-run, for a bad step
     }
     bind(db);
     const auto& s = run.params.sensors;
-    const std::array<double, wheel_count> teeth{s.engine_teeth, s.tis_teeth, s.tos_teeth, s.diff_teeth,
+    const std::array<double, wheel_count> teeth{s.engine_teeth, s.tis_teeth,   s.tos_teeth,   s.diff_teeth,
                                                 s.wheel_teeth,  s.wheel_teeth, s.wheel_teeth, s.wheel_teeth};
     for (std::size_t i = 0; i < wheel_count; ++i) {
       wheels[i].configure(static_cast<int>(teeth[i]), s.timer_resolution_s, s.tooth_spacing_error, rng);
@@ -159,7 +228,8 @@ struct Recorder::Impl {
         Binding b;
         b.signal = static_cast<std::uint32_t>(i);
         const std::string& name = t.codec->signal_name(i);
-        const auto it = std::find_if(source_table.begin(), source_table.end(), [&](const SourceSpec& s) { return s.signal == name; });
+        const auto it = std::find_if(source_table.begin(), source_table.end(),
+                                     [&](const SourceSpec& s) { return s.signal == name; });
         if (it != source_table.end()) {
           b.source = it->source;
           b.a = it->a;
@@ -175,7 +245,8 @@ struct Recorder::Impl {
         t.bindings.push_back(b);
       }
       // Checksums last: they cover the other bytes.
-      std::stable_partition(t.bindings.begin(), t.bindings.end(), [](const Binding& b) { return b.source != Source::checksum; });
+      std::stable_partition(t.bindings.begin(), t.bindings.end(),
+                            [](const Binding& b) { return b.source != Source::checksum; });
       tx.push_back(std::move(t));
     }
   }
@@ -184,49 +255,84 @@ struct Recorder::Impl {
     const StateVec& x = sim.state();
     const double r = sim.model().rolling_radius_m();
     const bool awd = sim.model().awd();
-    return {x[dof_engine], x[dof_tis], x[dof_tos], x[dof_ring], x[dof_wheel_rl], x[dof_wheel_rr],
-            awd ? x[dof_wheel_fl] : x[dof_chassis] / r, awd ? x[dof_wheel_fr] : x[dof_chassis] / r};
+    return {x[dof_engine],
+            x[dof_tis],
+            x[dof_tos],
+            x[dof_ring],
+            x[dof_wheel_rl],
+            x[dof_wheel_rr],
+            awd ? x[dof_wheel_fl] : x[dof_chassis] / r,
+            awd ? x[dof_wheel_fr] : x[dof_chassis] / r};
   }
 
   [[nodiscard]] double value(Binding& b, TxMessage& m, double t_s, std::array<double, wheel_count>& speeds) noexcept {
     const Observables& o = latest;
     const double rpm = rpm_per_rad_s;
     switch (b.source) {
-      case Source::zero: return 0.0;
-      case Source::constant: return b.a;
-      case Source::noise: return b.a + b.b * normal(rng);
-      case Source::walk: return b.state += b.b * normal(rng) - 0.01 * (b.state - b.a);  // mean-reverting
-      case Source::counter: return static_cast<double>(m.counter);
-      case Source::checksum: return 0.0;
-      case Source::engine_speed: return speeds[w_engine] * rpm;
-      case Source::eng_tq_actual: return o.can_engine_torque_nm;
-      case Source::eng_tq_request: return o.torque_request_nm;
-      case Source::tis_speed: return speeds[w_tis] * rpm;
-      case Source::tos_speed: return speeds[w_tos] * rpm;
-      case Source::gear: return o.gear;
+      case Source::zero:
+        return 0.0;
+      case Source::constant:
+        return b.a;
+      case Source::noise:
+        return b.a + b.b * normal(rng);
+      case Source::walk:
+        return b.state += b.b * normal(rng) - 0.01 * (b.state - b.a);  // mean-reverting
+      case Source::counter:
+        return static_cast<double>(m.counter);
+      case Source::checksum:
+        return 0.0;
+      case Source::engine_speed:
+        return speeds[w_engine] * rpm;
+      case Source::eng_tq_actual:
+        return o.can_engine_torque_nm;
+      case Source::eng_tq_request:
+        return o.torque_request_nm;
+      case Source::tis_speed:
+        return speeds[w_tis] * rpm;
+      case Source::tos_speed:
+        return speeds[w_tos] * rpm;
+      case Source::gear:
+        return o.gear;
       case Source::tcc_state:
         return o.clutch == ClutchMode::locked ? 2.0 : (o.lockup_capacity_nm > 0.0 ? 1.0 : 0.0);
-      case Source::drive_mode: return run.scenario.calibration == CalibrationKind::sport ? 1.0 : 0.0;
-      case Source::four_wd: return run.params.effects.awd_split ? 1.0 : 0.0;
-      case Source::tcc_slip: return o.slip_rpm;
-      case Source::wheel_fl: return speeds[w_fl] * rpm;
-      case Source::wheel_fr: return speeds[w_fr] * rpm;
-      case Source::wheel_rl: return speeds[w_rl] * rpm;
-      case Source::wheel_rr: return speeds[w_rr] * rpm;
+      case Source::drive_mode:
+        return run.scenario.calibration == CalibrationKind::sport ? 1.0 : 0.0;
+      case Source::four_wd:
+        return run.params.effects.awd_split ? 1.0 : 0.0;
+      case Source::tcc_slip:
+        return o.slip_rpm;
+      case Source::wheel_fl:
+        return speeds[w_fl] * rpm;
+      case Source::wheel_fr:
+        return speeds[w_fr] * rpm;
+      case Source::wheel_rl:
+        return speeds[w_rl] * rpm;
+      case Source::wheel_rr:
+        return speeds[w_rr] * rpm;
       case Source::vehicle_speed:  // the ABS's reference speed: the undriven (or all) wheels
         return 3.6 * sim.model().rolling_radius_m() *
                (run.params.effects.awd_split ? 0.25 * (speeds[w_fl] + speeds[w_fr] + speeds[w_rl] + speeds[w_rr])
                                              : 0.5 * (speeds[w_fl] + speeds[w_fr]));
-      case Source::diff_speed: return speeds[w_diff] * rpm;
-      case Source::prop_torque: return prop_torque.sample(rng);
-      case Source::pedal_pct: return quantise(100.0 * o.pedal, run.params.sensors.pedal_resolution_pct);
-      case Source::seat_accel: return seat_accel.sample(rng);
-      case Source::long_accel: return o.chassis_accel_mps2 + 0.02 * normal(rng);
-      case Source::time_ms: return std::floor(t_s * 1e3);
-      case Source::odometer_km: return b.a + sim.state()[dof_chassis] * 1e-3;
-      case Source::fuel_rate: return std::max(0.0, o.engine_torque_nm) * o.engine_rpm * 2.2e-5 + 0.8;
-      case Source::manifold_kpa: return 30.0 + 70.0 * std::clamp(o.engine_torque_nm / 600.0, 0.0, 1.0);
-      case Source::throttle_pct: return 100.0 * o.pedal;
+      case Source::diff_speed:
+        return speeds[w_diff] * rpm;
+      case Source::prop_torque:
+        return prop_torque.sample(rng);
+      case Source::pedal_pct:
+        return quantise(100.0 * o.pedal, run.params.sensors.pedal_resolution_pct);
+      case Source::seat_accel:
+        return seat_accel.sample(rng);
+      case Source::long_accel:
+        return o.chassis_accel_mps2 + 0.02 * normal(rng);
+      case Source::time_ms:
+        return std::floor(t_s * 1e3);
+      case Source::odometer_km:
+        return b.a + sim.state()[dof_chassis] * 1e-3;
+      case Source::fuel_rate:
+        return std::max(0.0, o.engine_torque_nm) * o.engine_rpm * 2.2e-5 + 0.8;
+      case Source::manifold_kpa:
+        return 30.0 + 70.0 * std::clamp(o.engine_torque_nm / 600.0, 0.0, 1.0);
+      case Source::throttle_pct:
+        return 100.0 * o.pedal;
     }
     return 0.0;
   }
@@ -258,15 +364,32 @@ struct Recorder::Impl {
   void sample_wheels(const TxMessage& m, std::array<double, wheel_count>& speeds) noexcept {
     for (const Binding& b : m.bindings) {
       switch (b.source) {
-        case Source::engine_speed: speeds[w_engine] = wheels[w_engine].sample(); break;
-        case Source::tis_speed: speeds[w_tis] = wheels[w_tis].sample(); break;
-        case Source::tos_speed: speeds[w_tos] = wheels[w_tos].sample(); break;
-        case Source::diff_speed: speeds[w_diff] = wheels[w_diff].sample(); break;
-        case Source::wheel_fl: speeds[w_fl] = wheels[w_fl].sample(); break;
-        case Source::wheel_fr: speeds[w_fr] = wheels[w_fr].sample(); break;
-        case Source::wheel_rl: speeds[w_rl] = wheels[w_rl].sample(); break;
-        case Source::wheel_rr: speeds[w_rr] = wheels[w_rr].sample(); break;
-        default: break;
+        case Source::engine_speed:
+          speeds[w_engine] = wheels[w_engine].sample();
+          break;
+        case Source::tis_speed:
+          speeds[w_tis] = wheels[w_tis].sample();
+          break;
+        case Source::tos_speed:
+          speeds[w_tos] = wheels[w_tos].sample();
+          break;
+        case Source::diff_speed:
+          speeds[w_diff] = wheels[w_diff].sample();
+          break;
+        case Source::wheel_fl:
+          speeds[w_fl] = wheels[w_fl].sample();
+          break;
+        case Source::wheel_fr:
+          speeds[w_fr] = wheels[w_fr].sample();
+          break;
+        case Source::wheel_rl:
+          speeds[w_rl] = wheels[w_rl].sample();
+          break;
+        case Source::wheel_rr:
+          speeds[w_rr] = wheels[w_rr].sample();
+          break;
+        default:
+          break;
       }
     }
   }
@@ -278,15 +401,16 @@ struct Recorder::Impl {
     m.configure(run.params, s.gear);
     const double engine_rpm = v / m.rolling_radius_m() * m.gear_ratio() * m.final_drive() * rpm_per_rad_s;
     double torque = m.torque_map_nm(0.0, engine_rpm);
-    if (s.profile) torque = s.profile->torque ? interpolate(s.profile->t_s, s.profile->value, 0.0)
-                                              : m.torque_map_nm(s.profile->value.front(), engine_rpm);
+    if (s.profile)
+      torque = s.profile->torque ? interpolate(s.profile->t_s, s.profile->value, 0.0)
+                                 : m.torque_map_nm(s.profile->value.front(), engine_rpm);
     sim.initialise(v, torque);
     const auto a = angles();
     const StateVec& x = sim.state();
     const double r = sim.model().rolling_radius_m();
-    const std::array<double, wheel_count> w{x[vel(dof_engine)], x[vel(dof_tis)], x[vel(dof_tos)], x[vel(dof_ring)],
-                                            x[vel(dof_wheel_rl)], x[vel(dof_wheel_rr)], x[vel(dof_chassis)] / r,
-                                            x[vel(dof_chassis)] / r};
+    const std::array<double, wheel_count> w{x[vel(dof_engine)],      x[vel(dof_tis)],        x[vel(dof_tos)],
+                                            x[vel(dof_ring)],        x[vel(dof_wheel_rl)],   x[vel(dof_wheel_rr)],
+                                            x[vel(dof_chassis)] / r, x[vel(dof_chassis)] / r};
     for (std::size_t i = 0; i < wheel_count; ++i) wheels[i].reset(0.0, a[i], w[i]);
     latest = sim.observe();
     prop_torque.reset(latest.prop_torque_nm);
@@ -328,7 +452,8 @@ RecordingStats Recorder::run(const Sink& sink) {
     const double t0 = sim.time_s();
     if (to_tick-- == 0) {
       to_tick = steps_per_tick - 1;
-      const DriverCommand c = im.driver.update(t0, ecu_dt, sim.state()[vel(dof_chassis)], sim.state()[dof_chassis] - x0);
+      const DriverCommand c =
+          im.driver.update(t0, ecu_dt, sim.state()[vel(dof_chassis)], sim.state()[dof_chassis] - x0);
       apply_command(sim, c);
     }
     sim.step();
@@ -395,7 +520,8 @@ nlohmann::ordered_json Recorder::truth() const {
   for (int g : im.run.scenario.gears_used()) {
     // Linearised at the mean speed driven in that gear (tire slip damping depends on speed).
     const auto gi = static_cast<std::size_t>(g - 1);
-    const double v = im.gear_speed_n[gi] > 0.0 ? im.gear_speed_sum[gi] / im.gear_speed_n[gi] : im.run.scenario.reference_speed_mps();
+    const double v =
+        im.gear_speed_n[gi] > 0.0 ? im.gear_speed_sum[gi] / im.gear_speed_n[gi] : im.run.scenario.reference_speed_mps();
     const GearModes m = gear_modes(p, g, v);
     Model model;
     model.configure(p, g);

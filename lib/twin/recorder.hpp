@@ -39,9 +39,11 @@ struct RecorderOptions {
 struct RecordingStats {
   std::uint64_t frames = 0;
   double duration_s = 0.0;
-  std::uint64_t clamped_values = 0;  // values outside a signal's DBC range, clamped before encoding
-  std::uint64_t unbound_signals = 0; // DBC signals the recorder has no source for (sent as 0)
-  [[nodiscard]] double frames_per_s() const noexcept { return duration_s > 0.0 ? static_cast<double>(frames) / duration_s : 0.0; }
+  std::uint64_t clamped_values = 0;   // values outside a signal's DBC range, clamped before encoding
+  std::uint64_t unbound_signals = 0;  // DBC signals the recorder has no source for (sent as 0)
+  [[nodiscard]] double frames_per_s() const noexcept {
+    return duration_s > 0.0 ? static_cast<double>(frames) / duration_s : 0.0;
+  }
 };
 
 class Recorder {

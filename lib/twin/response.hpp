@@ -17,7 +17,7 @@
 namespace dl::twin {
 
 struct Oscillation {
-  bool ok = false;        // at least three zero crossings in the window
+  bool ok = false;  // at least three zero crossings in the window
   double freq_hz = 0.0;
   double zeta = 0.0;
   int half_cycles = 0;
@@ -26,7 +26,7 @@ struct Oscillation {
 };
 
 // Samples t_s (increasing) and y of equal length; only samples in [t_begin_s, t_end_s] count.
-[[nodiscard]] Oscillation measure_oscillation(std::span<const double> t_s, std::span<const double> y,
-                                              double t_begin_s, double t_end_s, double floor_fraction = 0.02) noexcept;
+[[nodiscard]] Oscillation measure_oscillation(std::span<const double> t_s, std::span<const double> y, double t_begin_s,
+                                              double t_end_s, double floor_fraction = 0.02) noexcept;
 
 }  // namespace dl::twin

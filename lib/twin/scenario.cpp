@@ -33,7 +33,9 @@ struct Reader {
       return false;
     }
     if (v < lo || v > hi) {
-      fail(n, key, config::format_number(v) + " outside [" + config::format_number(lo) + ", " + config::format_number(hi) + "]");
+      fail(
+          n, key,
+          config::format_number(v) + " outside [" + config::format_number(lo) + ", " + config::format_number(hi) + "]");
       return false;
     }
     out = v;
@@ -164,7 +166,8 @@ void read_gears(Reader& r, const YAML::Node& n, Scenario& s) {
       continue;
     }
     GearChange c;
-    if (r.number(n[i]["t_s"], key + ".t_s", 0, 36000, c.t_s) && r.integer(n[i]["gear"], key + ".gear", 1, config::max_gears, c.gear)) {
+    if (r.number(n[i]["t_s"], key + ".t_s", 0, 36000, c.t_s) &&
+        r.integer(n[i]["gear"], key + ".gear", 1, config::max_gears, c.gear)) {
       if (!s.gear_schedule.empty() && c.t_s <= s.gear_schedule.back().t_s) r.fail(n[i], key + ".t_s", "must increase");
       s.gear_schedule.push_back(c);
     }
@@ -215,9 +218,9 @@ ScenarioRun load_scenario_text(const std::string& text, const std::string& origi
   ScenarioRun run{Scenario{}, vehicle};
   Scenario& s = run.scenario;
   s.origin = origin;
-  const std::set<std::string> top{"name", "duration_s", "gear", "gear_schedule", "calibration", "drive", "payload",
-                                  "seed", "start_speed_kph", "pedal_rate_per_s", "procedure", "profile", "grade",
-                                  "overrides"};
+  const std::set<std::string> top{"name",      "duration_s", "gear",  "gear_schedule",   "calibration",
+                                  "drive",     "payload",    "seed",  "start_speed_kph", "pedal_rate_per_s",
+                                  "procedure", "profile",    "grade", "overrides"};
   if (!r.keys(root, "", top)) {
     if (!root.IsMap()) throw ConfigError(std::move(r.problems));
   }

@@ -67,8 +67,8 @@ struct Scenario {
   bool awd = false;
   bool payload = false;
   std::uint64_t seed = 1;
-  double start_speed_kph = 0.0;  // 0: the procedure's centre speed + band (or 50 km/h)
-  double pedal_rate_per_s = 4.0; // how fast the driver moves the pedal
+  double start_speed_kph = 0.0;   // 0: the procedure's centre speed + band (or 50 km/h)
+  double pedal_rate_per_s = 4.0;  // how fast the driver moves the pedal
   std::optional<ProcedureSpec> procedure;
   std::optional<ProfileSpec> profile;
   std::optional<GradeSpec> grade;
@@ -86,7 +86,8 @@ struct ScenarioRun {
 
 // Loads a scenario over `vehicle`. Throws config::ConfigError listing every problem ("file:line: key: ...").
 [[nodiscard]] ScenarioRun load_scenario(const std::string& path, const VehicleParams& vehicle);
-[[nodiscard]] ScenarioRun load_scenario_text(const std::string& text, const std::string& origin, const VehicleParams& vehicle);
+[[nodiscard]] ScenarioRun load_scenario_text(const std::string& text, const std::string& origin,
+                                             const VehicleParams& vehicle);
 // Applies the scenario's drive and payload choice to the vehicle's effects.
 void apply_setup(const Scenario& scenario, VehicleParams& params) noexcept;
 

@@ -150,8 +150,9 @@ void Simulator::update_lockup(double dt) noexcept {
   if (!lockup_scheduled_ && kph >= lu.min_speed_kph) lockup_scheduled_ = true;
   const bool scheduled = lockup_scheduled_ && model_.gear() >= static_cast<int>(lu.min_gear);
   const double target =
-      scheduled ? std::min(lu.capacity_max_nm, lu.capacity_margin * std::max(std::abs(limited_nm_), std::abs(in_.cmd_start_nm)) +
-                                                   lu.capacity_min_nm)
+      scheduled ? std::min(lu.capacity_max_nm,
+                           lu.capacity_margin * std::max(std::abs(limited_nm_), std::abs(in_.cmd_start_nm)) +
+                               lu.capacity_min_nm)
                 : 0.0;
   const CalibrationMode& c =
       calibration_ == CalibrationKind::normal ? params_.calibration.normal : params_.calibration.sport;
@@ -178,9 +179,8 @@ void Simulator::ecu_tick() noexcept {
   in_.cmd_t0_s = t;
 
   // The CAN estimate: an aged, smoothed, biased copy of what the engine delivers.
-  const double delivered = model_.params().effects.torque_delay && params_.engine.torque_lag_s > 0.0
-                               ? x_[st_engine_torque]
-                               : now;
+  const double delivered =
+      model_.params().effects.torque_delay && params_.engine.torque_lag_s > 0.0 ? x_[st_engine_torque] : now;
   can_line_[line_head_] = delivered;
   const double aged = can_line_[(line_head_ + can_line_.size() - can_ticks_) % can_line_.size()];
   const double target = params_.engine.can_torque_gain * aged + params_.engine.can_torque_offset_nm;

@@ -37,7 +37,7 @@ enum class CalibrationKind : std::uint8_t { normal, sport };
 struct LashObservation {
   double deflection_deg = 0.0;  // relative angle across the element (its plane), 0 = gap centre
   double half_gap_deg = 0.0;
-  std::int8_t contact = 0;      // -1 coast contact, 0 in the gap, +1 drive contact
+  std::int8_t contact = 0;  // -1 coast contact, 0 in the gap, +1 drive contact
 };
 
 struct Observables {
@@ -46,17 +46,17 @@ struct Observables {
   double engine_rpm = 0.0, tis_rpm = 0.0, tos_rpm = 0.0, prop_rpm = 0.0, diff_rpm = 0.0;
   double wheel_rl_rpm = 0.0, wheel_rr_rpm = 0.0, wheel_fl_rpm = 0.0, wheel_fr_rpm = 0.0;
   double vehicle_speed_mps = 0.0;
-  double seat_accel_mps2 = 0.0;     // body (cab) longitudinal acceleration, +X forward
+  double seat_accel_mps2 = 0.0;  // body (cab) longitudinal acceleration, +X forward
   double chassis_accel_mps2 = 0.0;
   double pedal = 0.0;
-  double torque_request_nm = 0.0;   // ECU ramp-limiter output
-  double engine_torque_nm = 0.0;    // delivered
+  double torque_request_nm = 0.0;     // ECU ramp-limiter output
+  double engine_torque_nm = 0.0;      // delivered
   double can_engine_torque_nm = 0.0;  // the ECU's reported estimate
   double prop_torque_nm = 0.0;
   double damper_torque_nm = 0.0;
   double half_shaft_torque_nm = 0.0;
   double tire_force_n = 0.0;
-  double slip_rpm = 0.0;            // engine - TIS (Eq. 16 engine flare)
+  double slip_rpm = 0.0;  // engine - TIS (Eq. 16 engine flare)
   double lockup_capacity_nm = 0.0;
   bool lockup_scheduled = false;
   ClutchMode clutch = ClutchMode::locked;

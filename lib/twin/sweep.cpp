@@ -193,8 +193,8 @@ RunSamples simulate(const ScenarioRun& run, const SweepOptions& o, const Observa
   if (sink) sink(sim.observe());
   for (std::uint64_t n = 0; n < n_steps; ++n) {
     if (n % per_tick == 0) {
-      const DriverCommand c = driver.update(sim.time_s(), sim.ecu_period_s(), sim.state()[vel(dof_chassis)],
-                                            sim.state()[dof_chassis] - x0);
+      const DriverCommand c =
+          driver.update(sim.time_s(), sim.ecu_period_s(), sim.state()[vel(dof_chassis)], sim.state()[dof_chassis] - x0);
       apply_command(sim, c);
     }
     sim.step();
@@ -234,8 +234,8 @@ Oscillation measure_to(const RunSamples& r, double t_to, double t_next, double g
   const auto lag = static_cast<std::size_t>(std::lround(lag_s * grid_rate_hz));
   std::size_t i = std::max(index_at(r.t_s, t_to + 0.05), lag);
   const std::size_t stop = index_at(r.t_s, std::min(t_next, t_to + 3.5));
-  while (i < stop && (std::abs(r.request_nm[i] - r.request_nm[i - lag]) > settled_rate_nm_per_s * lag_s ||
-                      r.locked[i] == 0)) {
+  while (i < stop &&
+         (std::abs(r.request_nm[i] - r.request_nm[i - lag]) > settled_rate_nm_per_s * lag_s || r.locked[i] == 0)) {
     ++i;
   }
   if (i >= stop) return {};

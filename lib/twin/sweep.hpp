@@ -64,10 +64,10 @@ struct SweepOptions {
   double tip_in_s = 1.0;          // coast until here, then tip in
   double tip_out_s = 4.0;         // hold the tip-in until here, then tip out
   double end_s = 8.0;
-  dsp::TwvdvConfig twvdv{};        // sample rate is taken from grid_rate_hz
-  double grid_rate_hz = 500.0;     // the analyzer's grid (and the seat accelerometer's 2 ms)
-  double metric_window_s = 1.5;    // the analyzer's per-event peak-hold span
-  double trace_period_s = 1e-3;    // rate of the optional observer
+  dsp::TwvdvConfig twvdv{};      // sample rate is taken from grid_rate_hz
+  double grid_rate_hz = 500.0;   // the analyzer's grid (and the seat accelerometer's 2 ms)
+  double metric_window_s = 1.5;  // the analyzer's per-event peak-hold span
+  double trace_period_s = 1e-3;  // rate of the optional observer
 };
 
 // The built-in maneuver: coast at the start speed, pedal step to tip_in_pedal at tip_in_s (the
@@ -75,11 +75,11 @@ struct SweepOptions {
 [[nodiscard]] Scenario tito_scenario(const SweepOptions& options);
 
 struct ToResponse {
-  int to_events = 0;             // TO events the driver logged
-  double twvdv = 0.0;            // mean over TO events of the peak-held TWVDV (configured form)
-  double vdv_accel = 0.0;        // same for the acceleration VDV alone (m/s^1.75)
+  int to_events = 0;                  // TO events the driver logged
+  double twvdv = 0.0;                 // mean over TO events of the peak-held TWVDV (configured form)
+  double vdv_accel = 0.0;             // same for the acceleration VDV alone (m/s^1.75)
   double peak_seat_accel_mps2 = 0.0;  // largest |seat accel| within the TO metric spans
-  double modal_to_hz = 0.0;      // damped TO shuffle frequency of the linearisation
+  double modal_to_hz = 0.0;           // damped TO shuffle frequency of the linearisation
   double modal_to_zeta = 0.0;
   double measured_to_hz = 0.0;   // mean over TO events where the measurement succeeded
   int measured_events = 0;       // TO events with a measured frequency

@@ -18,7 +18,7 @@
 namespace {
 
 struct IncludeLine {
-  std::string file;    // "rt/spsc_ring.hpp", relative to lib/
+  std::string file;  // "rt/spsc_ring.hpp", relative to lib/
   int line = 0;
   std::string target;  // "can/can_frame.hpp"
 };
@@ -103,19 +103,19 @@ TEST_CASE("layering: every #include under lib/ follows the data-flow rules", "[a
 
 TEST_CASE("layering: the rule checker catches what the issue forbids", "[arch]") {
   const std::vector<IncludeLine> bad{
-      {"rt/spsc_ring.hpp", 3, "can/can_frame.hpp"},          // rt includes nothing of can
-      {"can/codec.cpp", 4, "dsp/sos.hpp"},                   // can includes none of the science
-      {"dsp/vdv.cpp", 5, "rt/spsc_ring.hpp"},                // dsp/detect/estimate: no rt, rom,
-      {"detect/event.cpp", 6, "rom/rom_store.hpp"},          //   pipeline, twin
+      {"rt/spsc_ring.hpp", 3, "can/can_frame.hpp"},  // rt includes nothing of can
+      {"can/codec.cpp", 4, "dsp/sos.hpp"},           // can includes none of the science
+      {"dsp/vdv.cpp", 5, "rt/spsc_ring.hpp"},        // dsp/detect/estimate: no rt, rom,
+      {"detect/event.cpp", 6, "rom/rom_store.hpp"},  //   pipeline, twin
       {"estimate/lash.cpp", 7, "pipeline/pipeline.hpp"},
       {"estimate/shuffle.cpp", 8, "twin/modal.hpp"},
-      {"rom/rom_store.hpp", 9, "pipeline/pipeline.hpp"},     // rom: no pipeline, twin
+      {"rom/rom_store.hpp", 9, "pipeline/pipeline.hpp"},  // rom: no pipeline, twin
       {"rom/rom_store.cpp", 10, "twin/params.hpp"},
-      {"twin/model.cpp", 11, "estimate/stats.hpp"},          // twin: no estimate, rom, pipeline
+      {"twin/model.cpp", 11, "estimate/stats.hpp"},  // twin: no estimate, rom, pipeline
       {"twin/recorder.cpp", 12, "rom/rom_store.hpp"},
       {"twin/sweep.cpp", 13, "pipeline/pipeline.hpp"},
       {"pipeline/pipeline_config.cpp", 14, "twin/params.hpp"},  // the analyzer owns its vehicle
-      {"newstage/x.cpp", 15, "can/codec.hpp"},               // a folder without a rule
+      {"newstage/x.cpp", 15, "can/codec.hpp"},                  // a folder without a rule
   };
   const std::vector<std::string> broken = violations(bad, {});
   CHECK(broken.size() == bad.size());

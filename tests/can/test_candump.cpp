@@ -1,6 +1,7 @@
 // test_candump.cpp — the candump -l reader and writer: exact forms, errors, round trips, can-utils.
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
 #include <algorithm>
 #include <array>
 #include <cstdio>
@@ -11,7 +12,6 @@
 #include <string>
 #include <string_view>
 #include <thread>
-#include <unistd.h>
 #include <utility>
 #include <vector>
 
@@ -84,11 +84,20 @@ TEST_CASE("every candump line form parses to the right fields and formats back i
       {"(1700000000.123456) can0 123#R", 0x123, flag_remote, 0, 0, {}},
       {"(1700000000.123456) can0 123#R5", 0x123, flag_remote, 5, 0, {}},
       {"(1700000000.123456) can0 123#R8_C", 0x123, flag_remote, 8, 12, {}},
-      {"(1700000000.123456) can0 123#1122334455667788_E", 0x123, 0, 8, 14, {0x11, 0x22, 0x33, 0x44, 0x55, 0x66, 0x77, 0x88}},
+      {"(1700000000.123456) can0 123#1122334455667788_E",
+       0x123,
+       0,
+       8,
+       14,
+       {0x11, 0x22, 0x33, 0x44, 0x55, 0x66, 0x77, 0x88}},
       {"(1700000000.123456) can0 123##1DEADBEEF", 0x123, flag_fd | flag_brs, 4, 0, {0xDE, 0xAD, 0xBE, 0xEF}},
       {"(1700000000.123456) can0 123##3", 0x123, flag_fd | flag_brs | flag_esi, 0, 0, {}},
       {"(1700000000.123456) can0 123##4AA", 0x123, flag_fd | flag_fdf, 1, 0, {0xAA}},
-      {"(1700000000.123456) can0 1ABCDEF0##0000102030405060708090A0B", 0x1ABCDEF0, flag_extended | flag_fd, 12, 0,
+      {"(1700000000.123456) can0 1ABCDEF0##0000102030405060708090A0B",
+       0x1ABCDEF0,
+       flag_extended | flag_fd,
+       12,
+       0,
        {0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x08, 0x09, 0x0A, 0x0B}},
       {"(1700000000.123456) can0 20000080#0000000000000000", 0x80, flag_error, 8, 0, {0, 0, 0, 0, 0, 0, 0, 0}},
       {"(0.000001) vcan12 001#FF", 0x001, 0, 1, 0, {0xFF}},
@@ -165,14 +174,15 @@ TEST_CASE("malformed lines are rejected with a message naming the problem") {
 TEST_CASE("the reader reports file:line for every bad line and still reads the rest") {
   const auto path = temp_file("mixed.log");
   std::string overlong = "(1.000000) can0 123#" + std::string(600, 'A');
-  write_text(path, "(1.000000) can0 123#01\n"
-                   "garbage\n"
-                   "\n"
-                   "(2.000000) can0 124#02\r\n" +
-                       overlong +
-                       "\n"
-                       "(3.000000) can0 12#03\n"
-                       "(4.000000) can1 125#04");  // last line without a newline
+  write_text(path,
+             "(1.000000) can0 123#01\n"
+             "garbage\n"
+             "\n"
+             "(2.000000) can0 124#02\r\n" +
+                 overlong +
+                 "\n"
+                 "(3.000000) can0 12#03\n"
+                 "(4.000000) can1 125#04");  // last line without a newline
   CandumpReader reader(path.string());
   const auto frames = read_all(reader);
   REQUIRE(frames.size() == 3);
@@ -191,7 +201,8 @@ TEST_CASE("the reader reports file:line for every bad line and still reads the r
 }
 
 TEST_CASE("a missing file is an error naming the file") {
-  CHECK_THROWS_WITH(CandumpReader("/nonexistent/x.log"), Catch::Contains("/nonexistent/x.log") && Catch::Contains("No such file"));
+  CHECK_THROWS_WITH(CandumpReader("/nonexistent/x.log"),
+                    Catch::Contains("/nonexistent/x.log") && Catch::Contains("No such file"));
   CHECK_THROWS_WITH(CandumpWriter("/nonexistent/dir/x.log"), Catch::Contains("/nonexistent/dir/x.log"));
 }
 
@@ -413,13 +424,14 @@ TEST_CASE("a line longer than max_candump_line is malformed wherever it is, even
 TEST_CASE("NUL and control bytes inside a line are reported with their column") {
   const auto path = temp_file("binary-inside.log");
   using namespace std::string_literals;
-  write_text(path, "(1.000000) can0 123#01\n"
-                   "(2.000000) ca\0n0 123#02\n"s
-                   "(3.000000) can0 123#03\0\n"s
-                   "(4.000000) can\x01 123#04\n"
-                   "(5.000000) can\x7f 123#05\n"
-                   "(6.000000) can0 123#06\n"
-                   "(7.000000) can\xC3\xA9 123#07\n");
+  write_text(path,
+             "(1.000000) can0 123#01\n"
+             "(2.000000) ca\0n0 123#02\n"s
+             "(3.000000) can0 123#03\0\n"s
+             "(4.000000) can\x01 123#04\n"
+             "(5.000000) can\x7f 123#05\n"
+             "(6.000000) can0 123#06\n"
+             "(7.000000) can\xC3\xA9 123#07\n");
   const auto o = read_outcome(path.string());
   REQUIRE(o.frames.size() == 2);
   CHECK(o.frames[1].timestamp_ns == 6'000'000'000);
@@ -479,7 +491,8 @@ TEST_CASE("long, overlong, CR-LF and binary lines across buffer refills read as 
   write_text(path, text);
   const Outcome want = reference_outcome(text);
   // Small chunks put a refill inside many lines, at every kind of place in them.
-  for (const std::size_t chunk : {dl::can::default_candump_chunk, std::size_t{2048}, std::size_t{2053}, std::size_t{4096}}) {
+  for (const std::size_t chunk :
+       {dl::can::default_candump_chunk, std::size_t{2048}, std::size_t{2053}, std::size_t{4096}}) {
     INFO("chunk " << chunk);
     check_same(read_outcome(path.string(), chunk), want);
   }
@@ -629,8 +642,9 @@ TEST_CASE("a corrupted .gz gives the frames before the damage, then an error nam
     const auto frames = read_all(reader);
     CHECK(frames == plain.frames);
     REQUIRE(reader.diagnostics().size() == 2);  // the log's own malformed line, then the CRC
-    CHECK(reader.diagnostics()[1].to_string() == path.string() + ":80003: gzip: incorrect data check at compressed byte " +
-                                                     std::to_string(gz.size() - 4) + "; nothing after this point is read");
+    CHECK(reader.diagnostics()[1].to_string() ==
+          path.string() + ":80003: gzip: incorrect data check at compressed byte " + std::to_string(gz.size() - 4) +
+              "; nothing after this point is read");
   }
   SECTION("damaged deflate data in the middle: the frames before it, the error last") {
     std::string bad = gz;
@@ -643,7 +657,8 @@ TEST_CASE("a corrupted .gz gives the frames before the damage, then an error nam
     CHECK_THAT(o.messages.back(), Catch::StartsWith("gzip: ") && Catch::Contains(" at compressed byte ") &&
                                       Catch::EndsWith("; nothing after this point is read"));
     REQUIRE(frames.size() > plain.frames.size() / 4);
-    CHECK(std::equal(plain.frames.begin(), plain.frames.begin() + static_cast<std::ptrdiff_t>(plain.frames.size() / 4), frames.begin()));
+    CHECK(std::equal(plain.frames.begin(), plain.frames.begin() + static_cast<std::ptrdiff_t>(plain.frames.size() / 4),
+                     frames.begin()));
     CHECK(frames.size() < plain.frames.size());
   }
 }

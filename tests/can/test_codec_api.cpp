@@ -48,7 +48,8 @@ TEST_CASE("encode refuses out-of-range values with a message naming message and 
   EncodeStatus st = m->encode(values, f);
   CHECK(st.code == EncodeErrc::above_maximum);
   CHECK(st.signal == temp);
-  CHECK(m->describe(st) == "message 'ExampleMessage' (0x1f0) signal 'Temperature': value 300 is above the maximum 270.47");
+  CHECK(m->describe(st) ==
+        "message 'ExampleMessage' (0x1f0) signal 'Temperature': value 300 is above the maximum 270.47");
 
   values[temp] = 200;
   st = m->encode(values, f);
@@ -126,7 +127,7 @@ TEST_CASE("encode_raw checks the bit width and never wraps", "[codec][encode]") 
   m.init_frame(f);
   CHECK(m.set_raw(f, 0, 255).ok());
   CHECK(m.set_raw(f, 0, 256).code == EncodeErrc::raw_out_of_range);
-  CHECK(m.set_raw(f, 1, static_cast<std::uint64_t>(-1)).ok());  // S8 = -1, sign-extended
+  CHECK(m.set_raw(f, 1, static_cast<std::uint64_t>(-1)).ok());        // S8 = -1, sign-extended
   CHECK(m.set_raw(f, 1, 0xFF).code == EncodeErrc::raw_out_of_range);  // 255 is not an 8-bit signed value
   CHECK(m.set_raw(f, 1, static_cast<std::uint64_t>(-129)).code == EncodeErrc::raw_out_of_range);
   CHECK(m.set_raw(f, 9, 0).code == EncodeErrc::bad_signal);
@@ -225,7 +226,8 @@ TEST_CASE("short frames decode the signals that fit and flag the rest", "[codec]
   CHECK(tiny[0].value == 42);
 }
 
-TEST_CASE("frame lookup: ids, extended vs standard, remote and error frames, pseudo and invalid ids", "[codec][lookup]") {
+TEST_CASE("frame lookup: ids, extended vs standard, remote and error frames, pseudo and invalid ids",
+          "[codec][lookup]") {
   const Database db = parse_or_fail(
       "BO_ 256 Std: 8 N\n SG_ A : 0|8@1+ (1,0) [0|0] \"\" N\n"
       "BO_ 2147483904 Ext: 8 N\n SG_ B : 0|8@1+ (1,0) [0|0] \"\" N\n"
@@ -363,8 +365,8 @@ TEST_CASE("64-bit raw values stay exact through decode and encode_raw", "[codec]
 }
 
 TEST_CASE("a signal beyond 64 bytes is never present and does not block encoding the rest", "[codec][encode]") {
-  const Database db = parse_or_fail(
-      "BO_ 5 M: 8 N\n SG_ Good : 0|8@1+ (1,0) [0|0] \"\" N\n SG_ Far : 600|8@1+ (1,0) [0|0] \"\" N\n");
+  const Database db =
+      parse_or_fail("BO_ 5 M: 8 N\n SG_ Good : 0|8@1+ (1,0) [0|0] \"\" N\n SG_ Far : 600|8@1+ (1,0) [0|0] \"\" N\n");
   const MessageCodec m(db.messages[0]);
   CHECK(m.layout(1).kind == SignalLayout::Kind::outside);
   CanFrame f;
@@ -385,7 +387,7 @@ TEST_CASE("decode_signal agrees with decode when a multiplexor up the chain is a
       " SG_ Leaf m5 : 8|8@1+ (1,0) [0|0] \"\" N\nSG_MUL_VAL_ 5 Mid Top 1-1;\nSG_MUL_VAL_ 5 Leaf Mid 5-5;\n");
   const MessageCodec m(db.messages[0]);
   CanFrame f;
-  f.len = 2;  // Top is cut off
+  f.len = 2;      // Top is cut off
   f.data[0] = 4;  // Mid does not select Leaf
   std::vector<SignalValue> out(3);
   m.decode(f, out);

@@ -125,7 +125,8 @@ void compare_with_reference(const Message& m, const MessageCodec& codec, const C
   for (std::size_t i = 0; i < m.signals.size(); ++i) {
     const SignalStatus expected = ref::status(m, f, f.len, i);
     const SignalValue one = codec.decode_signal(f, i);
-    if (one.status != out[i].status || one.raw != out[i].raw) fail.add(where(m, i, "decode_signal differs from decode"));
+    if (one.status != out[i].status || one.raw != out[i].raw)
+      fail.add(where(m, i, "decode_signal differs from decode"));
     if (out[i].status != expected) {
       fail.add(where(m, i, "status differs from the reference") + " (len " + std::to_string(f.len) + ")");
       continue;
@@ -143,11 +144,20 @@ std::uint64_t random_raw(const Signal& s, std::mt19937_64& rng) {
   const std::uint64_t mask = ref::mask(s.length);
   std::uint64_t bits = rng() & mask;
   switch (rng() % 8) {
-    case 0: bits = 0; break;
-    case 1: bits = mask; break;                   // all ones: max unsigned, -1 signed
-    case 2: bits = mask >> 1; break;              // max signed
-    case 3: bits = (mask >> 1) + 1; break;        // min signed
-    default: break;
+    case 0:
+      bits = 0;
+      break;
+    case 1:
+      bits = mask;
+      break;  // all ones: max unsigned, -1 signed
+    case 2:
+      bits = mask >> 1;
+      break;  // max signed
+    case 3:
+      bits = (mask >> 1) + 1;
+      break;  // min signed
+    default:
+      break;
   }
   const bool signed_int = s.is_signed && s.value_type == ValueType::integer;
   if (signed_int && s.length < 64 && ((bits >> (s.length - 1)) & 1U) != 0) bits |= ~mask;
@@ -171,7 +181,9 @@ struct MuxPlan {
 
 std::size_t depth_of(const Message& m, std::size_t i) {
   std::size_t d = 0;
-  for (std::int32_t at = m.signals[i].multiplexor; at != no_signal; at = m.signals[static_cast<std::size_t>(at)].multiplexor) ++d;
+  for (std::int32_t at = m.signals[i].multiplexor; at != no_signal;
+       at = m.signals[static_cast<std::size_t>(at)].multiplexor)
+    ++d;
   return d;
 }
 
@@ -330,8 +342,7 @@ void check_physical_round_trip(const Message& m, const MessageCodec& codec, cons
 
 }  // namespace
 
-TEST_CASE("codec property: encode/decode round trip and reference agreement on the whole corpus",
-          "[codec][property]") {
+TEST_CASE("codec property: encode/decode round trip and reference agreement on the whole corpus", "[codec][property]") {
   const std::vector<std::string> files = dl::can::test::corpus_files();
   REQUIRE(files.size() >= 53);
   std::size_t messages = 0;
@@ -426,7 +437,8 @@ TEST_CASE("codec property: the compiled SignalSelection equals decode_signal on 
           const SignalRef& r = refs[out[k].slot];
           const SignalValue v = m.decode_signal(f, static_cast<std::size_t>(m.signal_index(r.signal)));
           ++seen[out[k].slot];
-          if (r.message != m.name() || !v.ok() || std::bit_cast<std::uint64_t>(v.value) != std::bit_cast<std::uint64_t>(out[k].value))
+          if (r.message != m.name() || !v.ok() ||
+              std::bit_cast<std::uint64_t>(v.value) != std::bit_cast<std::uint64_t>(out[k].value))
             ++mismatches;
         }
         std::size_t expected = 0;

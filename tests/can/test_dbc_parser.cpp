@@ -72,14 +72,22 @@ TEST_CASE("every corpus DBC parses", "[dbc][corpus]") {
 
 TEST_CASE("corpus message and signal counts match SOURCES.md", "[dbc][corpus]") {
   const std::vector<CorpusCount> counts{
-      {"cantools/motohawk.dbc", 1, 3},          {"cantools/foobar.dbc", 5, 8},
-      {"cantools/abs.dbc", 18, 89},             {"cantools/vehicle.dbc", 217, 462},
-      {"cantools/issue_62.dbc", 1, 18},         {"cantools/multiplex_2.dbc", 4, 19},
-      {"cantools/multiplex_choices.dbc", 3, 29}, {"cantools/long_names.dbc", 10, 13},
-      {"opendbc/ESR.dbc", 80, 868},             {"opendbc/toyota_2017_ref_pt.dbc", 143, 1315},
-      {"opendbc/tesla_can.dbc", 44, 572},       {"opendbc/hyundai_2015_ccan.dbc", 113, 1154},
-      {"opendbc/ford_lincoln_base_pt.dbc", 331, 2150}, {"opendbc/bmw_e9x_e8x.dbc", 326, 165},
-      {"opendbc/vw_mqbevo.dbc", 136, 1198},     {"opendbc/gm_global_a_lowspeed_1818125.dbc", 367, 3210},
+      {"cantools/motohawk.dbc", 1, 3},
+      {"cantools/foobar.dbc", 5, 8},
+      {"cantools/abs.dbc", 18, 89},
+      {"cantools/vehicle.dbc", 217, 462},
+      {"cantools/issue_62.dbc", 1, 18},
+      {"cantools/multiplex_2.dbc", 4, 19},
+      {"cantools/multiplex_choices.dbc", 3, 29},
+      {"cantools/long_names.dbc", 10, 13},
+      {"opendbc/ESR.dbc", 80, 868},
+      {"opendbc/toyota_2017_ref_pt.dbc", 143, 1315},
+      {"opendbc/tesla_can.dbc", 44, 572},
+      {"opendbc/hyundai_2015_ccan.dbc", 113, 1154},
+      {"opendbc/ford_lincoln_base_pt.dbc", 331, 2150},
+      {"opendbc/bmw_e9x_e8x.dbc", 326, 165},
+      {"opendbc/vw_mqbevo.dbc", 136, 1198},
+      {"opendbc/gm_global_a_lowspeed_1818125.dbc", 367, 3210},
       {"opendbc/rivian_primary_actuator.dbc", 67, 392},
   };
   for (const auto& c : counts) {
@@ -282,7 +290,8 @@ TEST_CASE("malformed DBC text gives file:line:column errors naming what was expe
     CHECK(e.line == c.line);
     CHECK(e.column == c.column);
     CHECK(e.message.find(c.message) != std::string::npos);
-    CHECK(e.to_string().rfind("bad.dbc:" + std::to_string(c.line) + ":" + std::to_string(c.column) + ": error: ", 0) == 0);
+    CHECK(e.to_string().rfind("bad.dbc:" + std::to_string(c.line) + ":" + std::to_string(c.column) + ": error: ", 0) ==
+          0);
   }
 }
 
@@ -310,8 +319,9 @@ TEST_CASE("real-world defects are warnings, and the file still parses", "[dbc][w
        "unknown section 'FOO_BAR_' skipped"},
       {"unmodelled section without ';'", "SGTYPE_ foo bar\n" + std::string(one_message), 1,
        "section 'SGTYPE_' skipped"},
-      {"bare lowercase m", "BO_ 1 M: 8 N\n SG_ S m : 0|2@1+ (1,0) [0|0] \"\" N\n SG_ T m1 : 2|2@1+ (1,0) [0|0] \"\" N\n",
-       2, "bare 'm' as multiplexer indicator; read as 'M'"},
+      {"bare lowercase m",
+       "BO_ 1 M: 8 N\n SG_ S m : 0|2@1+ (1,0) [0|0] \"\" N\n SG_ T m1 : 2|2@1+ (1,0) [0|0] \"\" N\n", 2,
+       "bare 'm' as multiplexer indicator; read as 'M'"},
       {"comment on an unknown message", "CM_ BO_ 5 \"x\";\n", 1, "CM_ names unknown message id 5"},
       {"value table on an unknown signal", std::string(one_message) + "VAL_ 1 Q 0 \"a\";\n", 3,
        "VAL_ names unknown signal 'Q' in message 'M'"},
@@ -326,8 +336,10 @@ TEST_CASE("real-world defects are warnings, and the file still parses", "[dbc][w
        3, "multiplexor chain of signal 'B' loops"},
       {"standard id above 0x7FF", "BO_ 4096 M: 8 N\n" + sig, 1, "above 0x7FF; treated as extended"},
       {"id wider than 29 bits", "BO_ 1075054137 M: 8 N\n" + sig, 1, "does not fit in 29 bits"},
-      {"reversed mux range", "BO_ 1 M: 8 N\n SG_ A M : 0|4@1+ (1,0) [0|0] \"\" N\n SG_ B m0 : 4|4@1+ (1,0) [0|0] \"\" N\n"
-       "SG_MUL_VAL_ 1 B A 5-3;\n", 4, "is reversed"},
+      {"reversed mux range",
+       "BO_ 1 M: 8 N\n SG_ A M : 0|4@1+ (1,0) [0|0] \"\" N\n SG_ B m0 : 4|4@1+ (1,0) [0|0] \"\" N\n"
+       "SG_MUL_VAL_ 1 B A 5-3;\n",
+       4, "is reversed"},
       {"length not a CAN FD step", "BO_ 1 M: 10 N\n" + sig, 1, "its frames carry 12 bytes"},
   };
   for (const auto& c : cases) {

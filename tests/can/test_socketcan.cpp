@@ -215,9 +215,11 @@ TEST_CASE("receive filters keep standard and extended ids apart and pass only wa
   // requests for them too, and their neighbours do not.
   std::mt19937 rng(7);
   std::uniform_int_distribution<std::uint32_t> any_ext(0, 0x1FFFFFFF);
-  std::vector<std::pair<std::uint32_t, bool>> probes{{0x100, false}, {0x100, true}, {0x101, false}, {0x0FF, true},
-                                                     {0x7FF, false}, {0x7FF, true}, {0x18FEF100, true}, {0x18FEF101, true}};
-  for (int i = 0; i < 2000; ++i) probes.emplace_back(any_ext(rng) & 0x7FF, false), probes.emplace_back(any_ext(rng), true);
+  std::vector<std::pair<std::uint32_t, bool>> probes{{0x100, false},     {0x100, true},     {0x101, false},
+                                                     {0x0FF, true},      {0x7FF, false},    {0x7FF, true},
+                                                     {0x18FEF100, true}, {0x18FEF101, true}};
+  for (int i = 0; i < 2000; ++i)
+    probes.emplace_back(any_ext(rng) & 0x7FF, false), probes.emplace_back(any_ext(rng), true);
   for (const auto& [id, ext] : probes) {
     const bool want = std::find(wanted.begin(), wanted.end(), CanId{id, ext}) != wanted.end();
     const canid_t can_id = id | (ext ? CAN_EFF_FLAG : 0U);
@@ -243,7 +245,8 @@ TEST_CASE("setup failures name the interface, the step and the errno text", "[so
     CHECK((e.error_code() == EAFNOSUPPORT || e.error_code() == ENODEV));
   }
   options.interface = "an-interface-name-too-long";
-  CHECK_THROWS_WITH(SocketCan(options), Catch::Contains("an-interface-name-too-long") && Catch::Contains("interface name"));
+  CHECK_THROWS_WITH(SocketCan(options),
+                    Catch::Contains("an-interface-name-too-long") && Catch::Contains("interface name"));
   options.interface.clear();
   CHECK_THROWS_AS(SocketCan(options), SocketCanError);
   options.interface = "vcan0";

@@ -6,6 +6,8 @@
 // friction included) and its shifts keep the turbine's tone wheel honest.
 #include <catch2/catch.hpp>
 
+#include <sys/wait.h>
+#include <unistd.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -16,8 +18,6 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 #include <vector>
 
 #include "run_tool.hpp"
@@ -46,7 +46,8 @@ const Result& analysed(const std::string& name) {
   if (it != cache.end()) return it->second;
   const std::string base = source_dir + "/data/recordings/" + name;
   const std::string out = temp_path(name + ".json");
-  const Run r = driveline("analyze --config " + config + " --log - --json " + out + " -q", "xz -dc " + base + ".log.xz");
+  const Run r =
+      driveline("analyze --config " + config + " --log - --json " + out + " -q", "xz -dc " + base + ".log.xz");
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   Result res;
@@ -122,9 +123,10 @@ TEST_CASE("analyze writes exactly the documented JSON keys and a summary table",
   for (const auto& [k, v] : j.items()) top.push_back(k);
   CHECK(top == std::vector<std::string>{"events", "rom", "diagnostics"});
   REQUIRE(!j["events"].empty());
-  const std::vector<std::string> event_keys{"type", "t_s", "gear", "ramp_rate_nm_s", "peak_torque_nm", "slip_factor",
-                                            "tcc", "pp_tiss_rpm", "pp_seat_g", "lash_crossings", "impact_side",
-                                            "freq_hz", "zeta", "vdv", "twvdv"};
+  const std::vector<std::string> event_keys{
+      "type", "t_s",         "gear",      "ramp_rate_nm_s", "peak_torque_nm", "slip_factor",
+      "tcc",  "pp_tiss_rpm", "pp_seat_g", "lash_crossings", "impact_side",    "freq_hz",
+      "zeta", "vdv",         "twvdv"};
   for (const auto& e : j["events"]) {
     std::vector<std::string> keys;
     for (const auto& [k, v] : e.items()) keys.push_back(k);
@@ -133,18 +135,21 @@ TEST_CASE("analyze writes exactly the documented JSON keys and a summary table",
   REQUIRE(j["rom"].contains("3"));
   std::vector<std::string> rom_keys;
   for (const auto& [k, v] : j["rom"]["3"].items()) rom_keys.push_back(k);
-  CHECK(rom_keys == std::vector<std::string>{"ti", "to", "lash_deg", "lash_std_deg", "lash_n", "k_drive_nm_deg", "k_coast_nm_deg"});
+  CHECK(rom_keys ==
+        std::vector<std::string>{"ti", "to", "lash_deg", "lash_std_deg", "lash_n", "k_drive_nm_deg", "k_coast_nm_deg"});
   for (const char* side : {"ti", "to"}) {
     std::vector<std::string> keys;
     for (const auto& [k, v] : j["rom"]["3"][side].items()) keys.push_back(k);
     CHECK(keys == std::vector<std::string>{"freq_hz", "zeta", "std_hz", "n"});
   }
   const json& d = j["diagnostics"];
-  for (const char* k : {"frames", "unknown_ids", "decode_failures", "channels", "detector", "shuffle", "lash", "rom", "vdv", "dropped"})
+  for (const char* k :
+       {"frames", "unknown_ids", "decode_failures", "channels", "detector", "shuffle", "lash", "rom", "vdv", "dropped"})
     CHECK(d.contains(k));
   CHECK(d["frames"].get<std::uint64_t>() == d["log"]["lines"].get<std::uint64_t>());
 
-  const Run table = driveline("analyze --config " + config + " --log -", "xz -dc " + source_dir + "/data/recordings/road_g3_56.log.xz");
+  const Run table = driveline("analyze --config " + config + " --log -",
+                              "xz -dc " + source_dir + "/data/recordings/road_g3_56.log.xz");
   CHECK(table.exit_code == 0);
   CHECK(table.out.find("TI") != std::string::npos);
   CHECK(table.out.find("gear | TI f_Hz") != std::string::npos);
@@ -153,7 +158,8 @@ TEST_CASE("analyze writes exactly the documented JSON keys and a summary table",
 
 TEST_CASE("analyze: a bad configuration or log is an error naming it, exit 2", "[analyze][cli]") {
   const std::string bad = temp_path("bad.yaml");
-  std::ofstream(bad) << "dbc: " << source_dir << "/dbc/vehicle.dbc\nchannels:\n  tiss_rpm: {message: Nope, signal: TransInputSpeed}\n";
+  std::ofstream(bad) << "dbc: " << source_dir
+                     << "/dbc/vehicle.dbc\nchannels:\n  tiss_rpm: {message: Nope, signal: TransInputSpeed}\n";
   const Run r = driveline("analyze --config " + bad + " --log /dev/null");
   CHECK(r.exit_code == 2);
   CHECK(r.err.find(bad + ":3: channels.tiss_rpm: message 'Nope' is not in") != std::string::npos);
@@ -173,7 +179,8 @@ TEST_CASE("analyze: malformed log lines are reported with file:line and give exi
   std::filesystem::remove(log);
 }
 
-TEST_CASE("events on the bundled road runs: precision and recall >= 0.98, trigger error <= 30 ms", "[analyze][accuracy]") {
+TEST_CASE("events on the bundled road runs: precision and recall >= 0.98, trigger error <= 30 ms",
+          "[analyze][accuracy]") {
   Score all;
   for (const auto& name : road_runs) {
     const Result& r = analysed(name);
@@ -262,9 +269,11 @@ TEST_CASE("lash per gear within 10 % of the twin's total rear-path lash (2WD)", 
     const Result& r = analysed(name);
     for (const auto& [gear, t] : r.truth["gears"].items()) {
       const json& rom = r.out["rom"][gear];
-      INFO(name << " gear " << gear << ": lash " << rom["lash_deg"] << " truth " << t["lash_deg"] << " n " << rom["lash_n"]);
+      INFO(name << " gear " << gear << ": lash " << rom["lash_deg"] << " truth " << t["lash_deg"] << " n "
+                << rom["lash_n"]);
       REQUIRE(rom["lash_deg"].is_number());
-      CHECK(std::abs(rom["lash_deg"].get<double>() - t["lash_deg"].get<double>()) <= 0.10 * t["lash_deg"].get<double>());
+      CHECK(std::abs(rom["lash_deg"].get<double>() - t["lash_deg"].get<double>()) <=
+            0.10 * t["lash_deg"].get<double>());
     }
   }
 }

@@ -5,6 +5,9 @@
 // Needs the driveline binary (target driveline_cli).
 #include <catch2/catch.hpp>
 
+#include <sys/wait.h>
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -13,10 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 #include <vector>
-#include <yaml-cpp/yaml.h>
 
 #include "run_tool.hpp"
 
@@ -42,8 +42,9 @@ struct FrfRun {
 
 FrfRun analyse(const std::string& recording) {
   const std::string csv = temp_path(recording + ".frf.csv"), json = temp_path(recording + ".json");
-  const Run r = driveline("analyze --config " + source_dir + "/config/analyzer.yaml --log - -q --json " + json + " --frf " + csv,
-                          "xz -dc " + source_dir + "/data/recordings/" + recording + ".log.xz");
+  const Run r =
+      driveline("analyze --config " + source_dir + "/config/analyzer.yaml --log - -q --json " + json + " --frf " + csv,
+                "xz -dc " + source_dir + "/data/recordings/" + recording + ".log.xz");
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   FrfRun out;
@@ -54,8 +55,8 @@ FrfRun analyse(const std::string& recording) {
     Row row{};
     std::stringstream s(line);
     char comma = 0;
-    s >> row.gear >> comma >> row.f_hz >> comma >> row.mag >> comma >> row.phase_deg >> comma >> row.coherence >> comma >>
-        row.windows >> comma >> row.segments;
+    s >> row.gear >> comma >> row.f_hz >> comma >> row.mag >> comma >> row.phase_deg >> comma >> row.coherence >>
+        comma >> row.windows >> comma >> row.segments;
     INFO(line);
     REQUIRE(!s.fail());
     out.gears[row.gear].push_back(row);
@@ -78,11 +79,13 @@ std::map<int, double> body_modes_hz() {
 
 }  // namespace
 
-TEST_CASE("analyze --frf: per-gear H1 over the TI windows, with the twin's body mode and mass line", "[analyze][cli][frf]") {
+TEST_CASE("analyze --frf: per-gear H1 over the TI windows, with the twin's body mode and mass line",
+          "[analyze][cli][frf]") {
   const YAML::Node v = YAML::LoadFile(source_dir + "/config/vehicle.yaml");
   // Rigid vehicle: a = T_prop i_fd / (r m); in g per Nm. Wheel inertia adds 4 J / r^2 to m.
   const double r_m = v["tire"]["rolling_radius_m"].as<double>();
-  const double mass_kg = v["vehicle"]["mass_kg"].as<double>() + 4.0 * v["wheel"]["inertia_kgm2"].as<double>() / (r_m * r_m);
+  const double mass_kg =
+      v["vehicle"]["mass_kg"].as<double>() + 4.0 * v["wheel"]["inertia_kgm2"].as<double>() / (r_m * r_m);
   const double mass_line = v["differential"]["ratio"].as<double>() / (r_m * mass_kg * 9.80665);
   const std::map<int, double> body_hz = body_modes_hz();
 
@@ -135,8 +138,9 @@ TEST_CASE("analyze --frf: a bad segment length or an unwritable file is an error
                             temp_path("x.csv") + " --frf-segment 4");
   CHECK(bad.exit_code == 2);
   CHECK(bad.err.find("--frf-segment 4: frf: segment length must be at least 8 samples") != std::string::npos);
-  const Run unwritable = driveline("analyze --config " + source_dir + "/config/analyzer.yaml --log - -q --frf /nonexistent/frf.csv",
-                                   "xz -dc " + log + " | head -2000");
+  const Run unwritable =
+      driveline("analyze --config " + source_dir + "/config/analyzer.yaml --log - -q --frf /nonexistent/frf.csv",
+                "xz -dc " + log + " | head -2000");
   CHECK(unwritable.exit_code == 2);
   CHECK(unwritable.err.find("/nonexistent/frf.csv: cannot write") != std::string::npos);
   std::filesystem::remove(temp_path("x.csv"));

@@ -3,14 +3,14 @@
 // (target driveline_cli).
 #include <catch2/catch.hpp>
 
+#include <sys/wait.h>
+#include <unistd.h>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include "run_tool.hpp"
 
@@ -28,7 +28,8 @@ const std::string damper_k = "torque_converter.damper.stage1_stiffness_nm_per_de
 
 TEST_CASE("driveline sweep: table and JSON of a damper stiffness sweep", "[cli][sweep]") {
   const std::string json_path = temp_path("sweep.json");
-  const Run r = driveline("sweep --config " + vehicle + " --gear 3 --param " + damper_k + ":-10%,+10% --json " + json_path);
+  const Run r =
+      driveline("sweep --config " + vehicle + " --gear 3 --param " + damper_k + ":-10%,+10% --json " + json_path);
   INFO(r.out << r.err);
   REQUIRE(r.exit_code == 0);
   CHECK(r.out.find("parameter") != std::string::npos);

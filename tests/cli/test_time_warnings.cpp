@@ -26,7 +26,9 @@ std::vector<std::string> road_lines() {
   return lines;
 }
 
-std::string stamped(const std::string& line, const std::string& stamp) { return "(" + stamp + line.substr(line.find(')')); }
+std::string stamped(const std::string& line, const std::string& stamp) {
+  return "(" + stamp + line.substr(line.find(')'));
+}
 
 std::string write_log(const std::string& name, const std::vector<std::string>& lines) {
   const std::string path = run_tool::temp_path(name);
@@ -43,7 +45,8 @@ TEST_CASE("analyze: a single frame stamped years ahead is one warning with file:
   lines[k] = stamped(lines[k], "1800000000.000000");
   const std::string log = write_log("glitch.log", lines);
   const std::string json = run_tool::temp_path("glitch.json");
-  const run_tool::Run r = driveline("analyze --config " + source_dir + "/config/analyzer.yaml -q --json " + json + " --log " + log);
+  const run_tool::Run r =
+      driveline("analyze --config " + source_dir + "/config/analyzer.yaml -q --json " + json + " --log " + log);
   CHECK(r.exit_code == 0);
   CHECK_THAT(r.err, Catch::Contains("warning: " + log + ":" + std::to_string(k + 1) + ": timestamp") &&
                         Catch::Contains("dropped as a glitch"));
@@ -63,8 +66,10 @@ TEST_CASE("analyze: a log whose second half is a day later says where the new se
   }
   const std::string log = write_log("jump.log", lines);
   const std::string json = run_tool::temp_path("jump.json");
-  const run_tool::Run r = driveline("analyze --config " + source_dir + "/config/analyzer.yaml -q --json " + json + " --log " + log);
+  const run_tool::Run r =
+      driveline("analyze --config " + source_dir + "/config/analyzer.yaml -q --json " + json + " --log " + log);
   CHECK(r.exit_code == 0);
-  CHECK_THAT(r.err, Catch::Contains("warning: " + log + ":" + std::to_string(k + 1) + ": the log's time jumps by +864"));
+  CHECK_THAT(r.err,
+             Catch::Contains("warning: " + log + ":" + std::to_string(k + 1) + ": the log's time jumps by +864"));
   CHECK_THAT(run_tool::read_file(json), Catch::Contains("\"time_jumps\": 1"));
 }

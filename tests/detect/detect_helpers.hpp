@@ -28,7 +28,7 @@ struct Scene {
   std::function<double(double)> seat = [](double) { return 0.0; };
   std::function<int(double)> gear = [](double) { return 3; };
   std::function<bool(double)> valid = [](double) { return true; };  // all signals valid at t
-  double ratio = 2.146;  // TOS = TIS / ratio unless tos_ratio overrides
+  double ratio = 2.146;                                             // TOS = TIS / ratio unless tos_ratio overrides
   std::function<double(double)> tos_ratio = {};
   bool has_pedal = true;
 };

@@ -258,7 +258,9 @@ TEST_CASE("slip factor is the integral of engine - TIS; the class follows it and
 TEST_CASE("damper wind-up oscillation in the flare is still a locked clutch") {
   Scene s;
   s.pedal = pedal_pulse(2.0, 8.0);
-  s.engine = [](double t) { return 2000.0 + (t > 2.0 ? 25.0 * std::sin(2.0 * std::numbers::pi * 3.4 * (t - 2.0)) : 0.0); };
+  s.engine = [](double t) {
+    return 2000.0 + (t > 2.0 ? 25.0 * std::sin(2.0 * std::numbers::pi * 3.4 * (t - 2.0)) : 0.0);
+  };
   const Run r = run(s, test_config());
   REQUIRE(!r.events.empty());
   CHECK(r.events[0].tcc == TccClass::locked);
@@ -267,8 +269,12 @@ TEST_CASE("damper wind-up oscillation in the flare is still a locked clutch") {
 TEST_CASE("torque ramp rate is the 10-90 % slope; peak torque the extreme after the trigger") {
   Scene s;
   s.pedal = pedal_pulse(2.0, 6.0);
-  s.engine_torque = [](double t) { return -20.0 + std::clamp((t - 2.05) * 800.0, 0.0, 320.0) - std::clamp((t - 6.05) * 1500.0, 0.0, 320.0); };
-  s.prop_torque = [](double t) { return -50.0 + std::clamp((t - 2.1) * 2000.0, 0.0, 750.0) - std::clamp((t - 6.1) * 3000.0, 0.0, 750.0); };
+  s.engine_torque = [](double t) {
+    return -20.0 + std::clamp((t - 2.05) * 800.0, 0.0, 320.0) - std::clamp((t - 6.05) * 1500.0, 0.0, 320.0);
+  };
+  s.prop_torque = [](double t) {
+    return -50.0 + std::clamp((t - 2.1) * 2000.0, 0.0, 750.0) - std::clamp((t - 6.1) * 3000.0, 0.0, 750.0);
+  };
   const Run r = run(s, test_config());
   REQUIRE(r.events.size() == 2);
   const Event& ti = r.events[0];
@@ -311,7 +317,7 @@ TEST_CASE("an SB with four crossings and one lash entry without crossing (Fig. 1
     double nm;
   };
   // coast, flat, drive, flat, coast, flat, drive, flat, coast, flat, coast (entry, no crossing)
-  static const Seg segs[] = {{2.10, -80}, {2.15, 0}, {2.40, 500}, {2.46, 0}, {2.70, -200}, {2.76, 0},
+  static const Seg segs[] = {{2.10, -80}, {2.15, 0}, {2.40, 500},  {2.46, 0}, {2.70, -200}, {2.76, 0},
                              {3.00, 250}, {3.06, 0}, {3.30, -120}, {3.36, 0}, {9.0, -100}};
   s.prop_torque = [](double t) {
     for (const Seg& g : segs) {

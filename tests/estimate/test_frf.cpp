@@ -87,7 +87,8 @@ void check_against_scipy(const FrfResult& r, double rel, const std::vector<std::
     CHECK(close(r.pxy[k], {g[3], g[4]}, rel));
     CHECK(close(r.coherence[k], g[5], rel));
     CHECK(close(r.h1[k], {g[6], g[7]}, rel));
-    worst = std::max(worst, std::abs(r.h1[k] - std::complex<double>(g[6], g[7])) / std::abs(std::complex<double>(g[6], g[7])));
+    worst = std::max(worst,
+                     std::abs(r.h1[k] - std::complex<double>(g[6], g[7])) / std::abs(std::complex<double>(g[6], g[7])));
   }
   WARN("worst H1 relative error against scipy: " << worst);
 }
@@ -190,7 +191,8 @@ TEST_CASE("frf: pooled windows average their segments, weighted by segment count
   }
 }
 
-TEST_CASE("frf: two unequal windows off the segment grid equal scipy's per-window results pooled by segment count", "[frf]") {
+TEST_CASE("frf: two unequal windows off the segment grid equal scipy's per-window results pooled by segment count",
+          "[frf]") {
   // frf_pooled.csv: scipy on [0, 1500) (4 segments) and [1700, 4096) (8 segments) separately,
   // combined as (4 P_a + 8 P_b) / 12 in numpy (see make_golden.py).
   const Golden& g = golden();
@@ -277,7 +279,8 @@ TEST_CASE("frf: a second-order system driven by noise gives its closed-form resp
   }
   measured /= bins;
   expected /= bins;
-  INFO("noisy: |H1(f0)| " << std::abs(rn.h1[41]) << "; mean coherence 8-12 Hz " << measured << " expected " << expected);
+  INFO("noisy: |H1(f0)| " << std::abs(rn.h1[41]) << "; mean coherence 8-12 Hz " << measured << " expected "
+                          << expected);
   CHECK(measured == Approx(expected).margin(0.03));
   CHECK(measured < 0.9);
 }

@@ -24,7 +24,8 @@ inline const dl::twin::VehicleParams& vehicle() {
 }
 
 inline const dl::pipeline::AnalyzerConfig& analyzer() {
-  static const dl::pipeline::AnalyzerConfig c = dl::pipeline::load_analyzer_config(source_dir + "/config/analyzer.yaml");
+  static const dl::pipeline::AnalyzerConfig c =
+      dl::pipeline::load_analyzer_config(source_dir + "/config/analyzer.yaml");
   return c;
 }
 

@@ -11,8 +11,8 @@
 #include "pipeline_helpers.hpp"
 
 using namespace pipeline_test;
-using dl::dsp::Channel;
 using dl::config::ConfigError;
+using dl::dsp::Channel;
 
 namespace {
 
@@ -24,8 +24,8 @@ procedure: {centre_speed_kph: 56, band_kph: 6, tip_in_pedal: 0.35, stab_pedal: 0
 )";
 
 std::string profile(const std::string& t, const std::string& v, double duration_s, const std::string& extra = "") {
-  return "name: profile\nduration_s: " + std::to_string(duration_s) + "\ngear: 4\nstart_speed_kph: 70\nseed: 5\n" + extra +
-         "profile: {type: pedal, t_s: [" + t + "], value: [" + v + "]}\n";
+  return "name: profile\nduration_s: " + std::to_string(duration_s) + "\ngear: 4\nstart_speed_kph: 70\nseed: 5\n" +
+         extra + "profile: {type: pedal, t_s: [" + t + "], value: [" + v + "]}\n";
 }
 
 const Recording& g3() {
@@ -39,7 +39,8 @@ const std::string pickup_vehicle =
 
 std::string config_text(const std::string& channels_extra, const std::string& tail = "",
                         const std::string& vehicle = pickup_vehicle) {
-  return "dbc: ../dbc/vehicle.dbc\nvehicle: " + vehicle + "\nchannels:\n"
+  return "dbc: ../dbc/vehicle.dbc\nvehicle: " + vehicle +
+         "\nchannels:\n"
          "  tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed}\n"
          "  pedal_pct: {message: ECM_Pedal, signal: AccelPedalPosition}\n"
          "  gear: {message: TCM_Status, signal: GearEngaged}\n" +
@@ -75,8 +76,9 @@ TEST_CASE("config/analyzer.yaml loads, binds every channel to dbc/vehicle.dbc an
 }
 
 TEST_CASE("the vehicle block: 1 to 10 gears, reverse optional, every other field required") {
-  const auto six = load_text(config_text("", "", "{gear_ratios: [5.1, 3.2, 2.1, 1.5, 1.1, 0.85], reverse_ratio: 4.8, "
-                                                 "final_drive: 3.91, tire_rolling_radius_m: 0.36}"));
+  const auto six = load_text(config_text("", "",
+                                         "{gear_ratios: [5.1, 3.2, 2.1, 1.5, 1.1, 0.85], reverse_ratio: 4.8, "
+                                         "final_drive: 3.91, tire_rolling_radius_m: 0.36}"));
   const auto& r = six.pipeline.detector.ratios;
   CHECK(r.gear_ratio(1) == 5.1);
   CHECK(r.gear_ratio(6) == 0.85);
@@ -119,8 +121,10 @@ TEST_CASE("a bad vehicle block names file:line: vehicle.<key> for every problem"
   SECTION("no gears, eleven gears, a scalar, an unknown key") {
     CHECK_THAT(problems("{gear_ratios: [], final_drive: 3.55, tire_rolling_radius_m: 0.4}").at(0),
                Catch::Equals("cfg.yaml:2: vehicle.gear_ratios: 0 ratios; list 1 to 10 (TIS/TOS), first gear first"));
-    CHECK_THAT(problems("{gear_ratios: [9, 8, 7, 6, 5, 4, 3, 2, 1, 0.9, 0.8], final_drive: 3.55, tire_rolling_radius_m: 0.4}").at(0),
-               Catch::StartsWith("cfg.yaml:2: vehicle.gear_ratios: 11 ratios; list 1 to 10"));
+    CHECK_THAT(
+        problems("{gear_ratios: [9, 8, 7, 6, 5, 4, 3, 2, 1, 0.9, 0.8], final_drive: 3.55, tire_rolling_radius_m: 0.4}")
+            .at(0),
+        Catch::StartsWith("cfg.yaml:2: vehicle.gear_ratios: 11 ratios; list 1 to 10"));
     CHECK_THAT(problems("{gear_ratios: 3.5, final_drive: 3.55, tire_rolling_radius_m: 0.4}").at(0),
                Catch::StartsWith("cfg.yaml:2: vehicle.gear_ratios: not a list"));
     const auto p = problems("{gear_ratios: [3.5], final_drive: 3.55, tire_rolling_radius_m: 0.4, tire_radius_m: 0.4}");
@@ -130,14 +134,16 @@ TEST_CASE("a bad vehicle block names file:line: vehicle.<key> for every problem"
   SECTION("the old file path and the old ratios block are errors, not silently read") {
     const auto p = problems("vehicle.yaml");
     REQUIRE(p.size() == 1);
-    CHECK_THAT(p[0], Catch::StartsWith("cfg.yaml:2: vehicle: a vehicle file is no longer read: write the block inline"));
+    CHECK_THAT(p[0],
+               Catch::StartsWith("cfg.yaml:2: vehicle: a vehicle file is no longer read: write the block inline"));
     const auto q = problems(pickup_vehicle + "\nratios: {gears: [3.5], final_drive: 3.73}");
     REQUIRE(q.size() == 1);
     CHECK_THAT(q[0], Catch::StartsWith("cfg.yaml:3: ratios: unknown key"));
   }
   SECTION("no vehicle block at all") {
     try {
-      (void)load_text("dbc: ../dbc/vehicle.dbc\nchannels:\n  tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed}\n");
+      (void)load_text(
+          "dbc: ../dbc/vehicle.dbc\nchannels:\n  tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed}\n");
       FAIL("no error");
     } catch (const ConfigError& e) {
       REQUIRE(e.problems().size() == 1);
@@ -147,8 +153,9 @@ TEST_CASE("a bad vehicle block names file:line: vehicle.<key> for every problem"
 }
 
 TEST_CASE("a binding to a missing message or signal names the file:line, the YAML key and the name") {
-  const std::string bad = config_text("  toss_rpm: {message: TCM_Shafts, signal: TransOutputSpeed}\n"
-                                      "  prop_torque_nm: {message: DAQ_DiffSpeedPropTorque, signal: PropTorque}\n");
+  const std::string bad = config_text(
+      "  toss_rpm: {message: TCM_Shafts, signal: TransOutputSpeed}\n"
+      "  prop_torque_nm: {message: DAQ_DiffSpeedPropTorque, signal: PropTorque}\n");
   try {
     (void)load_text(bad);
     FAIL("no error");
@@ -161,8 +168,9 @@ TEST_CASE("a binding to a missing message or signal names the file:line, the YAM
 }
 
 TEST_CASE("unknown channels, tunables and keys, and out-of-range values are all reported at once") {
-  const std::string bad = config_text("  tis_speed: {message: TCM_ShaftSpeeds, signal: TransInputSpeed}\n",
-                                      "detector:\n  pedal_on_pct: 150\n  no_such: 1\nshuffle:\n  method: magic\nfoo: 1\n");
+  const std::string bad =
+      config_text("  tis_speed: {message: TCM_ShaftSpeeds, signal: TransInputSpeed}\n",
+                  "detector:\n  pedal_on_pct: 150\n  no_such: 1\nshuffle:\n  method: magic\nfoo: 1\n");
   try {
     (void)load_text(bad);
     FAIL("no error");
@@ -193,8 +201,9 @@ TEST_CASE("a tunable set in the file reaches the pipeline; --print-config output
   CHECK(back.pipeline.tire_radius_m == c.pipeline.tire_radius_m);
   CHECK_FALSE(back.reverse_ratio.has_value());
 
-  const auto six = load_text(config_text("", "", "{gear_ratios: [5.1, 3.2, 2.1, 1.5, 1.1, 0.85], reverse_ratio: 4.8, "
-                                                 "final_drive: 3.91, tire_rolling_radius_m: 0.36}"));
+  const auto six = load_text(config_text("", "",
+                                         "{gear_ratios: [5.1, 3.2, 2.1, 1.5, 1.1, 0.85], reverse_ratio: 4.8, "
+                                         "final_drive: 3.91, tire_rolling_radius_m: 0.36}"));
   const auto six_back = load_text(dl::pipeline::analyzer_config_yaml(six, "# six"));
   CHECK(six_back.pipeline.detector.ratios.gear == six.pipeline.detector.ratios.gear);
   CHECK(six_back.pipeline.detector.ratios.final_drive == 3.91);
@@ -252,7 +261,8 @@ TEST_CASE("a tip-in right after a shift is rejected and counted; one well after 
   const Analysis a = analyse(r.frames, analyzer().pipeline);
   CHECK(a.diagnostics.detector.rejected_shift + a.diagnostics.detector.rejected_ratio >= 1);
   for (const auto& e : a.events) CHECK(std::abs(a.t_s(e) - 5.2) > 0.5);
-  const bool kept = std::any_of(a.events.begin(), a.events.end(), [&](const auto& e) { return std::abs(a.t_s(e) - 13.0) < 0.1; });
+  const bool kept =
+      std::any_of(a.events.begin(), a.events.end(), [&](const auto& e) { return std::abs(a.t_s(e) - 13.0) < 0.1; });
   CHECK(kept);
   CHECK(a.diagnostics.detector.gear_changes >= 1);
 }

@@ -43,13 +43,13 @@ TEST_CASE("FrameClock: in line, glitch, jump, and a glitch replaced by another o
   REQUIRE(c.configure({2.0, 0.5}));
   CHECK(c.step(100 * s) == ClockStep::accept);
   CHECK(c.step(100 * s + 10 * ms) == ClockStep::accept);
-  CHECK(c.step(100 * s - 400 * ms) == ClockStep::accept);  // late, within the backward limit
-  CHECK(c.step(3700 * s) == ClockStep::hold);               // an hour ahead ...
+  CHECK(c.step(100 * s - 400 * ms) == ClockStep::accept);             // late, within the backward limit
+  CHECK(c.step(3700 * s) == ClockStep::hold);                         // an hour ahead ...
   CHECK(c.step(100 * s + 20 * ms) == ClockStep::glitch_then_accept);  // ... alone: a glitch
-  CHECK(c.step(50 * s) == ClockStep::hold);                 // 50 s back ...
-  CHECK(c.step(9 * s) == ClockStep::glitch_then_hold);      // ... and another, unrelated
-  CHECK(c.step(9 * s + 5 * ms) == ClockStep::jump);         // this one follows it: a jump
-  CHECK(c.reference_ns() == 100 * s + 20 * ms);             // from the newest time before it
+  CHECK(c.step(50 * s) == ClockStep::hold);                           // 50 s back ...
+  CHECK(c.step(9 * s) == ClockStep::glitch_then_hold);                // ... and another, unrelated
+  CHECK(c.step(9 * s + 5 * ms) == ClockStep::jump);                   // this one follows it: a jump
+  CHECK(c.reference_ns() == 100 * s + 20 * ms);                       // from the newest time before it
   CHECK(c.newest_ns() == 9 * s + 5 * ms);
   CHECK(c.step(9 * s + 6 * ms) == ClockStep::accept);
   CHECK(c.step(200 * s) == ClockStep::hold);
@@ -110,8 +110,10 @@ TEST_CASE("a log whose halves are swapped: one jump back, the events of both hal
   const std::vector<dl::can::CanFrame>& in = run().frames;
   const std::int64_t cut = in.front().timestamp_ns + 14 * s;
   std::vector<dl::can::CanFrame> frames;
-  for (const auto& f : in) if (f.timestamp_ns >= cut) frames.push_back(f);
-  for (const auto& f : in) if (f.timestamp_ns < cut) frames.push_back(f);
+  for (const auto& f : in)
+    if (f.timestamp_ns >= cut) frames.push_back(f);
+  for (const auto& f : in)
+    if (f.timestamp_ns < cut) frames.push_back(f);
   const Analysis a = analyse(frames, analyzer().pipeline);
   CHECK(a.diagnostics.time_jumps == 1);
   CHECK(a.diagnostics.time_glitches == 0);
@@ -162,7 +164,8 @@ TEST_CASE("adversarial timestamps: the grid rows per frame stay bounded, every f
   SECTION("the extremes of int64 alternating") {
     std::vector<dl::can::CanFrame> frames(in.begin(), in.begin() + static_cast<std::ptrdiff_t>(n));
     for (std::size_t i = 0; i < frames.size(); ++i)
-      frames[i].timestamp_ns = i % 2 == 0 ? std::numeric_limits<std::int64_t>::min() : std::numeric_limits<std::int64_t>::max();
+      frames[i].timestamp_ns =
+          i % 2 == 0 ? std::numeric_limits<std::int64_t>::min() : std::numeric_limits<std::int64_t>::max();
     const Analysis a = analyse(frames, analyzer().pipeline);
     CHECK(a.diagnostics.frames == n);
     CHECK(limit_rows(a));
@@ -177,19 +180,21 @@ TEST_CASE("time.max_forward_jump_s from the analyzer file decides what a gap is"
     if (t < 5 * s + 500 * ms || t > 6 * s + 500 * ms) frames.push_back(f);  // a 1 s silence
   }
   CHECK(analyse(frames, analyzer().pipeline).diagnostics.time_jumps == 0);  // 2 s: an ordinary gap
-  const std::string text = "dbc: ../dbc/vehicle.dbc\n"
-                           "vehicle: {gear_ratios: [4.696, 2.985, 2.146, 1.769, 1.52, 1.275, 1, 0.854, 0.689, 0.636],"
-                           " final_drive: 3.55, tire_rolling_radius_m: 0.4}\n"
-                           "channels:\n"
-                           "  tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed}\n"
-                           "  toss_rpm: {message: TCM_ShaftSpeeds, signal: TransOutputSpeed}\n"
-                           "  pedal_pct: {message: ECM_Pedal, signal: AccelPedalPosition}\n"
-                           "  gear: {message: TCM_Status, signal: GearEngaged}\n"
-                           "time:\n  max_forward_jump_s: 0.5\n";
+  const std::string text =
+      "dbc: ../dbc/vehicle.dbc\n"
+      "vehicle: {gear_ratios: [4.696, 2.985, 2.146, 1.769, 1.52, 1.275, 1, 0.854, 0.689, 0.636],"
+      " final_drive: 3.55, tire_rolling_radius_m: 0.4}\n"
+      "channels:\n"
+      "  tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed}\n"
+      "  toss_rpm: {message: TCM_ShaftSpeeds, signal: TransOutputSpeed}\n"
+      "  pedal_pct: {message: ECM_Pedal, signal: AccelPedalPosition}\n"
+      "  gear: {message: TCM_Status, signal: GearEngaged}\n"
+      "time:\n  max_forward_jump_s: 0.5\n";
   const auto cfg = dl::pipeline::load_analyzer_config_text(text, "cfg.yaml", source_dir + "/config");
   CHECK(cfg.pipeline.clock.max_forward_jump_s == 0.5);
   const Analysis a = analyse(frames, cfg.pipeline);
   CHECK(a.diagnostics.time_jumps == 1);
-  CHECK_THROWS_WITH(dl::pipeline::load_analyzer_config_text(text + "  max_backward_jump_s: 0\n", "cfg.yaml", source_dir + "/config"),
-                    Catch::Contains("cfg.yaml:10: time.max_backward_jump_s"));
+  CHECK_THROWS_WITH(
+      dl::pipeline::load_analyzer_config_text(text + "  max_backward_jump_s: 0\n", "cfg.yaml", source_dir + "/config"),
+      Catch::Contains("cfg.yaml:10: time.max_backward_jump_s"));
 }

@@ -9,7 +9,8 @@
 
 using namespace dl::twin;
 
-TEST_CASE("with damper friction on, the time-domain shuffle matches the modal solution", "[twin][sim][modal][hysteresis]") {
+TEST_CASE("with damper friction on, the time-domain shuffle matches the modal solution",
+          "[twin][sim][modal][hysteresis]") {
   // Zero crossings of the TIS-plane relative speed after a torque step, as in test_sim.cpp's
   // check without friction. Before the Dahl tangent entered the linearisation the simulated
   // shuffle ran 1.2 % (3rd) to 4.2 % (6th) above it.

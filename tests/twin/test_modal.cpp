@@ -29,7 +29,8 @@ double rk4_error(int steps, int periods) {
   const double h = 2.0 * M_PI / wn / steps;
   std::array<double, 4> x{0.01, 0.0, 0.0, 0.0};  // relative angle 0.01 rad, at rest
   for (int i = 0; i < steps * periods + steps / 4; ++i) {
-    rk4_step([](double, const std::array<double, 4>& s, std::array<double, 4>& d) { two_inertia(0.0, s, d); }, 0.0, x, h);
+    rk4_step([](double, const std::array<double, 4>& s, std::array<double, 4>& d) { two_inertia(0.0, s, d); }, 0.0, x,
+             h);
   }
   return std::abs(x[0] - x[1]);
 }
@@ -47,7 +48,8 @@ TEST_CASE("RK4 on a free two-inertia system converges at fourth order", "[twin][
   std::array<double, 4> x{0.01, 0.0, 3.0, -1.0};
   const double p0 = ja * x[2] + jb * x[3];
   for (int i = 0; i < 1000; ++i) {
-    rk4_step([](double, const std::array<double, 4>& s, std::array<double, 4>& d) { two_inertia(20.0, s, d); }, 0.0, x, 1e-3);
+    rk4_step([](double, const std::array<double, 4>& s, std::array<double, 4>& d) { two_inertia(20.0, s, d); }, 0.0, x,
+             1e-3);
   }
   CHECK(ja * x[2] + jb * x[3] == Approx(p0).epsilon(1e-12));
 }

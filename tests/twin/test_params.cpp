@@ -70,12 +70,13 @@ TEST_CASE("YAML errors name the file, line and key", "[twin][params]") {
     CHECK(e.find("test.yaml:4: engine.inertia_kgm2: 0.9 outside [0.25, 0.4] kg m^2") != std::string::npos);
   }
   SECTION("not a number") {
-    CHECK(load_error("tire:\n  rolling_radius_m: big\n").find("test.yaml:2: tire.rolling_radius_m: expected a number") !=
-          std::string::npos);
+    CHECK(
+        load_error("tire:\n  rolling_radius_m: big\n").find("test.yaml:2: tire.rolling_radius_m: expected a number") !=
+        std::string::npos);
   }
   SECTION("per-gear list of the wrong length, and a bad element") {
-    CHECK(load_error("transmission:\n  lash_deg: [1, 2, 3]\n").find("test.yaml:2: transmission.lash_deg: expected a list of 10") !=
-          std::string::npos);
+    CHECK(load_error("transmission:\n  lash_deg: [1, 2, 3]\n")
+              .find("test.yaml:2: transmission.lash_deg: expected a list of 10") != std::string::npos);
     const auto e = load_error("transmission:\n  lash_deg: [1, 2, 3, 4, 5, 6, 7, 8, 9, 99]\n");
     CHECK(e.find("transmission.lash_deg[10]: 99 outside") != std::string::npos);
   }
@@ -88,7 +89,8 @@ TEST_CASE("YAML errors name the file, line and key", "[twin][params]") {
     CHECK(e.find("engine.max_torque.Nm: unknown key") != std::string::npos);
   }
   SECTION("effect that is not a boolean") {
-    CHECK(load_error("effects:\n  lash: maybe\n").find("test.yaml:2: effects.lash: expected true or false") != std::string::npos);
+    CHECK(load_error("effects:\n  lash: maybe\n").find("test.yaml:2: effects.lash: expected true or false") !=
+          std::string::npos);
   }
   SECTION("duplicate key") {
     CHECK(load_error("body:\n  mass_kg: 800\n  mass_kg: 900\n").find("test.yaml:3: body.mass_kg: duplicate key") !=

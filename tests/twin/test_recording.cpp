@@ -94,29 +94,30 @@ double median(std::vector<double> x) {
 double at(const Decoded& d, const std::string& name, double t) {
   const auto& ts = d.t.at(name);
   const auto it = std::lower_bound(ts.begin(), ts.end(), t);
-  const auto i = static_cast<std::size_t>(std::min<std::ptrdiff_t>(it - ts.begin(), static_cast<std::ptrdiff_t>(ts.size()) - 1));
+  const auto i =
+      static_cast<std::size_t>(std::min<std::ptrdiff_t>(it - ts.begin(), static_cast<std::ptrdiff_t>(ts.size()) - 1));
   return d.v.at(name)[i];
 }
 
 }  // namespace
 
 TEST_CASE("scenario YAML errors name the file, line and key", "[twin][scenario]") {
-  CHECK(scenario_error("gear: 3\nprocedure: {centre_speed_kph: 56}\nspeeed: 3\n").find("sc.yaml:3: speeed: unknown key") !=
-        std::string::npos);
+  CHECK(scenario_error("gear: 3\nprocedure: {centre_speed_kph: 56}\nspeeed: 3\n")
+            .find("sc.yaml:3: speeed: unknown key") != std::string::npos);
   CHECK(scenario_error("calibration: eco\nprocedure: {}\n").find("sc.yaml:1: calibration: expected normal or sport") !=
         std::string::npos);
   CHECK(scenario_error("gear: 12\nprocedure: {}\n").find("sc.yaml:1: gear: 12 outside [1, 10]") != std::string::npos);
   CHECK(scenario_error("procedure: {stab_s: 1.5}\n").find("procedure.stab_s: 1.5 outside") != std::string::npos);
-  CHECK(scenario_error("procedure: {}\nprofile: {type: pedal, t_s: [0, 1], value: [0, 1]}\n").find("exactly one of procedure or profile") !=
-        std::string::npos);
-  CHECK(scenario_error("profile: {type: pedal, t_s: [0, 2, 1], value: [0, 1, 0]}\n").find("profile.t_s: must be strictly increasing") !=
-        std::string::npos);
-  CHECK(scenario_error("procedure: {}\noverrides:\n  engine:\n    inertia: 0.3\n").find("sc.yaml:4: engine.inertia: unknown key") !=
-        std::string::npos);
-  CHECK(scenario_error("procedure: {}\noverrides:\n  effects: {lash: 0}\n").find("effects.lash: expected true or false") !=
-        std::string::npos);
-  CHECK(scenario_error("procedure: {}\ngrade: {t_s: [0, 10], distance_m: [0, 5], percent: [0, 1]}\n").find("exactly one of t_s or distance_m") !=
-        std::string::npos);
+  CHECK(scenario_error("procedure: {}\nprofile: {type: pedal, t_s: [0, 1], value: [0, 1]}\n")
+            .find("exactly one of procedure or profile") != std::string::npos);
+  CHECK(scenario_error("profile: {type: pedal, t_s: [0, 2, 1], value: [0, 1, 0]}\n")
+            .find("profile.t_s: must be strictly increasing") != std::string::npos);
+  CHECK(scenario_error("procedure: {}\noverrides:\n  engine:\n    inertia: 0.3\n")
+            .find("sc.yaml:4: engine.inertia: unknown key") != std::string::npos);
+  CHECK(scenario_error("procedure: {}\noverrides:\n  effects: {lash: 0}\n")
+            .find("effects.lash: expected true or false") != std::string::npos);
+  CHECK(scenario_error("procedure: {}\ngrade: {t_s: [0, 10], distance_m: [0, 5], percent: [0, 1]}\n")
+            .find("exactly one of t_s or distance_m") != std::string::npos);
   CHECK_THROWS_WITH(load_scenario("/nonexistent.yaml", twin_test::vehicle()), Catch::Contains("/nonexistent.yaml"));
 }
 
@@ -130,21 +131,24 @@ TEST_CASE("every committed scenario loads", "[twin][scenario]") {
     ++n;
   }
   CHECK(n >= 10);
-  const ScenarioRun locked = load_scenario(source_dir + "/config/scenarios/torque_steps_locked.yaml", twin_test::vehicle());
+  const ScenarioRun locked =
+      load_scenario(source_dir + "/config/scenarios/torque_steps_locked.yaml", twin_test::vehicle());
   CHECK_FALSE(locked.params.effects.tc_slip);  // overrides reach the vehicle
   CHECK(locked.params.calibration.normal.rise_rate_nm_per_s == 3000.0);
-  const ScenarioRun awd = load_scenario(source_dir + "/config/scenarios/road_g4_73_sport_4wd.yaml", twin_test::vehicle());
+  const ScenarioRun awd =
+      load_scenario(source_dir + "/config/scenarios/road_g4_73_sport_4wd.yaml", twin_test::vehicle());
   CHECK(awd.params.effects.awd_split);
   CHECK(awd.scenario.calibration == CalibrationKind::sport);
 }
 
-TEST_CASE("road procedure runs for gears 3-6 x 56/73/88 km/h x normal/sport x 2WD/4WD/loaded", "[twin][scenario][matrix]") {
+TEST_CASE("road procedure runs for gears 3-6 x 56/73/88 km/h x normal/sport x 2WD/4WD/loaded",
+          "[twin][scenario][matrix]") {
   for (int gear = 3; gear <= 6; ++gear) {
     for (double kph : {56.0, 73.0, 88.0}) {
       for (auto cal : {CalibrationKind::normal, CalibrationKind::sport}) {
         for (int drive = 0; drive < 3; ++drive) {
-          INFO("gear " << gear << " " << kph << " km/h " << (cal == CalibrationKind::sport ? "sport" : "normal") << " drive "
-                       << drive);
+          INFO("gear " << gear << " " << kph << " km/h " << (cal == CalibrationKind::sport ? "sport" : "normal")
+                       << " drive " << drive);
           const ScenarioRun run = procedure_run(gear, kph, cal, drive, 32.0);
           Recorder rec(run, dbc());
           std::uint64_t frames = 0;
@@ -191,7 +195,8 @@ TEST_CASE("a recording decodes to signals consistent with the DBC and with physi
       const double t = d.t.at("TransInputSpeed")[i];
       tis_over_tos.push_back(d.v.at("TransInputSpeed")[i] / d.v.at("TransOutputSpeed")[i]);
       tos_over_diff.push_back(d.v.at("TransOutputSpeed")[i] / at(d, "DiffSpeed", t));
-      speed_ratio.push_back(at(d, "VehicleSpeed", t) / (at(d, "WheelSpeedFL", t) / rpm_per_rad_s * p.tire.rolling_radius_m * 3.6));
+      speed_ratio.push_back(at(d, "VehicleSpeed", t) /
+                            (at(d, "WheelSpeedFL", t) / rpm_per_rad_s * p.tire.rolling_radius_m * 3.6));
     }
     CHECK(median(tis_over_tos) == Approx(p.transmission.ratios[3]).epsilon(0.005));
     CHECK(median(tos_over_diff) == Approx(p.differential.ratio).epsilon(0.005));
@@ -242,7 +247,8 @@ TEST_CASE("a recording decodes to signals consistent with the DBC and with physi
     }
     std::vector<std::pair<std::string, double>> expected;
     for (const auto& e : truth["events"]) {
-      if (e["t_s"].get<double>() < pt.back() - 1.5) expected.emplace_back(e["type"].get<std::string>(), e["t_s"].get<double>());
+      if (e["t_s"].get<double>() < pt.back() - 1.5)
+        expected.emplace_back(e["type"].get<std::string>(), e["t_s"].get<double>());
     }
     REQUIRE(found.size() >= expected.size());
     for (std::size_t i = 0; i < expected.size(); ++i) {

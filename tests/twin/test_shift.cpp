@@ -72,7 +72,8 @@ TEST_CASE("a shift keeps the turbine angle and the gear train's place in its las
     sim.model().lash_deflection(lash_trans, after, d1, w1);
     CHECK(contact_torque(sim.model().lash(lash_trans), d1, 0.0) == Approx(torque0).epsilon(1e-9));
     CHECK(w1 == Approx(0.0).margin(1e-9));
-    CHECK(after[vel(dof_tis)] == Approx(p.transmission.ratios[static_cast<std::size_t>(to_gear - 1)] * after[vel(dof_tos)]));
+    CHECK(after[vel(dof_tis)] ==
+          Approx(p.transmission.ratios[static_cast<std::size_t>(to_gear - 1)] * after[vel(dof_tos)]));
   }
 }
 
@@ -104,8 +105,8 @@ TEST_CASE("recorded TIS follows TOS x ratio within 2 % from 0.3 s after every sh
       }
       ++n;
     }
-    INFO("gear " << sched[k].gear << " from " << from << " s: worst TIS/(TOS x ratio) - 1 = " << 100.0 * worst << " % at "
-                 << worst_t << " s over " << n << " samples");
+    INFO("gear " << sched[k].gear << " from " << from << " s: worst TIS/(TOS x ratio) - 1 = " << 100.0 * worst
+                 << " % at " << worst_t << " s over " << n << " samples");
     CHECK(n > 300);
     CHECK(worst < 0.02);
   }

@@ -195,7 +195,8 @@ TEST_CASE("effects switch their physics", "[twin][sim][effects]") {
 TEST_CASE("steady cruise: the torque that matches road load holds the speed", "[twin][sim]") {
   const VehicleParams p = twin_test::vehicle();
   const double v = 80.0 / 3.6;
-  const double road_n = p.vehicle.road_load_f0_n + p.vehicle.road_load_f1_n_per_mps * v + p.vehicle.road_load_f2_n_per_mps2 * v * v;
+  const double road_n =
+      p.vehicle.road_load_f0_n + p.vehicle.road_load_f1_n_per_mps * v + p.vehicle.road_load_f2_n_per_mps2 * v * v;
   Model m;
   m.configure(p, 6);
   // Engine torque for that force, less the drivetrain's own spin losses (a few Nm at the engine).
@@ -241,7 +242,8 @@ TEST_CASE("step() allocates nothing and stays finite through TI, TO and stabs", 
   counting_new::arm(false);
   CHECK(counting_new::count() == 0);
   const Observables o = sim.observe();
-  for (double v : {o.engine_rpm, o.tis_rpm, o.vehicle_speed_mps, o.seat_accel_mps2, o.prop_torque_nm}) CHECK(std::isfinite(v));
+  for (double v : {o.engine_rpm, o.tis_rpm, o.vehicle_speed_mps, o.seat_accel_mps2, o.prop_torque_nm})
+    CHECK(std::isfinite(v));
   CHECK(o.vehicle_speed_mps > 5.0);
   CHECK(o.vehicle_speed_mps < 60.0);
 }

@@ -33,9 +33,9 @@ SweepRow one(const std::string& key, double fraction, int gear = 3) {
   REQUIRE(r.rows.size() == 1);
   const SweepRow& row = r.rows[0];
   UNSCOPED_INFO(row.perturbation.label() << ": TWVDV " << r.baseline.twvdv << " -> " << row.response.twvdv << " ("
-                                << row.d_twvdv_pct << " %), modal f_TO " << r.baseline.modal_to_hz << " -> "
-                                << row.response.modal_to_hz << ", measured " << r.baseline.measured_to_hz << " -> "
-                                << row.response.measured_to_hz);
+                                         << row.d_twvdv_pct << " %), modal f_TO " << r.baseline.modal_to_hz << " -> "
+                                         << row.response.modal_to_hz << ", measured " << r.baseline.measured_to_hz
+                                         << " -> " << row.response.measured_to_hz);
   CHECK(r.baseline.to_events == 1);
   CHECK(row.measured_valid);
   return row;
@@ -141,18 +141,19 @@ TEST_CASE("sweep: more body-mount damping lowers the TO TWVDV", "[twin][sweep]")
 // sign). Table 12's transmission-stiffness and body rows are not reproduced (see the README).
 TEST_CASE("sweep: a softer lock-up damper lowers the TO TWVDV (Tables 12 and 13)", "[twin][sweep]") {
   for (int gear = 4; gear <= 6; ++gear) {
-    const SweepResult r = sweep(tito(gear), {Perturbation{{{damper_k, -0.1}}}, Perturbation{{{damper_k, 0.1}}}}, options(gear));
+    const SweepResult r =
+        sweep(tito(gear), {Perturbation{{{damper_k, -0.1}}}, Perturbation{{{damper_k, 0.1}}}}, options(gear));
     INFO("gear " << gear << ": -10 % " << r.rows[0].d_twvdv_pct << " %, +10 % " << r.rows[1].d_twvdv_pct << " %");
     CHECK(r.rows[0].d_twvdv_pct < 0.0);
     CHECK(r.rows[1].d_twvdv_pct > 0.0);
   }
-  const SweepResult t13 = sweep(tito(6),
-                                {Perturbation{{{damper_k, fraction_to(damper_k, 12.7)}}},
-                                 Perturbation{{{damper_k, fraction_to(damper_k, 32.7)}}},
-                                 Perturbation{{{damper_k, fraction_to(damper_k, 62.7)}}}},
-                                options(6));
-  INFO("gear 6 TO TWVDV at 12.7 / 32.7 / 62.7 Nm/deg: " << t13.rows[0].response.twvdv << " / "
-                                                        << t13.rows[1].response.twvdv << " / " << t13.rows[2].response.twvdv);
+  const SweepResult t13 = sweep(
+      tito(6),
+      {Perturbation{{{damper_k, fraction_to(damper_k, 12.7)}}}, Perturbation{{{damper_k, fraction_to(damper_k, 32.7)}}},
+       Perturbation{{{damper_k, fraction_to(damper_k, 62.7)}}}},
+      options(6));
+  INFO("gear 6 TO TWVDV at 12.7 / 32.7 / 62.7 Nm/deg: "
+       << t13.rows[0].response.twvdv << " / " << t13.rows[1].response.twvdv << " / " << t13.rows[2].response.twvdv);
   CHECK(t13.rows[0].response.twvdv < t13.rows[1].response.twvdv);
   CHECK(t13.rows[1].response.twvdv < t13.rows[2].response.twvdv);
   // Table 13 spans +33 % over that range (24.3 -> 32.3 at 310 Nm/deg); ask for at least +10 %.

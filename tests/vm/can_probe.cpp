@@ -19,8 +19,8 @@
 
 #include "can/candump.hpp"
 #include "can/socketcan.hpp"
-#include "daemon/socketcan_reader.hpp"
 #include "daemon/frame_ring.hpp"
+#include "daemon/socketcan_reader.hpp"
 
 using namespace dl::can;
 using dl::daemon::ReaderStats;
@@ -74,12 +74,33 @@ CanFrame classic_pattern(std::uint64_t i) {
   CanFrame f;
   const auto k = static_cast<std::uint8_t>(i % 6);
   switch (k) {
-    case 0: f.id = 0x100U + static_cast<std::uint32_t>(i % 0x100); f.len = static_cast<std::uint8_t>(i % 9); break;
-    case 1: f.id = 0x18DA0000U | static_cast<std::uint32_t>(i & 0xFFFF); f.flags = flag_extended; f.len = 8; break;
-    case 2: f.id = 0x200; f.flags = flag_remote; f.len = static_cast<std::uint8_t>(i % 9); break;
-    case 3: f.id = 0x7FF; f.len = 8; break;
-    case 4: f.id = 0x123; f.flags = flag_extended; f.len = 3; break;
-    default: f.id = 0x000; f.len = 0; break;
+    case 0:
+      f.id = 0x100U + static_cast<std::uint32_t>(i % 0x100);
+      f.len = static_cast<std::uint8_t>(i % 9);
+      break;
+    case 1:
+      f.id = 0x18DA0000U | static_cast<std::uint32_t>(i & 0xFFFF);
+      f.flags = flag_extended;
+      f.len = 8;
+      break;
+    case 2:
+      f.id = 0x200;
+      f.flags = flag_remote;
+      f.len = static_cast<std::uint8_t>(i % 9);
+      break;
+    case 3:
+      f.id = 0x7FF;
+      f.len = 8;
+      break;
+    case 4:
+      f.id = 0x123;
+      f.flags = flag_extended;
+      f.len = 3;
+      break;
+    default:
+      f.id = 0x000;
+      f.len = 0;
+      break;
   }
   if (!f.is_remote()) {
     for (std::size_t b = 0; b < f.len; ++b) f.data[b] = static_cast<std::uint8_t>(i * 7 + b * 13);
@@ -107,13 +128,14 @@ CanFrame fd_pattern(std::uint64_t i) {
 CanFrame pattern(const std::string& name, std::uint64_t i) { return name == "fd" ? fd_pattern(i) : classic_pattern(i); }
 
 void print_counters(const char* who, const SocketCanCounters& c) {
-  std::printf("%s: received=%llu error_frames=%llu kernel_drops=%llu bad_size=%llu sent=%llu send_retries=%llu "
-              "send_dropped=%llu send_invalid=%llu send_errors=%llu\n",
-              who, static_cast<unsigned long long>(c.frames_received), static_cast<unsigned long long>(c.error_frames),
-              static_cast<unsigned long long>(c.kernel_drops), static_cast<unsigned long long>(c.bad_size_reads),
-              static_cast<unsigned long long>(c.frames_sent), static_cast<unsigned long long>(c.send_retries),
-              static_cast<unsigned long long>(c.send_dropped), static_cast<unsigned long long>(c.send_invalid),
-              static_cast<unsigned long long>(c.send_errors));
+  std::printf(
+      "%s: received=%llu error_frames=%llu kernel_drops=%llu bad_size=%llu sent=%llu send_retries=%llu "
+      "send_dropped=%llu send_invalid=%llu send_errors=%llu\n",
+      who, static_cast<unsigned long long>(c.frames_received), static_cast<unsigned long long>(c.error_frames),
+      static_cast<unsigned long long>(c.kernel_drops), static_cast<unsigned long long>(c.bad_size_reads),
+      static_cast<unsigned long long>(c.frames_sent), static_cast<unsigned long long>(c.send_retries),
+      static_cast<unsigned long long>(c.send_dropped), static_cast<unsigned long long>(c.send_invalid),
+      static_cast<unsigned long long>(c.send_errors));
 }
 
 // Receives up to `want` frames from `socket` within timeout_s.
@@ -133,7 +155,8 @@ std::vector<CanFrame> receive_n(SocketCan& socket, std::size_t want, double time
   return got;
 }
 
-void compare_sequences(const std::vector<CanFrame>& expected, const std::vector<CanFrame>& got, const std::string& what) {
+void compare_sequences(const std::vector<CanFrame>& expected, const std::vector<CanFrame>& got,
+                       const std::string& what) {
   check(got.size() == expected.size(),
         what + ": received " + std::to_string(got.size()) + " frames, expected " + std::to_string(expected.size()));
   std::size_t shown = 0;
@@ -196,14 +219,15 @@ int cmd_recv_seq(const std::string& iface, std::uint32_t id, std::uint64_t count
   reader.stop();
   const ReaderStats s = reader.stats();
   const double span_s = static_cast<double>(last_ts - first_ts) * 1e-9;
-  std::printf("recv-seq: received=%llu first=%llu last=%llu gaps=%llu reordered=%llu wrong=%llu ts_backwards=%llu "
-              "ts_zero=%llu kernel_drops=%llu ring_drops=%llu span_s=%.3f rate_fps=%.0f\n",
-              static_cast<unsigned long long>(received), static_cast<unsigned long long>(first),
-              static_cast<unsigned long long>(last), static_cast<unsigned long long>(gaps),
-              static_cast<unsigned long long>(reordered), static_cast<unsigned long long>(wrong_frame),
-              static_cast<unsigned long long>(ts_backwards), static_cast<unsigned long long>(ts_zero),
-              static_cast<unsigned long long>(s.kernel_drops), static_cast<unsigned long long>(s.ring_drops), span_s,
-              span_s > 0 ? static_cast<double>(received - 1) / span_s : 0.0);
+  std::printf(
+      "recv-seq: received=%llu first=%llu last=%llu gaps=%llu reordered=%llu wrong=%llu ts_backwards=%llu "
+      "ts_zero=%llu kernel_drops=%llu ring_drops=%llu span_s=%.3f rate_fps=%.0f\n",
+      static_cast<unsigned long long>(received), static_cast<unsigned long long>(first),
+      static_cast<unsigned long long>(last), static_cast<unsigned long long>(gaps),
+      static_cast<unsigned long long>(reordered), static_cast<unsigned long long>(wrong_frame),
+      static_cast<unsigned long long>(ts_backwards), static_cast<unsigned long long>(ts_zero),
+      static_cast<unsigned long long>(s.kernel_drops), static_cast<unsigned long long>(s.ring_drops), span_s,
+      span_s > 0 ? static_cast<double>(received - 1) / span_s : 0.0);
   check(received == count, "received " + std::to_string(received) + " of " + std::to_string(count) + " frames");
   check(first == 0, "first counter is " + std::to_string(first) + ", cangen starts at 0");
   check(gaps == 0, std::to_string(gaps) + " frames missing in the sequence");
@@ -249,14 +273,17 @@ int cmd_send(const std::string& iface, const std::string& pattern_name, std::uin
       refused << i << '\n';
     } else {
       ++other;
-      if (other <= 3) std::printf("send %llu: %s %s\n", static_cast<unsigned long long>(i), to_string(r.status), std::strerror(r.error));
+      if (other <= 3)
+        std::printf("send %llu: %s %s\n", static_cast<unsigned long long>(i), to_string(r.status),
+                    std::strerror(r.error));
     }
     if (gap_us > 0) std::this_thread::sleep_for(std::chrono::microseconds(gap_us));
   }
   print_counters("send", link.counters());
-  std::printf("send: sent=%llu refused_down=%llu other=%llu downs=%llu ups=%llu\n", static_cast<unsigned long long>(sent),
-              static_cast<unsigned long long>(refused_down), static_cast<unsigned long long>(other),
-              static_cast<unsigned long long>(downs_seen), static_cast<unsigned long long>(ups_seen));
+  std::printf("send: sent=%llu refused_down=%llu other=%llu downs=%llu ups=%llu\n",
+              static_cast<unsigned long long>(sent), static_cast<unsigned long long>(refused_down),
+              static_cast<unsigned long long>(other), static_cast<unsigned long long>(downs_seen),
+              static_cast<unsigned long long>(ups_seen));
   check(other == 0, std::to_string(other) + " sends failed for another reason than the link being down");
   if (tolerate_down) {
     check(sent > 0, "nothing was sent");
@@ -268,7 +295,8 @@ int cmd_send(const std::string& iface, const std::string& pattern_name, std::uin
 
 // --- check-log: what candump printed is what we sent --------------------------------------------
 
-int cmd_check_log(const std::string& log, const std::string& pattern_name, std::uint64_t count, const std::string& iface) {
+int cmd_check_log(const std::string& log, const std::string& pattern_name, std::uint64_t count,
+                  const std::string& iface) {
   CandumpReader reader(log);
   std::vector<CanFrame> got;
   CanFrame f;
@@ -288,8 +316,8 @@ int cmd_roundtrip(const std::string& fd_iface, const std::string& classic_iface)
   SocketCan tx(options_for(fd_iface, true));
   check(rx.fd_enabled() && tx.fd_enabled(), "kernel did not grant CAN_RAW_FD_FRAMES on " + fd_iface);
   check(tx.interface_fd_capable(), fd_iface + " is not FD-capable (mtu 72 expected)");
-  std::printf("roundtrip: timestamps=%s rcvbuf=%d\n", rx.timestamp_source() == TimestampSource::hardware ? "hardware" : "software",
-              rx.receive_buffer_bytes());
+  std::printf("roundtrip: timestamps=%s rcvbuf=%d\n",
+              rx.timestamp_source() == TimestampSource::hardware ? "hardware" : "software", rx.receive_buffer_bytes());
   std::vector<CanFrame> sent;
   for (std::uint64_t i = 0; i < 128; ++i) sent.push_back(fd_pattern(i));
   for (std::uint64_t i = 0; i < 24; ++i) sent.push_back(classic_pattern(i));  // classic on an FD socket
@@ -438,10 +466,11 @@ void account_for_frames(const std::vector<std::uint64_t>& seqs, const std::strin
     seq = run_end;
   }
   std::printf("link-watch: missing runs:%s\n", ranges.c_str());
-  std::printf("link-watch: lost in flight at an outage=%llu, after down/up (socket kept)=%llu, "
-              "in the re-open window after re-create=%llu, before any outage=%llu\n",
-              static_cast<unsigned long long>(in_flight), static_cast<unsigned long long>(after_up),
-              static_cast<unsigned long long>(reopen_window), static_cast<unsigned long long>(before));
+  std::printf(
+      "link-watch: lost in flight at an outage=%llu, after down/up (socket kept)=%llu, "
+      "in the re-open window after re-create=%llu, before any outage=%llu\n",
+      static_cast<unsigned long long>(in_flight), static_cast<unsigned long long>(after_up),
+      static_cast<unsigned long long>(reopen_window), static_cast<unsigned long long>(before));
   check(outages == 2, "expected the sender to see 2 outages, saw " + std::to_string(outages));
   check(after_up == 0, std::to_string(after_up) + " frames sent after the link came back up never arrived");
   check(before == 0, std::to_string(before) + " frames lost before any outage");
@@ -457,7 +486,7 @@ int cmd_link_watch(const std::string& iface, const std::string& stop_file, std::
   std::vector<CanFrame> batch(256);
   std::uint64_t received = 0, reordered = 0, after_last_up = 0, last_seq = 0, seen_downs = 0, seen_ups = 0;
   bool first = true;
-  std::vector<std::uint64_t> seqs;              // every sequence number received
+  std::vector<std::uint64_t> seqs;  // every sequence number received
   const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
   ReaderStats prev{};
   auto drain = [&] {
@@ -495,16 +524,19 @@ int cmd_link_watch(const std::string& iface, const std::string& stop_file, std::
   reader.stop();
   drain();
   const ReaderStats s = reader.stats();
-  std::printf("link-watch: received=%llu after_last_reconnect=%llu reordered=%llu downs=%llu reconnects=%llu "
-              "reopen_failures=%llu kernel_drops=%llu ring_drops=%llu link_up=%d\n",
-              static_cast<unsigned long long>(received), static_cast<unsigned long long>(after_last_up),
-              static_cast<unsigned long long>(reordered), static_cast<unsigned long long>(s.link_downs),
-              static_cast<unsigned long long>(s.reconnects), static_cast<unsigned long long>(s.reopen_failures),
-              static_cast<unsigned long long>(s.kernel_drops), static_cast<unsigned long long>(s.ring_drops), s.link_up ? 1 : 0);
+  std::printf(
+      "link-watch: received=%llu after_last_reconnect=%llu reordered=%llu downs=%llu reconnects=%llu "
+      "reopen_failures=%llu kernel_drops=%llu ring_drops=%llu link_up=%d\n",
+      static_cast<unsigned long long>(received), static_cast<unsigned long long>(after_last_up),
+      static_cast<unsigned long long>(reordered), static_cast<unsigned long long>(s.link_downs),
+      static_cast<unsigned long long>(s.reconnects), static_cast<unsigned long long>(s.reopen_failures),
+      static_cast<unsigned long long>(s.kernel_drops), static_cast<unsigned long long>(s.ring_drops),
+      s.link_up ? 1 : 0);
   check(exists(stop_file), "timed out before the test script finished");
-  check(s.link_downs >= min_downs, "reader reported " + std::to_string(s.link_downs) + " link losses, expected " +
-                                       std::to_string(min_downs));
-  check(s.reconnects == s.link_downs, "reconnects " + std::to_string(s.reconnects) + " != losses " + std::to_string(s.link_downs));
+  check(s.link_downs >= min_downs,
+        "reader reported " + std::to_string(s.link_downs) + " link losses, expected " + std::to_string(min_downs));
+  check(s.reconnects == s.link_downs,
+        "reconnects " + std::to_string(s.reconnects) + " != losses " + std::to_string(s.link_downs));
   check(seen_downs == s.link_downs && seen_ups == s.reconnects, "events not all visible while running");
   check(s.link_up, "link not up at the end");
   check(after_last_up >= min_after, "only " + std::to_string(after_last_up) + " frames after the last reconnect");
@@ -578,9 +610,13 @@ int cmd_filter(const std::string& iface) {
     if ((flags & flag_remote) == 0) f.data[0] = static_cast<std::uint8_t>(id);
     return f;
   };
-  const std::vector<CanFrame> sent{frame(0x100, 0), frame(0x100, flag_extended), frame(0x101, 0),
-                                   frame(0x18FEF100, flag_extended), frame(0x18FEF101, flag_extended),
-                                   frame(0x7FF, flag_remote), frame(0x0FF, 0)};
+  const std::vector<CanFrame> sent{frame(0x100, 0),
+                                   frame(0x100, flag_extended),
+                                   frame(0x101, 0),
+                                   frame(0x18FEF100, flag_extended),
+                                   frame(0x18FEF101, flag_extended),
+                                   frame(0x7FF, flag_remote),
+                                   frame(0x0FF, 0)};
   for (const CanFrame& f : sent) check(tx.send(f).status == IoStatus::ok, "send " + show(f));
   compare_sequences({sent[0], sent[3], sent[5]}, receive_n(filtered, 3, 2.0), "filtered socket");
   check(receive_n(filtered, 1, 0.3).empty(), "filtered socket received an unwanted frame");
@@ -626,13 +662,13 @@ int cmd_drops(const std::string& iface, std::uint32_t id, std::uint64_t count, i
   }
   gaps += count - expected;  // the ones missing after the last queued frame
   const SocketCanCounters& c = socket.counters();
-  std::printf("drops: rcvbuf=%d burst=%llu received=%zu missing=%llu kernel_drops=%llu\n", socket.receive_buffer_bytes(),
-              static_cast<unsigned long long>(count), got.size(), static_cast<unsigned long long>(gaps),
-              static_cast<unsigned long long>(c.kernel_drops));
+  std::printf("drops: rcvbuf=%d burst=%llu received=%zu missing=%llu kernel_drops=%llu\n",
+              socket.receive_buffer_bytes(), static_cast<unsigned long long>(count), got.size(),
+              static_cast<unsigned long long>(gaps), static_cast<unsigned long long>(c.kernel_drops));
   check(c.kernel_drops > 0, "a " + std::to_string(socket.receive_buffer_bytes()) +
                                 "-byte receive queue took a burst of " + std::to_string(count) + " without dropping");
-  check(c.kernel_drops == gaps, "kernel_drops " + std::to_string(c.kernel_drops) + " != frames missing " +
-                                    std::to_string(gaps));
+  check(c.kernel_drops == gaps,
+        "kernel_drops " + std::to_string(c.kernel_drops) + " != frames missing " + std::to_string(gaps));
   check(got.size() + gaps == count, "received + missing != sent");
   return finish("drops");
 }
@@ -662,7 +698,8 @@ int main(int argc, char** argv) {
   bool tolerate_down = false;
   std::size_t ring_capacity = 1 << 16;
 
-  auto* recv_seq = app.add_subcommand("recv-seq", "receive cangen -I ID -L 8 -D i: zero loss, in order, monotonic stamps");
+  auto* recv_seq =
+      app.add_subcommand("recv-seq", "receive cangen -I ID -L 8 -D i: zero loss, in order, monotonic stamps");
   recv_seq->add_option("--iface", iface);
   recv_seq->add_option("--id", id)->required();
   recv_seq->add_option("--count", count)->required();

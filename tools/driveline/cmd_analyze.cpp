@@ -2,12 +2,12 @@
 // CPU allows; a human summary on stdout, the JSON of pipeline_json.hpp in --json, optionally the
 // per-window VDV/TWVDV as CSV, and the per-gear averaged H1 FRF over the TI windows (--frf).
 #include <chrono>
-#include <cmath>
-#include <numbers>
 #include <cinttypes>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -46,11 +46,11 @@ void print_events(const nlohmann::ordered_json& events) {
   std::printf("%-3s %9s %4s %9s %8s %6s %-15s %7s %7s %4s %-12s %6s %6s %7s\n", "typ", "t_s", "gear", "ramp_Nm/s",
               "peak_Nm", "slip", "tcc", "pp_rpm", "pp_g", "lash", "impact", "f_Hz", "zeta", "vdv");
   for (const auto& e : events) {
-    std::printf("%-3s %9.3f %4d %9s %8s %6s %-15s %7s %7s %4s %-12s %6s %6s %7s\n", e["type"].get<std::string>().c_str(),
-                e["t_s"].get<double>(), e["gear"].get<int>(), fmt_or_dash(e["ramp_rate_nm_s"], "{:.0f}").c_str(),
-                fmt_or_dash(e["peak_torque_nm"], "{:.0f}").c_str(), fmt_or_dash(e["slip_factor"], "{:.1f}").c_str(),
-                e["tcc"].get<std::string>().c_str(), fmt_or_dash(e["pp_tiss_rpm"], "{:.1f}").c_str(),
-                fmt_or_dash(e["pp_seat_g"], "{:.3f}").c_str(),
+    std::printf("%-3s %9.3f %4d %9s %8s %6s %-15s %7s %7s %4s %-12s %6s %6s %7s\n",
+                e["type"].get<std::string>().c_str(), e["t_s"].get<double>(), e["gear"].get<int>(),
+                fmt_or_dash(e["ramp_rate_nm_s"], "{:.0f}").c_str(), fmt_or_dash(e["peak_torque_nm"], "{:.0f}").c_str(),
+                fmt_or_dash(e["slip_factor"], "{:.1f}").c_str(), e["tcc"].get<std::string>().c_str(),
+                fmt_or_dash(e["pp_tiss_rpm"], "{:.1f}").c_str(), fmt_or_dash(e["pp_seat_g"], "{:.3f}").c_str(),
                 e["lash_crossings"].is_null() ? "-" : std::to_string(e["lash_crossings"].get<int>()).c_str(),
                 e["impact_side"].get<std::string>().c_str(), fmt_or_dash(e["freq_hz"], "{:.3f}").c_str(),
                 fmt_or_dash(e["zeta"], "{:.3f}").c_str(), fmt_or_dash(e["vdv"], "{:.3f}").c_str());
@@ -80,17 +80,18 @@ void print_diagnostics(const pipeline::PipelineDiagnostics& d, double seconds) {
               d.frames, d.unknown_ids, d.decode_failures, d.error_frames, d.rows, seconds,
               seconds > 0 ? static_cast<double>(d.frames) / seconds : 0.0);
   std::printf("triggers TI %" PRIu64 " TO %" PRIu64 " SB %" PRIu64 "; events %" PRIu64 "; rejected: no gear %" PRIu64
-              ", shift %" PRIu64 ", ratio %" PRIu64 ", busy %" PRIu64 ", undecided at the end %" PRIu64 ", cut short %" PRIu64 "\n",
-              c.triggers_ti, c.triggers_to, c.triggers_sb, c.events, c.rejected_no_gear, c.rejected_shift, c.rejected_ratio,
-              c.rejected_busy, c.rejected_truncated, c.truncated_events);
+              ", shift %" PRIu64 ", ratio %" PRIu64 ", busy %" PRIu64 ", undecided at the end %" PRIu64
+              ", cut short %" PRIu64 "\n",
+              c.triggers_ti, c.triggers_to, c.triggers_sb, c.events, c.rejected_no_gear, c.rejected_shift,
+              c.rejected_ratio, c.rejected_busy, c.rejected_truncated, c.truncated_events);
   std::uint64_t gaps = 0;
   std::uint64_t stale = 0;
   for (std::size_t i = 0; i < dsp::channel_count; ++i) {
     gaps += d.channel[i].gaps;
     stale += d.channel[i].stale_outputs;
   }
-  std::printf("channel gaps %" PRIu64 ", stale grid values %" PRIu64 "; shuffle skipped %" PRIu64 ", lash skipped %" PRIu64
-              "; ROM outliers rejected: shuffle %" PRIu64 ", lash %" PRIu64 "\n",
+  std::printf("channel gaps %" PRIu64 ", stale grid values %" PRIu64 "; shuffle skipped %" PRIu64
+              ", lash skipped %" PRIu64 "; ROM outliers rejected: shuffle %" PRIu64 ", lash %" PRIu64 "\n",
               gaps, stale, d.shuffle_skipped, d.lash_skipped, d.rom_shuffle_rejected, d.rom_lash_rejected);
 }
 
@@ -117,7 +118,8 @@ void collect_frf(void* context, const pipeline::EventResult& r, const detect::Ev
     ++c.unclean;
     return;
   }
-  if (c.table.add(r.event.gear, w[detect::WindowSignal::prop_torque_nm], w[detect::WindowSignal::seat_g]) == 0) ++c.refused;
+  if (c.table.add(r.event.gear, w[detect::WindowSignal::prop_torque_nm], w[detect::WindowSignal::seat_g]) == 0)
+    ++c.refused;
 }
 
 bool write_frf(const std::string& path, const FrfCollector& c) {
@@ -137,7 +139,8 @@ bool write_frf(const std::string& path, const FrfCollector& c) {
 
 void print_frf(const FrfCollector& c) {
   std::printf("\nFRF seat/prop torque over %" PRIu64 " TI windows (skipped: %" PRIu64 " unclean, %" PRIu64
-              " cut short, %" PRIu64 " refused)\n", c.ti_windows, c.unclean, c.truncated, c.refused);
+              " cut short, %" PRIu64 " refused)\n",
+              c.ti_windows, c.unclean, c.truncated, c.refused);
   for (int g = 1; g <= config::max_gears; ++g) {
     const estimate::FrfResult r = c.table.gear(g)->result();
     if (r.segments == 0) continue;
@@ -147,7 +150,8 @@ void print_frf(const FrfCollector& c) {
       if (r.freq_hz[k] < 2.0 || r.freq_hz[k] > 10.0) continue;
       if (peak == 0 || std::abs(r.h1[k]) > std::abs(r.h1[peak])) peak = k;
     }
-    std::printf("gear %d: %" PRIu64 " windows, %" PRIu64 " segments; |H1| peak in 2-10 Hz at %.2f Hz: %.3g g/Nm, coherence %.2f\n",
+    std::printf("gear %d: %" PRIu64 " windows, %" PRIu64
+                " segments; |H1| peak in 2-10 Hz at %.2f Hz: %.3g g/Nm, coherence %.2f\n",
                 g, r.windows, r.segments, r.freq_hz[peak], std::abs(r.h1[peak]), r.coherence[peak]);
   }
 }
@@ -255,7 +259,8 @@ int run_analyze(const AnalyzeOptions& opt) {
   for (const auto& e : events) out["events"].push_back(pipeline::event_json(e, pipeline->first_frame_ns()));
   out["rom"] = pipeline::rom_json(pipeline->rom());
   out["diagnostics"] = pipeline::diagnostics_json(pipeline->diagnostics());
-  out["diagnostics"]["log"] = {{"file", reader.path()}, {"lines", reader.line_number()}, {"malformed_lines", reader.error_count()}};
+  out["diagnostics"]["log"] = {
+      {"file", reader.path()}, {"lines", reader.line_number()}, {"malformed_lines", reader.error_count()}};
   if (!opt.json_path.empty()) {
     std::ofstream json(opt.json_path);
     json << out.dump(2) << '\n';
@@ -274,22 +279,26 @@ int run_analyze(const AnalyzeOptions& opt) {
     if (!opt.frf_csv.empty()) print_frf(frf);
     print_diagnostics(pipeline->diagnostics(), seconds);
   }
-  if (shown > opt.max_errors) std::fprintf(stderr, "%s: ... %zu more malformed lines not shown\n", reader.path().c_str(), shown - opt.max_errors);
+  if (shown > opt.max_errors)
+    std::fprintf(stderr, "%s: ... %zu more malformed lines not shown\n", reader.path().c_str(), shown - opt.max_errors);
   return reader.error_count() == 0 ? exit_ok : exit_failed;
 }
 
 }  // namespace
 
 void register_analyze_commands(CLI::App& app) {
-  auto* cmd = app.add_subcommand("analyze", "Run the analysis pipeline over a candump log: events, shuffle, lash, VDV, ROM per gear");
+  auto* cmd = app.add_subcommand(
+      "analyze", "Run the analysis pipeline over a candump log: events, shuffle, lash, VDV, ROM per gear");
   static AnalyzeOptions opt;
   cmd->add_option("--config", opt.config_path, "analyzer YAML (DBC, vehicle file, channel map, tunables)")->required();
   cmd->add_option("--log", opt.log_path, "candump -l log ('-' for standard input)")->required();
   cmd->add_option("--json", opt.json_path, "write the results as JSON here");
   cmd->add_option("--windows-csv", opt.windows_csv, "write every VDV/TWVDV window as CSV here");
   cmd->add_option("--frf", opt.frf_csv,
-                  "write per gear the averaged H1 FRF (seat accel g / prop torque Nm) and coherence over the TI windows as CSV here");
-  cmd->add_option("--frf-segment", opt.frf_segment, "FRF Welch segment length in grid samples (half overlap, Hann)")->capture_default_str();
+                  "write per gear the averaged H1 FRF (seat accel g / prop torque Nm) and coherence over the TI "
+                  "windows as CSV here");
+  cmd->add_option("--frf-segment", opt.frf_segment, "FRF Welch segment length in grid samples (half overlap, Hann)")
+      ->capture_default_str();
   cmd->add_option("--print-config", opt.print_config, "write the complete configuration (every tunable) as YAML here");
   cmd->add_option("--max-errors", opt.max_errors, "malformed log lines to print")->capture_default_str();
   cmd->add_flag("-q,--quiet", opt.quiet, "no summary on standard output");

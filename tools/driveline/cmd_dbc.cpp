@@ -48,10 +48,11 @@ bool check_dbc(const std::string& path, std::size_t max_warnings, bool quiet) {
     return false;
   }
   const DbcSummary s = summarize(*result.database);
-  std::printf("%s: ok, %zu messages, %zu signals, %zu multiplexed messages, %zu CAN FD, %zu extended ids, "
-              "%zu warnings%s\n",
-              path.c_str(), s.messages, s.signals, s.multiplexed, s.fd, s.extended, warnings,
-              result.database->converted_from_cp1252 ? " (CP1252 text converted to UTF-8)" : "");
+  std::printf(
+      "%s: ok, %zu messages, %zu signals, %zu multiplexed messages, %zu CAN FD, %zu extended ids, "
+      "%zu warnings%s\n",
+      path.c_str(), s.messages, s.signals, s.multiplexed, s.fd, s.extended, warnings,
+      result.database->converted_from_cp1252 ? " (CP1252 text converted to UTF-8)" : "");
   return true;
 }
 
@@ -60,8 +61,9 @@ bool check_dbc(const std::string& path, std::size_t max_warnings, bool quiet) {
 void register_dbc_commands(CLI::App& app) {
   auto* dbc = app.add_subcommand("dbc", "DBC database tools");
   dbc->require_subcommand(1);
-  auto* check = dbc->add_subcommand("check", "Parse DBC files; print messages, signals, multiplexed messages and "
-                                             "warnings per file; exit 1 if any file fails to parse");
+  auto* check = dbc->add_subcommand("check",
+                                    "Parse DBC files; print messages, signals, multiplexed messages and "
+                                    "warnings per file; exit 1 if any file fails to parse");
   static std::vector<std::string> files;
   static std::size_t max_warnings = 20;
   static bool quiet = false;

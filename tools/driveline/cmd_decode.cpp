@@ -201,8 +201,9 @@ int run_decode(const DecodeOptions& opt) {
 }  // namespace
 
 void register_decode_commands(CLI::App& app) {
-  auto* cmd = app.add_subcommand("decode", "Decode a candump -l log with a DBC: one JSON line per frame "
-                                           "(unknown ids passed through with their data)");
+  auto* cmd = app.add_subcommand("decode",
+                                 "Decode a candump -l log with a DBC: one JSON line per frame "
+                                 "(unknown ids passed through with their data)");
   static DecodeOptions opt;
   cmd->add_option("--dbc", opt.dbc_path, "DBC file")->required();
   cmd->add_option("log,--log", opt.log_path, "candump -l log ('-' for standard input)")->capture_default_str();

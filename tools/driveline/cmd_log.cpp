@@ -43,10 +43,12 @@ bool check_log(const std::string& path, std::size_t max_errors_shown) {
     ids.insert((static_cast<std::uint64_t>(f.flags & (can::flag_extended | can::flag_error)) << 32) | f.id);
   }
   if (shown > max_errors_shown) {
-    std::fprintf(stderr, "%s: ... %zu more malformed lines not shown\n", reader.path().c_str(), shown - max_errors_shown);
+    std::fprintf(stderr, "%s: ... %zu more malformed lines not shown\n", reader.path().c_str(),
+                 shown - max_errors_shown);
   }
   const double span_s = static_cast<double>(s.last_ns - s.first_ns) * 1e-9;
-  std::printf("%s: %" PRIu64 " lines, %" PRIu64 " frames (%" PRIu64 " FD, %" PRIu64 " error), %zu ids, %zu interfaces, "
+  std::printf("%s: %" PRIu64 " lines, %" PRIu64 " frames (%" PRIu64 " FD, %" PRIu64
+              " error), %zu ids, %zu interfaces, "
               "%.3f s, %" PRIu64 " timestamps backwards, %" PRIu64 " malformed lines\n",
               reader.path().c_str(), reader.line_number(), s.frames, s.fd_frames, s.error_frames, ids.size(),
               reader.interfaces().size(), span_s, s.backwards, reader.error_count());
@@ -55,7 +57,8 @@ bool check_log(const std::string& path, std::size_t max_errors_shown) {
 }
 
 void register_check(CLI::App& log) {
-  auto* cmd = log.add_subcommand("check", "Read candump -l logs; report frames, ids, time span and every malformed line");
+  auto* cmd =
+      log.add_subcommand("check", "Read candump -l logs; report frames, ids, time span and every malformed line");
   static std::vector<std::string> files;
   static std::size_t max_shown = 20;
   cmd->add_option("files", files, "candump -l log files ('-' for standard input)")->required();
@@ -68,7 +71,8 @@ void register_check(CLI::App& log) {
 }
 
 void register_cat(CLI::App& log) {
-  auto* cmd = log.add_subcommand("cat", "Re-write a candump -l log in canonical form (malformed lines reported, dropped)");
+  auto* cmd =
+      log.add_subcommand("cat", "Re-write a candump -l log in canonical form (malformed lines reported, dropped)");
   static std::string in_path;
   static std::string out_path = "-";
   cmd->add_option("input", in_path, "candump -l log ('-' for standard input)")->required();

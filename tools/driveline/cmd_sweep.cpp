@@ -48,8 +48,9 @@ class TraceWriter {
     const double ig = p_.transmission.ratios[static_cast<std::size_t>(o.gear - 1)];
     const double ifd = p_.differential.ratio;
     const double wheel = 0.5 * (o.wheel_rl_rpm + o.wheel_rr_rpm);
-    std::fprintf(f_.get(), "%.4f,%d,%.4f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%.5f,%.3f,%.3f,%.3f,%.3f,%.3f,%d,%d",
-                 o.t_s, o.gear, o.pedal, o.engine_rpm, o.tis_rpm, o.tos_rpm, o.diff_rpm, wheel, o.tos_rpm * ig,
+    std::fprintf(f_.get(),
+                 "%.4f,%d,%.4f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%.5f,%.3f,%.3f,%.3f,%.3f,%.3f,%d,%d", o.t_s,
+                 o.gear, o.pedal, o.engine_rpm, o.tis_rpm, o.tos_rpm, o.diff_rpm, wheel, o.tos_rpm * ig,
                  o.diff_rpm * ig * ifd, wheel * ig * ifd, o.vehicle_speed_mps * 3.6, o.seat_accel_mps2,
                  o.torque_request_nm, o.engine_torque_nm, o.prop_torque_nm, o.damper_torque_nm, o.slip_rpm,
                  o.clutch == twin::ClutchMode::locked ? 1 : 0, p_.effects.awd_split ? 1 : 0);
@@ -80,13 +81,14 @@ nlohmann::ordered_json sweep_json(const twin::SweepResult& s, const std::string&
   for (const twin::SweepRow& row : s.rows) {
     nlohmann::ordered_json changes = nlohmann::ordered_json::array();
     for (const auto& [key, f] : row.perturbation.changes) changes.push_back({{"key", key}, {"change_pct", f * 100.0}});
-    rows.push_back({{"label", row.perturbation.label()},
-                    {"changes", changes},
-                    {"response", response_json(row.response)},
-                    {"d_twvdv_pct", row.d_twvdv_pct},
-                    {"d_vdv_pct", row.d_vdv_pct},
-                    {"d_modal_to_hz_pct", row.d_modal_hz_pct},
-                    {"d_measured_to_hz_pct", row.measured_valid ? nlohmann::ordered_json(row.d_measured_hz_pct) : nullptr}});
+    rows.push_back(
+        {{"label", row.perturbation.label()},
+         {"changes", changes},
+         {"response", response_json(row.response)},
+         {"d_twvdv_pct", row.d_twvdv_pct},
+         {"d_vdv_pct", row.d_vdv_pct},
+         {"d_modal_to_hz_pct", row.d_modal_hz_pct},
+         {"d_measured_to_hz_pct", row.measured_valid ? nlohmann::ordered_json(row.d_measured_hz_pct) : nullptr}});
   }
   return {{"maneuver", maneuver}, {"twvdv_form", form}, {"baseline", response_json(s.baseline)}, {"rows", rows}};
 }
@@ -101,12 +103,12 @@ std::string measured_text(const twin::ToResponse& r) {
 void print_table(const twin::SweepResult& s, const std::string& maneuver, const char* form) {
   const twin::ToResponse& b = s.baseline;
   std::printf("%s; TWVDV = %s (Wk, 1.5 s windows, peak over [TO, TO + 1.5 s])\n", maneuver.c_str(), form);
-  std::printf("baseline: %d TO event(s) at %.1f km/h, TWVDV %.4g, VDV %.4g m/s^1.75, f_TO modal %.3f Hz (zeta %.3f), "
-              "measured %s Hz\n",
-              b.to_events, b.speed_at_to_kph, b.twvdv, b.vdv_accel, b.modal_to_hz, b.modal_to_zeta,
-              measured_text(b).c_str());
-  std::printf("%-52s %8s %10s %9s %8s %8s %8s %8s %9s\n", "parameter", "change", "TWVDV", "dTWVDV%", "dVDV%",
-              "fTO Hz", "df%", "fmeas Hz", "dfmeas%");
+  std::printf(
+      "baseline: %d TO event(s) at %.1f km/h, TWVDV %.4g, VDV %.4g m/s^1.75, f_TO modal %.3f Hz (zeta %.3f), "
+      "measured %s Hz\n",
+      b.to_events, b.speed_at_to_kph, b.twvdv, b.vdv_accel, b.modal_to_hz, b.modal_to_zeta, measured_text(b).c_str());
+  std::printf("%-52s %8s %10s %9s %8s %8s %8s %8s %9s\n", "parameter", "change", "TWVDV", "dTWVDV%", "dVDV%", "fTO Hz",
+              "df%", "fmeas Hz", "dfmeas%");
   for (const twin::SweepRow& row : s.rows) {
     std::string keys, changes;
     for (const auto& [key, f] : row.perturbation.changes) {
@@ -126,12 +128,14 @@ void print_table(const twin::SweepResult& s, const std::string& maneuver, const 
 }  // namespace
 
 void register_sweep_commands(CLI::App& app) {
-  auto* cmd = app.add_subcommand("sweep", "Perturb twin parameters; change in tip-out TWVDV and TO shuffle frequency (Tables 12-13)");
+  auto* cmd = app.add_subcommand(
+      "sweep", "Perturb twin parameters; change in tip-out TWVDV and TO shuffle frequency (Tables 12-13)");
   static std::string config, scenario, json_out, trace_out, form = "product";
   static std::vector<std::string> params, combos;
   static twin::SweepOptions o;
   cmd->add_option("--config", config, "vehicle YAML (default: built-in uncalibrated defaults)");
-  auto* gear = cmd->add_option("--gear", o.gear, "gear of the built-in maneuver (overrides a scenario's)")->capture_default_str();
+  auto* gear = cmd->add_option("--gear", o.gear, "gear of the built-in maneuver (overrides a scenario's)")
+                   ->capture_default_str();
   cmd->add_option("--scenario", scenario, "maneuver as a scenario YAML with TO events (default: built-in TITO)");
   cmd->add_option("--param", params, "KEY[:P,P...] perturb one key by each percentage (default -10%,+10%)");
   cmd->add_option("--combo", combos, "KEY=P[,KEY=P...] perturb several keys together (one row)");

@@ -37,9 +37,9 @@ void print_modes_table(const std::map<int, twin::GearModes>& gears, const twin::
   std::printf("gear  ratio | TI fn    fd     zeta  | TO fn    fd     zeta  | body   pp_pitch diff_pitch (Hz)\n");
   for (const auto& [gear, g] : gears) {
     std::printf("%4d %6.3f | %5.2f  %5.2f  %5.3f | %5.2f  %5.2f  %5.3f | %s %s  %s\n", gear,
-                p.transmission.ratios[static_cast<std::size_t>(gear - 1)], g.ti.freq_hz, g.ti.damped_freq_hz,
-                g.ti.zeta, g.to.freq_hz, g.to.damped_freq_hz, g.to.zeta, opt_hz(g.body_hz).c_str(),
-                opt_hz(g.pp_pitch_hz).c_str(), opt_hz(g.diff_pitch_hz).c_str());
+                p.transmission.ratios[static_cast<std::size_t>(gear - 1)], g.ti.freq_hz, g.ti.damped_freq_hz, g.ti.zeta,
+                g.to.freq_hz, g.to.damped_freq_hz, g.to.zeta, opt_hz(g.body_hz).c_str(), opt_hz(g.pp_pitch_hz).c_str(),
+                opt_hz(g.diff_pitch_hz).c_str());
   }
 }
 
@@ -71,27 +71,36 @@ twin::FitTarget parse_target(const std::string& text) {
   twin::FitTarget t;
   const auto first = text.find(':');
   const auto last = text.rfind(':');
-  if (first == std::string::npos) throw std::invalid_argument("--target " + text + ": expected GEAR:ti|to:HZ or body|pp_pitch|diff_pitch:HZ");
+  if (first == std::string::npos)
+    throw std::invalid_argument("--target " + text + ": expected GEAR:ti|to:HZ or body|pp_pitch|diff_pitch:HZ");
   t.freq_hz = std::stod(text.substr(last + 1));
   const std::string head = text.substr(0, first);
   if (first == last) {
-    if (head == "body") t.kind = twin::FitTarget::Kind::body;
-    else if (head == "pp_pitch") t.kind = twin::FitTarget::Kind::pp_pitch;
-    else if (head == "diff_pitch") t.kind = twin::FitTarget::Kind::diff_pitch;
-    else throw std::invalid_argument("--target " + text + ": unknown mode '" + head + "'");
+    if (head == "body")
+      t.kind = twin::FitTarget::Kind::body;
+    else if (head == "pp_pitch")
+      t.kind = twin::FitTarget::Kind::pp_pitch;
+    else if (head == "diff_pitch")
+      t.kind = twin::FitTarget::Kind::diff_pitch;
+    else
+      throw std::invalid_argument("--target " + text + ": unknown mode '" + head + "'");
     t.gear = 3;
     return t;
   }
   t.gear = std::stoi(head);
   const std::string side = text.substr(first + 1, last - first - 1);
-  if (side == "ti") t.kind = twin::FitTarget::Kind::ti;
-  else if (side == "to") t.kind = twin::FitTarget::Kind::to;
-  else throw std::invalid_argument("--target " + text + ": side must be ti or to");
+  if (side == "ti")
+    t.kind = twin::FitTarget::Kind::ti;
+  else if (side == "to")
+    t.kind = twin::FitTarget::Kind::to;
+  else
+    throw std::invalid_argument("--target " + text + ": side must be ti or to");
   return t;
 }
 
 void register_calibrate(CLI::App& app) {
-  auto* cmd = app.add_subcommand("calibrate", "Fit chosen parameters to target mode frequencies (Levenberg-Marquardt); write the fitted YAML");
+  auto* cmd = app.add_subcommand(
+      "calibrate", "Fit chosen parameters to target mode frequencies (Levenberg-Marquardt); write the fitted YAML");
   static std::string config;
   static std::string out;
   static std::vector<std::string> fit;
@@ -146,7 +155,8 @@ can::Database load_dbc(const std::string& path) {
 }
 
 void register_sim(CLI::App& app) {
-  auto* cmd = app.add_subcommand("sim", "Drive a scenario on the twin; write a candump -l recording and its truth JSON");
+  auto* cmd =
+      app.add_subcommand("sim", "Drive a scenario on the twin; write a candump -l recording and its truth JSON");
   static std::string config, scenario, out, truth, dbc = "dbc/vehicle.dbc", iface = "can0";
   static double duration_s = 0.0;
   static std::int64_t seed = -1;

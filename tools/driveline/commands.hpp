@@ -6,12 +6,12 @@
 
 namespace dl::cli {
 
-void register_log_commands(CLI::App& app);     // cmd_log.cpp: log check / log convert
-void register_dbc_commands(CLI::App& app);     // cmd_dbc.cpp: dbc check
-void register_decode_commands(CLI::App& app);  // cmd_decode.cpp: decode
-void register_twin_commands(CLI::App& app);    // cmd_twin.cpp: modes / calibrate (digital twin)
-void register_analyze_commands(CLI::App& app); // cmd_analyze.cpp: analyze (the pipeline over a log)
-void register_sweep_commands(CLI::App& app);   // cmd_sweep.cpp: sweep (twin parameter perturbation, Tables 12-13)
+void register_log_commands(CLI::App& app);      // cmd_log.cpp: log check / log convert
+void register_dbc_commands(CLI::App& app);      // cmd_dbc.cpp: dbc check
+void register_decode_commands(CLI::App& app);   // cmd_decode.cpp: decode
+void register_twin_commands(CLI::App& app);     // cmd_twin.cpp: modes / calibrate (digital twin)
+void register_analyze_commands(CLI::App& app);  // cmd_analyze.cpp: analyze (the pipeline over a log)
+void register_sweep_commands(CLI::App& app);    // cmd_sweep.cpp: sweep (twin parameter perturbation, Tables 12-13)
 
 // Exit codes shared by all sub-commands.
 inline constexpr int exit_ok = 0;
