@@ -10,7 +10,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <regex>
 #include <set>
 #include <string>
 #include <vector>
@@ -40,8 +39,20 @@ const std::map<std::string, std::set<std::string>>& allowed() {
   return rules;
 }
 
+// The quoted target of an `#include "..."` line, or empty. By hand rather than std::regex: GCC 12
+// warns inside <regex> under -O1 with the sanitizers (maybe-uninitialized), and the rule is tiny.
+std::string quoted_include(const std::string& text) {
+  std::size_t i = text.find_first_not_of(" \t");
+  if (i == std::string::npos || text[i] != '#') return {};
+  i = text.find_first_not_of(" \t", i + 1);
+  if (i == std::string::npos || text.compare(i, 7, "include") != 0) return {};
+  const std::size_t open = text.find_first_not_of(" \t", i + 7);
+  if (open == std::string::npos || text[open] != '"') return {};
+  const std::size_t close = text.find('"', open + 1);
+  return close == std::string::npos ? std::string{} : text.substr(open + 1, close - open - 1);
+}
+
 std::vector<IncludeLine> read_includes(const std::filesystem::path& lib) {
-  static const std::regex include_re(R"(^\s*#\s*include\s*"([^"]+)\")");
   std::vector<IncludeLine> out;
   for (const auto& entry : std::filesystem::recursive_directory_iterator(lib)) {
     const auto ext = entry.path().extension();
@@ -51,9 +62,8 @@ std::vector<IncludeLine> read_includes(const std::filesystem::path& lib) {
     int n = 0;
     while (std::getline(in, text)) {
       ++n;
-      std::smatch m;
-      if (std::regex_search(text, m, include_re))
-        out.push_back({std::filesystem::relative(entry.path(), lib).generic_string(), n, m[1]});
+      const std::string target = quoted_include(text);
+      if (!target.empty()) out.push_back({std::filesystem::relative(entry.path(), lib).generic_string(), n, target});
     }
   }
   return out;
@@ -99,6 +109,14 @@ TEST_CASE("layering: every #include under lib/ follows the data-flow rules", "[a
   for (const auto& b : broken) text += b + "\n";
   INFO(text);
   CHECK(broken.empty());
+}
+
+TEST_CASE("layering: include lines are read as the preprocessor reads them", "[arch]") {
+  CHECK(quoted_include("#include \"can/codec.hpp\"") == "can/codec.hpp");
+  CHECK(quoted_include("  #  include   \"rt/spsc_ring.hpp\"  // why") == "rt/spsc_ring.hpp");
+  CHECK(quoted_include("#include <vector>").empty());
+  CHECK(quoted_include("// #include \"twin/params.hpp\"").empty());
+  CHECK(quoted_include("#pragma once").empty());
 }
 
 TEST_CASE("layering: the rule checker catches what the issue forbids", "[arch]") {
