@@ -135,6 +135,24 @@ std::string hex_id(std::uint32_t id) {
   return "0x" + std::string(buf.data(), r.ptr);
 }
 
+// Fewest decimals n <= max_decimals with x * 10^n an integer (to the double's own rounding), or -1.
+int decimal_places(double x) noexcept {
+  if (!std::isfinite(x)) return -1;
+  double scale = 1;
+  for (int n = 0; n <= MessageCodec::max_decimals; ++n, scale *= 10) {
+    const double scaled = x * scale;
+    if (std::abs(scaled - std::round(scaled)) <= 1e-12 * std::abs(scaled)) return n;
+  }
+  return -1;
+}
+
+int signal_decimals(const SignalLayout& l) noexcept {
+  if (l.value_type != ValueType::integer) return -1;
+  const int f = decimal_places(l.factor);
+  const int o = decimal_places(l.offset);
+  return f < 0 || o < 0 ? -1 : std::max(f, o);
+}
+
 }  // namespace
 
 MessageCodec::MessageCodec(const Message& message)
@@ -146,6 +164,7 @@ MessageCodec::MessageCodec(const Message& message)
   layouts_.reserve(message.signals.size());
   for (const auto& s : message.signals) {
     layouts_.push_back(layout_of(s));
+    decimals_.push_back(static_cast<std::int8_t>(signal_decimals(layouts_.back())));
     names_.push_back(s.name);
     short_names_.push_back(s.short_name);
     ValueLabels labels = s.value_labels;

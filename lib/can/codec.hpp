@@ -133,6 +133,12 @@ class MessageCodec {
   [[nodiscard]] const std::string* label(std::size_t signal, std::uint64_t raw) const noexcept;
   // True if the value is printed exactly as an integer (integer type, factor 1, offset 0).
   [[nodiscard]] bool is_identity(std::size_t signal) const noexcept;
+  // Decimals that show every physical value of an integer signal exactly as the DBC's resolution
+  // makes it (factor 0.1 -> 1, 0.05 -> 2, 0.0625 -> 4, offset included), so that 523.8 is not
+  // printed as 523.8000000000001; -1 when factor or offset is no decimal of at most
+  // max_decimals places (1/3) or the signal is a float: print the shortest round-trip form.
+  [[nodiscard]] int decimals(std::size_t signal) const noexcept { return decimals_[signal]; }
+  static constexpr int max_decimals = 9;
 
  private:
   struct Field {  // hot-loop copy of a layout
@@ -170,6 +176,7 @@ class MessageCodec {
   std::vector<std::string> names_;
   std::vector<std::string> short_names_;
   std::vector<ValueLabels> labels_;
+  std::vector<std::int8_t> decimals_;
   std::vector<Field> intel_unsigned_;
   std::vector<Field> intel_signed_;
   std::vector<Field> motorola_unsigned_;

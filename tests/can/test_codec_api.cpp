@@ -3,6 +3,7 @@
 // and SignalSelection for the daemon.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -402,4 +403,44 @@ TEST_CASE("decode_signal agrees with decode when a multiplexor up the chain is a
   CHECK(m.decode_signal(f, 2).status == SignalStatus::inactive);
   f.data[0] = 5;
   CHECK(m.decode_signal(f, 2).ok());
+}
+
+TEST_CASE("decimals: the places a signal's factor and offset need, or -1 for no short decimal", "[codec][decimals]") {
+  const Database db = parse_or_fail(
+      "BO_ 256 Res: 8 N\n"
+      " SG_ Tenth : 0|8@1+ (0.1,0) [0|0] \"\" N\n"
+      " SG_ Twentieth : 8|8@1+ (0.05,-40) [0|0] \"\" N\n"
+      " SG_ Sixteenth : 16|8@1+ (0.0625,0) [0|0] \"\" N\n"
+      " SG_ Third : 24|8@1+ (0.333333333333333333,0) [0|0] \"\" N\n"
+      " SG_ Count : 32|8@1+ (1,0) [0|0] \"\" N\n"
+      " SG_ OffsetOnly : 40|8@1+ (1,-0.25) [0|0] \"\" N\n"
+      " SG_ Gps : 48|16@1+ (1e-07,0) [0|0] \"\" N\n"
+      "BO_ 257 Flt: 4 N\n"
+      " SG_ F : 0|32@1- (0.1,0) [0|0] \"\" N\n"
+      "SIG_VALTYPE_ 257 F : 1;\n");
+  const Codec codec(db);
+  const MessageCodec* m = codec.find("Res");
+  REQUIRE(m != nullptr);
+  const auto dec = [m](const char* name) { return m->decimals(static_cast<std::size_t>(m->signal_index(name))); };
+  CHECK(dec("Tenth") == 1);
+  CHECK(dec("Twentieth") == 2);
+  CHECK(dec("Sixteenth") == 4);
+  CHECK(dec("Third") == -1);
+  CHECK(dec("Count") == 0);
+  CHECK(dec("OffsetOnly") == 2);
+  CHECK(dec("Gps") == 7);
+  const MessageCodec* f = codec.find("Flt");
+  REQUIRE(f != nullptr);
+  CHECK(f->decimals(0) == -1);  // a float's value is not a multiple of the factor
+  // Property: every raw value's physical value printed with decimals() places reads back within
+  // half a unit of the last place of the value itself (nothing the resolution shows is lost).
+  for (const char* name : {"Tenth", "Twentieth", "Sixteenth", "OffsetOnly"}) {
+    const auto i = static_cast<std::size_t>(m->signal_index(name));
+    const double unit = std::pow(10.0, -m->decimals(i));
+    for (std::uint64_t raw = 0; raw < 256; ++raw) {
+      const double v = m->to_physical(i, raw);
+      const double printed = std::round(v / unit) * unit;
+      CHECK(std::abs(printed - v) < 1e-9 * std::max(1.0, std::abs(v)));
+    }
+  }
 }
