@@ -13,6 +13,7 @@
 
 #include <fmt/format.h>
 
+#include "args.hpp"
 #include "can/candump.hpp"
 #include "can/codec.hpp"
 #include "commands.hpp"
@@ -123,7 +124,7 @@ void collect_frf(void* context, const pipeline::EventResult& r, const detect::Ev
 }
 
 bool write_frf(const std::string& path, const FrfCollector& c) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
+  std::FILE* f = open_output(path);
   if (f == nullptr) return false;
   std::fprintf(f, "gear,f_hz,h1_mag_g_per_nm,h1_phase_deg,coherence,windows,segments\n");
   for (int g = 1; g <= config::max_gears; ++g) {
@@ -134,7 +135,7 @@ bool write_frf(const std::string& path, const FrfCollector& c) {
                    std::arg(r.h1[k]) * 180.0 / std::numbers::pi, r.coherence[k], r.windows, r.segments);
     }
   }
-  return std::fclose(f) == 0;
+  return close_output(f);
 }
 
 void print_frf(const FrfCollector& c) {
@@ -166,9 +167,8 @@ int run_analyze(const AnalyzeOptions& opt) {
   }
   for (const auto& n : config.notes) std::fprintf(stderr, "note: %s\n", n.c_str());
   if (!opt.print_config.empty()) {
-    std::ofstream out(opt.print_config);
-    out << pipeline::analyzer_config_yaml(config, "# driveline analyze configuration (written by --print-config)");
-    if (!out) {
+    if (!write_output(opt.print_config, pipeline::analyzer_config_yaml(
+                                            config, "# driveline analyze configuration (written by --print-config)"))) {
       std::fprintf(stderr, "%s: cannot write\n", opt.print_config.c_str());
       return exit_usage;
     }
@@ -201,7 +201,7 @@ int run_analyze(const AnalyzeOptions& opt) {
   });
   std::FILE* csv = nullptr;
   if (!opt.windows_csv.empty()) {
-    csv = std::fopen(opt.windows_csv.c_str(), "w");
+    csv = open_output(opt.windows_csv);
     if (csv == nullptr) {
       std::fprintf(stderr, "%s: cannot write\n", opt.windows_csv.c_str());
       return exit_usage;
@@ -252,7 +252,10 @@ int run_analyze(const AnalyzeOptions& opt) {
   drain();
   if (reader.frame_count() == 0) std::fprintf(stderr, "warning: %s: no frames\n", reader.path().c_str());
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (csv != nullptr) std::fclose(csv);
+  if (csv != nullptr && !close_output(csv)) {
+    std::fprintf(stderr, "%s: cannot write\n", opt.windows_csv.c_str());
+    return exit_usage;
+  }
 
   nlohmann::ordered_json out;
   out["events"] = nlohmann::ordered_json::array();
@@ -262,9 +265,7 @@ int run_analyze(const AnalyzeOptions& opt) {
   out["diagnostics"]["log"] = {
       {"file", reader.path()}, {"lines", reader.line_number()}, {"malformed_lines", reader.error_count()}};
   if (!opt.json_path.empty()) {
-    std::ofstream json(opt.json_path);
-    json << out.dump(2) << '\n';
-    if (!json) {
+    if (!write_output(opt.json_path, out.dump(2) + "\n")) {
       std::fprintf(stderr, "%s: cannot write\n", opt.json_path.c_str());
       return exit_usage;
     }
@@ -290,17 +291,30 @@ void register_analyze_commands(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "analyze", "Run the analysis pipeline over a candump log: events, shuffle, lash, VDV, ROM per gear");
   static AnalyzeOptions opt;
-  cmd->add_option("--config", opt.config_path, "analyzer YAML (DBC, vehicle file, channel map, tunables)")->required();
-  cmd->add_option("--log", opt.log_path, "candump -l log ('-' for standard input)")->required();
-  cmd->add_option("--json", opt.json_path, "write the results as JSON here");
-  cmd->add_option("--windows-csv", opt.windows_csv, "write every VDV/TWVDV window as CSV here");
+  cmd->add_option("--config", opt.config_path, "analyzer YAML (DBC, vehicle file, channel map, tunables)")
+      ->check(input_file(false))
+      ->required();
+  cmd->add_option("--log", opt.log_path, "candump -l log ('-' for standard input)")
+      ->check(input_file(true))
+      ->required();
+  cmd->add_option("--json", opt.json_path, "write the results as JSON here ('-' for standard output)")
+      ->check(output_file());
+  cmd->add_option("--windows-csv", opt.windows_csv,
+                  "write every VDV/TWVDV window as CSV here ('-' for standard output)")
+      ->check(output_file());
   cmd->add_option("--frf", opt.frf_csv,
                   "write per gear the averaged H1 FRF (seat accel g / prop torque Nm) and coherence over the TI "
-                  "windows as CSV here");
+                  "windows as CSV here ('-' for standard output)")
+      ->check(output_file());
   cmd->add_option("--frf-segment", opt.frf_segment, "FRF Welch segment length in grid samples (half overlap, Hann)")
+      ->check(integer_range(2, 1 << 20))
       ->capture_default_str();
-  cmd->add_option("--print-config", opt.print_config, "write the complete configuration (every tunable) as YAML here");
-  cmd->add_option("--max-errors", opt.max_errors, "malformed log lines to print")->capture_default_str();
+  cmd->add_option("--print-config", opt.print_config,
+                  "write the complete configuration (every tunable) as YAML here ('-' for standard output)")
+      ->check(output_file());
+  cmd->add_option("--max-errors", opt.max_errors, "malformed log lines to print")
+      ->check(integer_range(0, 1000000000))
+      ->capture_default_str();
   cmd->add_flag("-q,--quiet", opt.quiet, "no summary on standard output");
   cmd->callback([] {
     const int rc = run_analyze(opt);

@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "args.hpp"
 #include "can/dbc.hpp"
 #include "commands.hpp"
 
@@ -32,6 +33,11 @@ DbcSummary summarize(const can::Database& db) {
 
 // Prints the file's summary line and its diagnostics; true if it parsed.
 bool check_dbc(const std::string& path, std::size_t max_warnings, bool quiet) {
+  if (const std::string problem = input_file_problem(path, false); !problem.empty()) {
+    std::fprintf(stderr, "%s\n", problem.c_str());
+    std::printf("%s: FAILED (%s)\n", path.c_str(), problem.c_str());
+    return false;
+  }
   const can::DbcParseResult result = can::parse_dbc_file(path);
   std::size_t warnings_shown = 0;
   for (const auto& d : result.diagnostics) {
@@ -68,7 +74,9 @@ void register_dbc_commands(CLI::App& app) {
   static std::size_t max_warnings = 20;
   static bool quiet = false;
   check->add_option("files", files, "DBC files")->required();
-  check->add_option("--max-warnings", max_warnings, "warnings to print per file")->capture_default_str();
+  check->add_option("--max-warnings", max_warnings, "warnings to print per file")
+      ->check(integer_range(0, 1000000000))
+      ->capture_default_str();
   check->add_flag("-q,--quiet", quiet, "print errors and the summary line only");
   check->callback([] {
     bool all_ok = true;

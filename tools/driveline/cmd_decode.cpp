@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "args.hpp"
 #include "can/candump.hpp"
 #include "can/codec.hpp"
 #include "can/dbc.hpp"
@@ -205,10 +206,14 @@ void register_decode_commands(CLI::App& app) {
                                  "Decode a candump -l log with a DBC: one JSON line per frame "
                                  "(unknown ids passed through with their data)");
   static DecodeOptions opt;
-  cmd->add_option("--dbc", opt.dbc_path, "DBC file")->required();
-  cmd->add_option("log,--log", opt.log_path, "candump -l log ('-' for standard input)")->capture_default_str();
+  cmd->add_option("--dbc", opt.dbc_path, "DBC file")->check(input_file(false))->required();
+  cmd->add_option("log,--log", opt.log_path, "candump -l log ('-' for standard input)")
+      ->check(input_file(true))
+      ->capture_default_str();
   cmd->add_flag("--numeric", opt.numeric, "print numbers instead of value-table labels");
-  cmd->add_option("--max-errors", opt.max_errors, "malformed log lines to print")->capture_default_str();
+  cmd->add_option("--max-errors", opt.max_errors, "malformed log lines to print")
+      ->check(integer_range(0, 1000000000))
+      ->capture_default_str();
   cmd->callback([] {
     const int code = run_decode(opt);
     if (code != exit_ok) throw CLI::RuntimeError(code);

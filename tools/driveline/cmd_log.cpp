@@ -6,6 +6,7 @@
 #include <unordered_set>
 #include <vector>
 
+#include "args.hpp"
 #include "can/candump.hpp"
 #include "commands.hpp"
 
@@ -24,6 +25,11 @@ struct LogSummary {
 // Reads one log, printing each malformed line as file:line: message. Returns false on errors and
 // on a log without frames (empty, or nothing but bad lines): checking one is never a pass.
 bool check_log(const std::string& path, std::size_t max_errors_shown) {
+  // A file that cannot be read fails alone: the other files are still checked.
+  if (const std::string problem = input_file_problem(path, true); !problem.empty()) {
+    std::fprintf(stderr, "%s\n", problem.c_str());
+    return false;
+  }
   can::CandumpReader reader(path);
   std::size_t shown = 0;
   reader.on_diagnostic([&](const can::LogDiagnostic& d) {
@@ -62,7 +68,9 @@ void register_check(CLI::App& log) {
   static std::vector<std::string> files;
   static std::size_t max_shown = 20;
   cmd->add_option("files", files, "candump -l log files ('-' for standard input)")->required();
-  cmd->add_option("--max-errors", max_shown, "malformed lines to print per file")->capture_default_str();
+  cmd->add_option("--max-errors", max_shown, "malformed lines to print per file")
+      ->check(integer_range(0, 1000000000))
+      ->capture_default_str();
   cmd->callback([] {
     bool all_ok = true;
     for (const auto& path : files) all_ok = check_log(path, max_shown) && all_ok;
@@ -75,8 +83,10 @@ void register_cat(CLI::App& log) {
       log.add_subcommand("cat", "Re-write a candump -l log in canonical form (malformed lines reported, dropped)");
   static std::string in_path;
   static std::string out_path = "-";
-  cmd->add_option("input", in_path, "candump -l log ('-' for standard input)")->required();
-  cmd->add_option("-o,--out", out_path, "output log ('-' for standard output)")->capture_default_str();
+  cmd->add_option("input", in_path, "candump -l log ('-' for standard input)")->check(input_file(true))->required();
+  cmd->add_option("-o,--out", out_path, "output log ('-' for standard output)")
+      ->check(output_file())
+      ->capture_default_str();
   cmd->callback([] {
     can::CandumpReader reader(in_path);
     reader.on_diagnostic([](const can::LogDiagnostic& d) { std::fprintf(stderr, "%s\n", d.to_string().c_str()); });

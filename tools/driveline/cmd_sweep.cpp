@@ -9,7 +9,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "args.hpp"
 #include "commands.hpp"
+#include "config/gears.hpp"
 #include "twin/model.hpp"
 #include "twin/params.hpp"
 #include "twin/scenario.hpp"
@@ -19,12 +21,12 @@ namespace dl::cli {
 namespace {
 
 struct FileCloser {
-  void operator()(FILE* f) const noexcept { std::fclose(f); }
+  void operator()(FILE* f) const noexcept { close_output(f); }
 };
 using File = std::unique_ptr<FILE, FileCloser>;
 
 File open_out(const std::string& path) {
-  File f(std::fopen(path.c_str(), "w"));
+  File f(open_output(path));
   if (!f) throw std::runtime_error(path + ": cannot write");
   return f;
 }
@@ -133,19 +135,28 @@ void register_sweep_commands(CLI::App& app) {
   static std::string config, scenario, json_out, trace_out, form = "product";
   static std::vector<std::string> params, combos;
   static twin::SweepOptions o;
-  cmd->add_option("--config", config, "vehicle YAML (default: built-in uncalibrated defaults)");
+  cmd->add_option("--config", config, "vehicle YAML (default: built-in uncalibrated defaults)")
+      ->check(input_file(false));
   auto* gear = cmd->add_option("--gear", o.gear, "gear of the built-in maneuver (overrides a scenario's)")
+                   ->check(integer_range(1, config::max_gears))
                    ->capture_default_str();
-  cmd->add_option("--scenario", scenario, "maneuver as a scenario YAML with TO events (default: built-in TITO)");
+  cmd->add_option("--scenario", scenario, "maneuver as a scenario YAML with TO events (default: built-in TITO)")
+      ->check(input_file(false));
   cmd->add_option("--param", params, "KEY[:P,P...] perturb one key by each percentage (default -10%,+10%)");
   cmd->add_option("--combo", combos, "KEY=P[,KEY=P...] perturb several keys together (one row)");
-  cmd->add_option("--speed-kph", o.start_speed_kph, "start speed of the built-in maneuver")->capture_default_str();
-  cmd->add_option("--pedal", o.tip_in_pedal, "tip-in pedal of the built-in maneuver (0..1)")->capture_default_str();
+  cmd->add_option("--speed-kph", o.start_speed_kph, "start speed of the built-in maneuver")
+      ->check(finite_range(1.0, 250.0))
+      ->capture_default_str();
+  cmd->add_option("--pedal", o.tip_in_pedal, "tip-in pedal of the built-in maneuver (0..1)")
+      ->check(finite_range(0.0, 1.0))
+      ->capture_default_str();
   cmd->add_option("--form", form, "TWVDV form: product (Eq. 22) or geometric (the dissertation's code)")
       ->check(CLI::IsMember({"product", "geometric"}))
       ->capture_default_str();
-  cmd->add_option("--json", json_out, "write the sweep as JSON here");
-  cmd->add_option("--trace", trace_out, "write the baseline run's observables (1 ms CSV) here");
+  cmd->add_option("--json", json_out, "write the sweep as JSON here ('-' for standard output)")->check(output_file());
+  cmd->add_option("--trace", trace_out,
+                  "write the baseline run's observables (1 ms CSV) here ('-' for standard output)")
+      ->check(output_file());
   cmd->callback([gear] {
     if (params.empty() && combos.empty() && trace_out.empty()) {
       throw std::invalid_argument("sweep: give at least one --param or --combo (or --trace)");

@@ -1,12 +1,14 @@
 // cmd_twin.cpp — the digital twin's commands: `driveline modes` (modal analysis), `driveline
 // calibrate` (fit parameters to target frequencies) and `driveline sim` (scenario -> candump
 // recording + truth JSON).
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "args.hpp"
 #include "can/candump.hpp"
 #include "can/dbc.hpp"
 #include "commands.hpp"
@@ -31,9 +33,13 @@ std::string opt_hz(const std::optional<double>& v) {
   return buf;
 }
 
+// The modes are those of the locked torque converter (what the table header and the JSON state).
+constexpr const char* lockup_state = "locked";
+
 void print_modes_table(const std::map<int, twin::GearModes>& gears, const twin::VehicleParams& p) {
-  std::printf("linearised at %.0f km/h, lock-up locked; TI at %.0f Nm, TO at %.0f Nm engine torque\n",
-              p.linearisation.speed_kph, p.linearisation.drive_torque_nm, p.linearisation.coast_torque_nm);
+  std::printf("linearised at %.0f km/h, lock-up %s; TI at %.0f Nm, TO at %.0f Nm engine torque\n",
+              p.linearisation.speed_kph, lockup_state, p.linearisation.drive_torque_nm,
+              p.linearisation.coast_torque_nm);
   std::printf("gear  ratio | TI fn    fd     zeta  | TO fn    fd     zeta  | body   pp_pitch diff_pitch (Hz)\n");
   for (const auto& [gear, g] : gears) {
     std::printf("%4d %6.3f | %5.2f  %5.2f  %5.3f | %5.2f  %5.2f  %5.3f | %s %s  %s\n", gear,
@@ -48,9 +54,11 @@ void register_modes(CLI::App& app) {
   static std::string config;
   static bool json = false;
   static double speed_kph = 0.0;
-  cmd->add_option("--config", config, "vehicle YAML (default: built-in uncalibrated defaults)");
+  cmd->add_option("--config", config, "vehicle YAML (default: built-in uncalibrated defaults)")
+      ->check(input_file(false));
   cmd->add_flag("--json", json, "print JSON instead of a table");
-  cmd->add_option("--speed-kph", speed_kph, "linearisation speed (default: linearisation.speed_kph)");
+  cmd->add_option("--speed-kph", speed_kph, "linearisation speed (default: linearisation.speed_kph)")
+      ->check(finite_range(1.0, 300.0));
   cmd->callback([] {
     twin::VehicleParams p = load_or_default(config);
     if (speed_kph > 0.0) p.linearisation.speed_kph = speed_kph;
@@ -66,6 +74,17 @@ void register_modes(CLI::App& app) {
   });
 }
 
+// One number of a --target, finite and in [lo, hi], or an error naming the target and the part.
+double target_number(const std::string& target, const std::string& part, const char* what, double lo, double hi) {
+  double v = 0;
+  if (part.empty() || !CLI::detail::lexical_cast(part, v))
+    throw std::invalid_argument("--target " + target + ": " + what + " '" + part + "' is not a number");
+  if (!std::isfinite(v) || v < lo || v > hi)
+    throw std::invalid_argument(
+        fmt::format("--target {}: {} '{}' is out of range [{}, {}]", target, what, part, lo, hi));
+  return v;
+}
+
 // "3:ti:3.42", "5:to:4.94", "body:1.1", "pp_pitch:11", "diff_pitch:41".
 twin::FitTarget parse_target(const std::string& text) {
   twin::FitTarget t;
@@ -73,7 +92,7 @@ twin::FitTarget parse_target(const std::string& text) {
   const auto last = text.rfind(':');
   if (first == std::string::npos)
     throw std::invalid_argument("--target " + text + ": expected GEAR:ti|to:HZ or body|pp_pitch|diff_pitch:HZ");
-  t.freq_hz = std::stod(text.substr(last + 1));
+  t.freq_hz = target_number(text, text.substr(last + 1), "frequency", 0.01, 1000.0);
   const std::string head = text.substr(0, first);
   if (first == last) {
     if (head == "body")
@@ -87,7 +106,10 @@ twin::FitTarget parse_target(const std::string& text) {
     t.gear = 3;
     return t;
   }
-  t.gear = std::stoi(head);
+  const double gear = target_number(text, head, "gear", 1, config::max_gears);
+  if (gear != std::floor(gear))
+    throw std::invalid_argument("--target " + text + ": gear '" + head + "' is not a whole number");
+  t.gear = static_cast<int>(gear);
   const std::string side = text.substr(first + 1, last - first - 1);
   if (side == "ti")
     t.kind = twin::FitTarget::Kind::ti;
@@ -106,12 +128,15 @@ void register_calibrate(CLI::App& app) {
   static std::vector<std::string> fit;
   static std::vector<std::string> targets;
   static double prior = 0.0;
-  cmd->add_option("--config", config, "starting vehicle YAML (default: built-in defaults)");
+  cmd->add_option("--config", config, "starting vehicle YAML (default: built-in defaults)")->check(input_file(false));
   cmd->add_option("--prior-weight", prior, "weight of ln(p / p_start) residuals that keep parameters near their start")
+      ->check(finite_range(0.0, 1e6))
       ->capture_default_str();
   cmd->add_option("--fit", fit, "parameter keys to fit, e.g. transmission.stiffness_nm_per_deg[3]")->required();
   cmd->add_option("--target", targets, "GEAR:ti|to:HZ (damped shuffle) or body|pp_pitch|diff_pitch:HZ")->required();
-  cmd->add_option("--out", out, "write the fitted vehicle YAML here")->required();
+  cmd->add_option("--out", out, "write the fitted vehicle YAML here ('-' for standard output)")
+      ->check(output_file())
+      ->required();
   cmd->callback([] {
     twin::VehicleParams p = load_or_default(config);
     std::vector<twin::FitTarget> ts;
@@ -134,13 +159,7 @@ void register_calibrate(CLI::App& app) {
     header += "\nTargets:";
     for (const auto& t : targets) header += " " + t;
     header += "\nRegenerate with tools/twin/calibrate_vehicle.sh; edit the script, not this file.";
-    if (FILE* f = std::fopen(out.c_str(), "w")) {
-      const std::string text = twin::to_yaml(p, header);
-      std::fwrite(text.data(), 1, text.size(), f);
-      std::fclose(f);
-    } else {
-      throw std::runtime_error(out + ": cannot write");
-    }
+    if (!write_output(out, twin::to_yaml(p, header))) throw std::runtime_error(out + ": cannot write");
   });
 }
 
@@ -160,14 +179,15 @@ void register_sim(CLI::App& app) {
   static std::string config, scenario, out, truth, dbc = "dbc/vehicle.dbc", iface = "can0";
   static double duration_s = 0.0;
   static std::int64_t seed = -1;
-  cmd->add_option("--config", config, "vehicle YAML (default: built-in defaults)");
-  cmd->add_option("--scenario", scenario, "scenario YAML")->required();
-  cmd->add_option("--out", out, "candump -l log to write ('-' for standard output)")->required();
-  cmd->add_option("--truth", truth, "truth JSON to write");
-  cmd->add_option("--dbc", dbc, "DBC the frames are encoded with")->capture_default_str();
-  cmd->add_option("--iface", iface, "interface name in the log")->capture_default_str();
-  cmd->add_option("--duration-s", duration_s, "override the scenario's duration");
-  cmd->add_option("--seed", seed, "override the scenario's seed");
+  cmd->add_option("--config", config, "vehicle YAML (default: built-in defaults)")->check(input_file(false));
+  cmd->add_option("--scenario", scenario, "scenario YAML")->check(input_file(false))->required();
+  cmd->add_option("--out", out, "candump -l log to write ('-' for standard output)")->check(output_file())->required();
+  cmd->add_option("--truth", truth, "truth JSON to write ('-' for standard output)")->check(output_file());
+  cmd->add_option("--dbc", dbc, "DBC the frames are encoded with")->check(input_file(false))->capture_default_str();
+  cmd->add_option("--iface", iface, "interface name in the log")->check(interface_name())->capture_default_str();
+  cmd->add_option("--duration-s", duration_s, "override the scenario's duration")->check(finite_range(0.001, 86400.0));
+  cmd->add_option("--seed", seed, "override the scenario's seed")
+      ->check(integer_range(0, std::numeric_limits<std::int64_t>::max()));
   cmd->callback([] {
     twin::ScenarioRun run = twin::load_scenario(scenario, load_or_default(config));
     if (duration_s > 0.0) run.scenario.duration_s = duration_s;
@@ -178,13 +198,7 @@ void register_sim(CLI::App& app) {
     const twin::RecordingStats st = recorder.run([&](const can::CanFrame& f) { writer.write(f, iface); });
     writer.close();
     if (!truth.empty()) {
-      if (FILE* f = std::fopen(truth.c_str(), "w")) {
-        const std::string text = recorder.truth().dump(2) + "\n";
-        std::fwrite(text.data(), 1, text.size(), f);
-        std::fclose(f);
-      } else {
-        throw std::runtime_error(truth + ": cannot write");
-      }
+      if (!write_output(truth, recorder.truth().dump(2) + "\n")) throw std::runtime_error(truth + ": cannot write");
     }
     std::fprintf(stderr, "%s: %llu frames in %.1f s (%.0f frames/s), %llu values clamped to their DBC range\n",
                  out.c_str(), static_cast<unsigned long long>(st.frames), st.duration_s, st.frames_per_s(),

@@ -17,7 +17,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // CLI11's own codes (105, 106, ...) are not ours: every argument error is a usage error.
+    const int rc = app.exit(e);
+    if (rc == dl::cli::exit_ok || dynamic_cast<const CLI::RuntimeError*>(&e) != nullptr) return rc;
+    return dl::cli::exit_usage;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "driveline: error: %s\n", e.what());
     return dl::cli::exit_usage;
