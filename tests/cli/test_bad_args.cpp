@@ -165,3 +165,25 @@ TEST_CASE("'-' as an output path is standard output, never a file named '-'", "[
   CHECK(json.out.find("\"diagnostics\"") != std::string::npos);
   CHECK_FALSE(std::filesystem::exists("-"));
 }
+
+TEST_CASE("decode prints physical values rounded to the signal's resolution", "[cli][decode]") {
+  const Scratch scratch;
+  const std::string dbc = scratch.dir + "/res.dbc";
+  std::ofstream(dbc) << "VERSION \"\"\nBU_: ECU\nBO_ 256 Demo: 8 ECU\n"
+                        " SG_ Speed : 0|16@1+ (0.1,0) [0|6553.5] \"km/h\" ECU\n"
+                        " SG_ Temp : 16|12@1- (0.05,-40) [-200|200] \"degC\" ECU\n"
+                        " SG_ Torque : 32|16@1+ (0.0625,0) [0|4096] \"Nm\" ECU\n"
+                        " SG_ Third : 48|8@1+ (0.333333333333333333,0) [0|100] \"\" ECU\n"
+                        " SG_ Count : 56|8@1+ (1,0) [0|255] \"\" ECU\n";
+  const std::string log = scratch.dir + "/res.log";
+  // Speed 5238 (523.8), Temp 1001 (10.05), Torque 291 (18.1875), Third 1 (1/3: no short decimal), Count 7.
+  std::ofstream(log) << "(1700000000.000000) can0 100#7614E90323010107\n";
+  const Run r = driveline("decode --dbc " + dbc + " " + log);
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.out.find("\"Speed\":523.8,") != std::string::npos);
+  CHECK(r.out.find("\"Temp\":10.05,") != std::string::npos);
+  CHECK(r.out.find("\"Torque\":18.1875,") != std::string::npos);
+  CHECK(r.out.find("\"Third\":0.3333333333333333,") != std::string::npos);  // the shortest round-trip form
+  CHECK(r.out.find("\"Count\":7}") != std::string::npos);
+}

@@ -4,8 +4,10 @@
 //   {"t_s":1700000000.123456,"iface":"can0","id":1234,"data":"DEADBEEF"}            (id not in the DBC)
 //
 // Values: the value-table label when there is one (unless --numeric), the exact raw integer for
-// unscaled integer signals (64-bit values stay exact), else the physical value printed in the
-// shortest form that reads back to the same double. Multiplexed-out signals are left out;
+// unscaled integer signals (64-bit values stay exact), else the physical value rounded to the
+// signal's resolution (MessageCodec::decimals: factor 0.1 prints 523.8, not 523.8000000000001),
+// or in the shortest form that reads back to the same double when the resolution is no short
+// decimal (factor 1/3, float signals). Multiplexed-out signals are left out;
 // signals the frame is too short for are listed under "absent". Extended frames carry
 // "extended":true. Malformed log lines go to standard error as file:line: message and are
 // counted; decoding goes on, and the exit status is 1 if there were any.
@@ -63,6 +65,23 @@ class JsonLine {
     }
     number(value);  // shortest round-trip form
   }
+  // Rounded to `decimals` places (the signal's resolution, trailing zeros dropped as the shortest
+  // form drops them); decimals < 0 or a value too large for fixed notation: shortest form.
+  void real(double value, int decimals) {
+    if (decimals < 0 || !std::isfinite(value) || std::abs(value) >= 1e15) {
+      real(value);
+      return;
+    }
+    std::array<char, 48> buf{};
+    const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), value, std::chars_format::fixed, decimals);
+    std::string_view text(buf.data(), static_cast<std::size_t>(r.ptr - buf.data()));
+    if (text.find('.') != std::string_view::npos) {
+      while (text.back() == '0') text.remove_suffix(1);
+      if (text.back() == '.') text.remove_suffix(1);
+    }
+    if (text == "-0") text = "0";
+    out_ += text;
+  }
   // Seconds with 6 decimals (candump's resolution), or 9 when the stamp has sub-µs digits.
   void seconds(std::int64_t ns) {
     std::int64_t whole = ns / 1000000000;
@@ -114,7 +133,7 @@ void write_signal_value(JsonLine& json, const can::MessageCodec& m, std::size_t 
       json.number(v.raw);
     }
   } else {
-    json.real(v.value);
+    json.real(v.value, m.decimals(i));
   }
 }
 
