@@ -187,3 +187,14 @@ TEST_CASE("decode prints physical values rounded to the signal's resolution", "[
   CHECK(r.out.find("\"Third\":0.3333333333333333,") != std::string::npos);  // the shortest round-trip form
   CHECK(r.out.find("\"Count\":7}") != std::string::npos);
 }
+
+TEST_CASE("modes --json carries the table's linearisation point and each gear's ratio", "[cli][modes]") {
+  const Run r = driveline("modes --config " + source_dir + "/config/vehicle.yaml --json --speed-kph 56");
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.out.find("\"speed_kph\": 56.0") != std::string::npos);
+  CHECK(r.out.find("\"lockup\": \"locked\"") != std::string::npos);
+  CHECK(r.out.find("\"ti_engine_torque_nm\"") != std::string::npos);
+  CHECK(r.out.find("\"to_engine_torque_nm\"") != std::string::npos);
+  CHECK(r.out.find("\"ratio\"") != std::string::npos);
+  CHECK(r.out.find("\"damped_freq_hz\"") != std::string::npos);
+}

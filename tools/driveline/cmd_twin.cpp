@@ -49,6 +49,23 @@ void print_modes_table(const std::map<int, twin::GearModes>& gears, const twin::
   }
 }
 
+// Everything the table shows: the linearisation point, and per gear its ratio beside the modes.
+nlohmann::ordered_json modes_document(const std::map<int, twin::GearModes>& gears, const twin::VehicleParams& p) {
+  twin::Model reference;
+  reference.configure(p, 3);
+  nlohmann::ordered_json modes = twin::modes_json(gears, reference);
+  for (auto& [gear, g] : modes["gears"].items()) {
+    g["ratio"] = p.transmission.ratios[static_cast<std::size_t>(std::stoi(gear) - 1)];
+  }
+  nlohmann::ordered_json out;
+  out["linearisation"] = {{"speed_kph", p.linearisation.speed_kph},
+                          {"lockup", lockup_state},
+                          {"ti_engine_torque_nm", p.linearisation.drive_torque_nm},
+                          {"to_engine_torque_nm", p.linearisation.coast_torque_nm}};
+  out["gears"] = std::move(modes["gears"]);
+  return out;
+}
+
 void register_modes(CLI::App& app) {
   auto* cmd = app.add_subcommand("modes", "Per-gear shuffle (TI/TO), body-on-frame and pitch modes of the twin");
   static std::string config;
@@ -65,9 +82,7 @@ void register_modes(CLI::App& app) {
     std::map<int, twin::GearModes> gears;
     for (int g = 1; g <= config::max_gears; ++g) gears[g] = twin::gear_modes(p, g);
     if (json) {
-      twin::Model reference;
-      reference.configure(p, 3);
-      std::printf("%s\n", twin::modes_json(gears, reference).dump(2).c_str());
+      std::printf("%s\n", modes_document(gears, p).dump(2).c_str());
     } else {
       print_modes_table(gears, p);
     }
