@@ -188,6 +188,19 @@ std::string write_temp(const std::string& name, const std::string& text) {
   return path;
 }
 
+// `driveline analyze` of the six-speed recording with the analyzer file `yaml`: exit 0 and its JSON.
+json analyze_six_speed(const std::string& name, const std::string& yaml) {
+  const std::string cfg = write_temp(name + ".yaml", yaml);
+  const std::string out = temp_path(name + ".json");
+  const Run run = driveline("analyze --config " + cfg + " --log " + six_speed().log_path + " --json " + out + " -q");
+  INFO(run.err);
+  REQUIRE(run.exit_code == 0);
+  json j = json::parse(read_file(out));
+  std::filesystem::remove(out);
+  std::filesystem::remove(cfg);
+  return j;
+}
+
 }  // namespace
 
 TEST_CASE("the six-speed DBC is Motorola throughout and shares no name with dbc/vehicle.dbc",
@@ -207,14 +220,7 @@ TEST_CASE("analyze on a 6-speed with its own Motorola DBC finds the 3rd-gear eve
           "[analyze][cli][six_speed]") {
   const Recording& r = six_speed();
   REQUIRE(r.frames > 10000);
-  const std::string cfg = write_temp("six_speed.yaml", analyzer_yaml(true));
-  const std::string out = temp_path("six_speed.json");
-  const Run run = driveline("analyze --config " + cfg + " --log " + r.log_path + " --json " + out + " -q");
-  INFO(run.err);
-  REQUIRE(run.exit_code == 0);
-  const json j = json::parse(read_file(out));
-  std::filesystem::remove(out);
-  std::filesystem::remove(cfg);
+  const json j = analyze_six_speed("six_speed", analyzer_yaml(true));
 
   CHECK(j["diagnostics"]["unknown_ids"] == 0);
   CHECK(j["diagnostics"]["decode_failures"] == 0);
@@ -254,15 +260,8 @@ TEST_CASE("analyze on a 6-speed with its own Motorola DBC finds the 3rd-gear eve
 TEST_CASE("the 6-speed analysed with the pickup's ratios (what vehicle.yaml used to supply) rejects its events",
           "[analyze][cli][six_speed]") {
   const Recording& r = six_speed();
-  const std::string cfg = write_temp(
-      "six_speed_pickup.yaml", analyzer_yaml(true, "4.696, 2.985, 2.146, 1.769, 1.52, 1.275, 1, 0.854, 0.689, 0.636"));
-  const std::string out = temp_path("six_speed_pickup.json");
-  const Run run = driveline("analyze --config " + cfg + " --log " + r.log_path + " --json " + out + " -q");
-  INFO(run.err);
-  REQUIRE(run.exit_code == 0);
-  const json j = json::parse(read_file(out));
-  std::filesystem::remove(out);
-  std::filesystem::remove(cfg);
+  const json j = analyze_six_speed(
+      "six_speed_pickup", analyzer_yaml(true, "4.696, 2.985, 2.146, 1.769, 1.52, 1.275, 1, 0.854, 0.689, 0.636"));
   INFO(j["diagnostics"]["detector"]);
   CHECK(j["diagnostics"]["detector"]["rejected_ratio"].get<int>() > 0);
   CHECK(j["events"].size() < r.truth["events"].size());
