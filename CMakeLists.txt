@@ -16,6 +16,7 @@ include(cmake/warnings.cmake)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)  # libfmt-dev (spdlog's): the pipeline's warning texts
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

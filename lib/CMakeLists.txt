@@ -42,7 +42,7 @@ driveline_stage(detect PUBLIC driveline_dsp driveline_config)  # config: max_gea
 driveline_stage(estimate PUBLIC driveline_dsp driveline_config PRIVATE PkgConfig::FFTW3)  # FFTW: the offline FRF only
 driveline_stage(rom PUBLIC driveline_estimate)
 driveline_stage(pipeline PUBLIC driveline_can driveline_detect driveline_estimate driveline_rom driveline_config
-                PRIVATE nlohmann_json::nlohmann_json)
+                PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 driveline_stage(twin PUBLIC driveline_can driveline_dsp driveline_config Eigen3::Eigen nlohmann_json::nlohmann_json)
 driveline_stage(explain PUBLIC driveline_pipeline driveline_twin)
 

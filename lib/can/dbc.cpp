@@ -1,6 +1,8 @@
 // dbc.cpp — lookups on the DBC model.
 #include "can/dbc.hpp"
 
+#include "can/dbc_internal.hpp"
+
 #include <algorithm>
 
 namespace dl::can {
@@ -89,6 +91,11 @@ std::size_t DbcParseResult::warning_count() const noexcept {
 std::size_t DbcParseResult::error_count() const noexcept {
   return static_cast<std::size_t>(std::count_if(diagnostics.begin(), diagnostics.end(),
                                                 [](const DbcDiagnostic& d) { return d.severity == Severity::error; }));
+}
+
+std::uint32_t signal_end_byte(const Signal& signal) {
+  const detail::SignalFootprint p = detail::footprint_of(signal);
+  return p.past_end ? max_signal_end_byte + 1 : p.end_byte;
 }
 
 }  // namespace dl::can

@@ -228,6 +228,11 @@ struct Database {
   [[nodiscard]] std::size_t signal_count() const noexcept;  // all signals, pseudo-message excluded
 };
 
+// One past the last byte the signal's bits touch: a frame needs that many bytes to carry it.
+// Past 64 bytes (no CAN frame carries it) gives max_signal_end_byte + 1.
+inline constexpr std::uint32_t max_signal_end_byte = 64;
+[[nodiscard]] std::uint32_t signal_end_byte(const Signal& signal);
+
 // Value of attribute `name` on an object, else the definition's default, else nullptr.
 [[nodiscard]] const AttributeValue* find_attribute(const Database& db, const std::vector<Attribute>& on_object,
                                                    std::string_view name) noexcept;

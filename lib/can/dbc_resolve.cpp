@@ -224,6 +224,19 @@ void check_duplicate_ids(const Database& db, const DiagnosticSink& sink) {
   }
 }
 
+// Bindings, tools and cantools look messages up by name: a second one of a name is unreachable.
+void check_duplicate_names(const Database& db, const DiagnosticSink& sink) {
+  std::map<std::string_view, const Message*> seen;
+  for (const auto& m : db.messages) {
+    if (m.is_pseudo) continue;
+    const auto [it, fresh] = seen.emplace(m.name, &m);
+    if (!fresh) {
+      sink.warn(m.pos, "message name '" + m.name + "' is used twice (first at line " +
+                           std::to_string(it->second->pos.line) + "); lookups by name find the first");
+    }
+  }
+}
+
 void rename(std::string& name, const std::map<std::string, std::string>& long_names) {
   const auto it = long_names.find(name);
   if (it != long_names.end()) name = it->second;
@@ -286,6 +299,9 @@ SignalFootprint footprint_of(const Signal& s) {
 }
 
 void resolve_database(Database& db, const DiagnosticSink& sink) {
+  // A DBC without one message decodes nothing: an empty or wrong file, worth saying so.
+  if (std::none_of(db.messages.begin(), db.messages.end(), [](const Message& m) { return !m.is_pseudo; }))
+    sink.warn(SourcePos{}, "the file defines no messages (BO_): nothing can be decoded with it");
   for (auto& m : db.messages) {
     resolve_frame_kind(db, m, sink);
     resolve_multiplexing(m, sink);
@@ -293,6 +309,7 @@ void resolve_database(Database& db, const DiagnosticSink& sink) {
   }
   check_duplicate_ids(db, sink);
   apply_long_names(db);
+  check_duplicate_names(db, sink);
 }
 
 }  // namespace dl::can::detail

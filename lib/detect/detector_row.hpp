@@ -39,9 +39,12 @@ struct DetectorCounters {
   std::uint64_t rejected_truncated = 0;  // the input ended before a TI/SB could be told apart
   std::uint64_t truncated_events = 0;    // emitted with a window the input cut short
   std::uint64_t gear_changes = 0;
-  std::uint64_t gear_unknown_rows = 0;     // no valid gear source: the last gear was held
-  std::uint64_t windows_with_invalid = 0;  // completed with invalid samples in some signal
-  std::uint64_t filter_failures = 0;       // a zero-phase filter refused a window (metric invalid)
+  std::uint64_t gear_unknown_rows = 0;       // no valid gear source: the last gear was held
+  std::uint64_t gear_reported_rows = 0;      // a driving gear taken from the gear channel
+  std::uint64_t gear_inferred_rows = 0;      // a driving gear inferred from TIS/TOS
+  std::uint64_t gear_out_of_range_rows = 0;  // the gear channel said something outside 0..max_gears
+  std::uint64_t windows_with_invalid = 0;    // completed with invalid samples in some signal
+  std::uint64_t filter_failures = 0;         // a zero-phase filter refused a window (metric invalid)
 };
 
 }  // namespace dl::detect

@@ -37,13 +37,17 @@ int GearTracker::gear_of(const DetectorRow& row, DetectorCounters& counters) con
   const bool channel_ok = row.gear_channel_valid && row.gear_channel >= 0 && row.gear_channel <= max_gears;
   const std::size_t tos = index(WindowSignal::tos_rpm);
   const bool speeds_ok = row.valid[tos] && row.valid[index(WindowSignal::tis_rpm)];
+  if (row.gear_channel_valid && !channel_ok) ++counters.gear_out_of_range_rows;
   if (source_ != GearSource::ratio && channel_ok &&
       (row.gear_channel > 0 || source_ == GearSource::channel || !speeds_ok)) {
+    if (row.gear_channel > 0) ++counters.gear_reported_rows;
     return row.gear_channel;
   }
   if (source_ != GearSource::channel && speeds_ok) {
-    return gear_from_speeds(ratios_, row.value[index(WindowSignal::tis_rpm)], row.value[tos], ratio_tolerance_,
-                            min_tos_rpm_);
+    const int g = gear_from_speeds(ratios_, row.value[index(WindowSignal::tis_rpm)], row.value[tos], ratio_tolerance_,
+                                   min_tos_rpm_);
+    if (g > 0) ++counters.gear_inferred_rows;
+    return g;
   }
   ++counters.gear_unknown_rows;
   return gear_;

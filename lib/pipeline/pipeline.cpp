@@ -96,6 +96,8 @@ Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : conf
   if (!clock_.configure(config_.clock))
     throw std::invalid_argument("time: the jump limits must be finite and positive");
   lash_torque_.assign(detector_.window_samples(), 0.0);
+  message_health_.assign(codec.messages().size(), MessageHealth{});
+  notices_.reserve(64);
   events_.reserve(config_.event_queue);
   windows_.reserve(config_.window_queue);
 }
@@ -130,19 +132,19 @@ void Pipeline::push(const can::CanFrame& frame) noexcept {
   if (diag_.frames == 1) first_frame_ns_ = frame.timestamp_ns;
   switch (clock_.step(frame.timestamp_ns)) {
     case ClockStep::accept:
-      return ingest(frame);
+      return ingest(frame, diag_.frames);
     case ClockStep::hold:
       return hold(frame);
     case ClockStep::glitch_then_accept:
       drop_held_glitch();
-      return ingest(frame);
+      return ingest(frame, diag_.frames);
     case ClockStep::glitch_then_hold:
       drop_held_glitch();
       return hold(frame);
     case ClockStep::jump:
       restart_segment();
-      ingest(held_);
-      return ingest(frame);
+      ingest(held_, held_ordinal_);
+      return ingest(frame, diag_.frames);
   }
 }
 
@@ -153,12 +155,53 @@ void Pipeline::hold(const can::CanFrame& frame) noexcept {
 
 void Pipeline::drop_held_glitch() noexcept {
   ++diag_.time_glitches;
-  note_time_event(TimeEventKind::glitch);
+  note_time_event(NoticeKind::time_glitch);
 }
 
-void Pipeline::note_time_event(TimeEventKind kind) noexcept {
-  last_time_event_ = {kind, held_ordinal_, held_.timestamp_ns, clock_.reference_ns()};
-  ++time_events_;
+void Pipeline::note_time_event(NoticeKind kind) noexcept {
+  FrameNotice n;
+  n.kind = kind;
+  n.frame = held_ordinal_;
+  n.t_ns = held_.timestamp_ns;
+  n.previous_ns = clock_.reference_ns();
+  if (!notices_.push(n)) ++diag_.notices_dropped;
+}
+
+// A bound message's frame with the wrong length or missing bound signals: counted always, told
+// (a notice) for the first such frame of each message only, so a bad message cannot flood.
+void Pipeline::note_message(std::int32_t message, const can::CanFrame& frame, std::size_t missing) noexcept {
+  MessageHealth& h = message_health_[static_cast<std::size_t>(message)];
+  const can::MessageCodec& mc = codec_->messages()[static_cast<std::size_t>(message)];
+  const bool wrong_len = frame.len != mc.length();
+  if (wrong_len) {
+    ++h.dlc_mismatches;
+    ++diag_.dlc_mismatches;
+  }
+  if (missing > 0) {
+    ++h.decode_failures;
+    diag_.decode_failures += missing;
+  }
+  // A multiplexed signal absent from a frame of the right length was multiplexed out: normal.
+  if (h.first_problem_frame != 0 || !(wrong_len || !mc.is_multiplexed())) return;
+  h.first_problem_frame = current_ordinal_;
+  FrameNotice n;
+  n.kind = wrong_len ? NoticeKind::dlc_mismatch : NoticeKind::decode_failure;
+  n.frame = current_ordinal_;
+  n.t_ns = frame.timestamp_ns;
+  n.message = message;
+  n.len = frame.len;
+  n.missing = static_cast<std::uint8_t>(std::min<std::size_t>(missing, 255));
+  if (!notices_.push(n)) ++diag_.notices_dropped;
+}
+
+void Pipeline::note_unknown(const can::CanFrame& frame) noexcept {
+  ++diag_.unknown_ids;
+  if (unknown_id_count_ == unknown_ids_.size()) return;
+  const std::uint32_t key = frame.id | (frame.is_extended() ? 0x80000000U : 0U);
+  for (std::size_t i = 0; i < unknown_id_count_; ++i) {
+    if (unknown_ids_[i] == key) return;
+  }
+  unknown_ids_[unknown_id_count_++] = key;
 }
 
 // The stream's clock jumped (frame_clock.hpp): what is pending is settled as the end of input
@@ -166,7 +209,7 @@ void Pipeline::note_time_event(TimeEventKind kind) noexcept {
 // held frame. The ROM, the counters and the output rings carry on.
 void Pipeline::restart_segment() noexcept {
   ++diag_.time_jumps;
-  note_time_event(TimeEventKind::jump);
+  note_time_event(NoticeKind::time_jump);
   while (detector_.finish()) handle_event();
   detector_.restart();
   bank_.restart();
@@ -177,7 +220,8 @@ void Pipeline::restart_segment() noexcept {
   have_frame_ = false;
 }
 
-void Pipeline::ingest(const can::CanFrame& frame) noexcept {
+void Pipeline::ingest(const can::CanFrame& frame, std::uint64_t ordinal) noexcept {
+  current_ordinal_ = ordinal;
   if (frame.is_error()) {
     ++diag_.error_frames;
     return;
@@ -191,7 +235,7 @@ void Pipeline::ingest(const can::CanFrame& frame) noexcept {
   have_frame_ = true;
   const std::int32_t m = codec_->find_index(frame.id, frame.is_extended());
   if (m < 0) {
-    ++diag_.unknown_ids;
+    note_unknown(frame);
     return;
   }
   const std::size_t expected = selection_->bound_count(m);
@@ -200,7 +244,9 @@ void Pipeline::ingest(const can::CanFrame& frame) noexcept {
     return;
   }
   const std::size_t written = selection_->decode(m, frame, slot_values_);
-  if (written < expected) diag_.decode_failures += expected - written;
+  ++message_health_[static_cast<std::size_t>(m)].frames;
+  if (written < expected || frame.len != codec_->messages()[static_cast<std::size_t>(m)].length())
+    note_message(m, frame, expected - written);
   for (std::size_t k = 0; k < written; ++k) {
     const can::SlotValue& v = slot_values_[k];
     bank_.push(slot_channel_[v.slot], frame.timestamp_ns, slot_scale_[v.slot] * v.value + slot_offset_[v.slot]);

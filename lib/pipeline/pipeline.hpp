@@ -26,6 +26,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -125,6 +126,8 @@ struct PipelineDiagnostics {
   std::uint64_t vdv_invalid_windows = 0;
   std::uint64_t events_dropped = 0;  // output ring full
   std::uint64_t windows_dropped = 0;
+  std::uint64_t dlc_mismatches = 0;   // frames of bound messages whose length differs from the DBC's
+  std::uint64_t notices_dropped = 0;  // frame notices the owner did not drain in time
 };
 
 // Fixed-capacity FIFO for the outputs (capacity set once; discard-new when full).
@@ -156,14 +159,29 @@ class OutputRing {
   std::size_t tail_ = 0;
 };
 
-// A glitch or a jump of the stream's clock, for the owner to report with its file:line: `frame`
-// is the ordinal (1-based, in push order) of the frame it concerns, the one held back.
-enum class TimeEventKind : std::uint8_t { glitch, jump };
-struct TimeEvent {
-  TimeEventKind kind = TimeEventKind::glitch;
+// Something one frame showed that the owner should tell the user, with that frame's file:line
+// or bus time: a glitch or a jump of the stream's clock, or the first frame of a bound message
+// whose length differs from the DBC's or whose bound signals could not be decoded (later ones
+// of that message are only counted: see MessageHealth). `frame` is the ordinal (1-based, in push
+// order) of the frame concerned; for a time event that is the frame held back, the one pushed
+// before the current one (or the last).
+enum class NoticeKind : std::uint8_t { time_glitch, time_jump, dlc_mismatch, decode_failure };
+struct FrameNotice {
+  NoticeKind kind = NoticeKind::time_glitch;
   std::uint64_t frame = 0;
   std::int64_t t_ns = 0;         // that frame's timestamp
-  std::int64_t previous_ns = 0;  // the newest accepted time before it
+  std::int64_t previous_ns = 0;  // time events: the newest accepted time before it
+  std::int32_t message = -1;     // message events: the codec's message index
+  std::uint8_t len = 0;          // message events: the frame's data bytes
+  std::uint8_t missing = 0;      // message events: bound signals the frame did not carry
+};
+
+// Per bound message, what its frames failed to deliver (the rest are counted in diagnostics).
+struct MessageHealth {
+  std::uint64_t frames = 0;
+  std::uint64_t dlc_mismatches = 0;       // data length differs from the DBC's
+  std::uint64_t decode_failures = 0;      // frames that did not carry every bound signal
+  std::uint64_t first_problem_frame = 0;  // ordinal, 0 = none
 };
 
 // Offline consumers that need an event's raw samples (the FRF) observe each analysed event with
@@ -198,9 +216,17 @@ class Pipeline {
   [[nodiscard]] PipelineDiagnostics diagnostics() const noexcept;
   [[nodiscard]] const PipelineConfig& config() const noexcept { return config_; }
   [[nodiscard]] bool present(dsp::Channel c) const noexcept { return config_.bank.present[dsp::index(c)]; }
-  // Glitches and jumps so far, and the latest (the owner compares the count after a push).
-  [[nodiscard]] std::uint64_t time_event_count() const noexcept { return time_events_; }
-  [[nodiscard]] const TimeEvent& last_time_event() const noexcept { return last_time_event_; }
+  // Frame notices in push order (a fixed ring: when the owner does not drain it, new ones are
+  // dropped and counted in diagnostics().notices_dropped).
+  bool pop_notice(FrameNotice& out) noexcept { return notices_.pop(out); }
+  [[nodiscard]] const can::Codec& codec() const noexcept { return *codec_; }
+  // Indexed by the codec's message index; all zero for messages with no bound signal.
+  [[nodiscard]] std::span<const MessageHealth> message_health() const noexcept { return message_health_; }
+  // The first distinct ids the DBC does not know (up to unknown_id_sample_size), for a warning.
+  static constexpr std::size_t unknown_id_sample_size = 8;
+  [[nodiscard]] std::span<const std::uint32_t> unknown_id_sample() const noexcept {
+    return {unknown_ids_.data(), unknown_id_count_};
+  }
   // Timestamp of the first frame pushed (the origin of reported event times); 0 before any.
   [[nodiscard]] std::int64_t first_frame_ns() const noexcept { return first_frame_ns_; }
 
@@ -214,10 +240,12 @@ class Pipeline {
   };
 
   void bind(const can::Codec& codec);
-  void ingest(const can::CanFrame& frame) noexcept;
+  void ingest(const can::CanFrame& frame, std::uint64_t ordinal) noexcept;
   void hold(const can::CanFrame& frame) noexcept;
   void drop_held_glitch() noexcept;
-  void note_time_event(TimeEventKind kind) noexcept;
+  void note_time_event(NoticeKind kind) noexcept;
+  void note_message(std::int32_t message, const can::CanFrame& frame, std::size_t missing) noexcept;
+  void note_unknown(const can::CanFrame& frame) noexcept;
   void restart_segment() noexcept;
   void process_row(const dsp::GridRow& row) noexcept;
   void fill_detector_row(const dsp::GridRow& row) noexcept;
@@ -257,8 +285,11 @@ class Pipeline {
   FrameClock clock_;
   can::CanFrame held_{};
   std::uint64_t held_ordinal_ = 0;
-  std::uint64_t time_events_ = 0;
-  TimeEvent last_time_event_{};
+  std::uint64_t current_ordinal_ = 0;  // of the frame being ingested
+  OutputRing<FrameNotice> notices_;
+  std::vector<MessageHealth> message_health_;
+  std::array<std::uint32_t, unknown_id_sample_size> unknown_ids_{};  // bit 31: extended
+  std::size_t unknown_id_count_ = 0;
 
   EventWindowObserver observer_ = nullptr;
   void* observer_context_ = nullptr;

@@ -382,6 +382,55 @@ struct Loader {
   }
   bool have_dbc = false;
 
+  // A DBC problem that leaves a bound signal undecodable is this file's error, not a silent
+  // empty result: the message shares its frame id or its name with another one (the frames or
+  // the binding cannot be told apart), or the signal needs more bytes than the message has.
+  bool usable(const can::Message& m, const can::Signal& s, const std::string& key, std::size_t c) {
+    const YAML::Node& at = channel_nodes[c];
+    if (m.is_pseudo || m.invalid_id) {
+      problem(at, key,
+              text_format("message '{}' is never on the bus ({})", m.name,
+                          m.is_pseudo ? "the DBC's holder of unassigned signals" : "its id is invalid"));
+      return false;
+    }
+    for (const auto& other : out.dbc.messages) {
+      if (&other == &m || other.is_pseudo) continue;
+      if (other.id == m.id && other.extended == m.extended) {
+        problem(at, key,
+                text_format("message '{}' (line {}) has the same frame id 0x{} as '{}' (line {}) in {}: "
+                            "their frames cannot be told apart",
+                            m.name, m.pos.line, hex(m.id), other.name, other.pos.line, out.dbc_given));
+        return false;
+      }
+      if (other.name == m.name) {
+        problem(
+            at, key,
+            text_format("{} defines two messages named '{}' (lines {} and {}): the binding is ambiguous", out.dbc_given,
+                        m.name, std::min(m.pos.line, other.pos.line), std::max(m.pos.line, other.pos.line)));
+        return false;
+      }
+    }
+    const std::uint32_t end = can::signal_end_byte(s);
+    if (end > m.length) {
+      problem(at, key,
+              text_format("signal '{}' (line {}) reaches byte {}, past the {}-byte length of message '{}' in "
+                          "{}: it can never be decoded",
+                          s.name, s.pos.line, end, m.length, m.name, out.dbc_given));
+      return false;
+    }
+    return true;
+  }
+
+  static std::string hex(std::uint32_t id) {
+    static constexpr char digits[] = "0123456789ABCDEF";
+    std::string h;
+    do {
+      h.insert(h.begin(), digits[id & 0xF]);
+      id >>= 4;
+    } while (id != 0);
+    return h;
+  }
+
   // Each bound message and signal must exist; units convert; cycles come from the DBC.
   void check_bindings() {
     for (std::size_t c = 0; c < dsp::channel_count; ++c) {
@@ -402,6 +451,7 @@ struct Loader {
         problem(channel_nodes[c]["signal"], key, text_format("message '{}' has no signal '{}'", b->message, b->signal));
         continue;
       }
+      if (!usable(*m, *s, key, c)) continue;
       b->signal = s->name;
       b->message = m->name;
       double scale = 1.0;

@@ -49,6 +49,9 @@ ordered_json detector_json(const detect::DetectorCounters& c) {
           {"truncated_events", c.truncated_events},
           {"gear_changes", c.gear_changes},
           {"gear_unknown_rows", c.gear_unknown_rows},
+          {"gear_reported_rows", c.gear_reported_rows},
+          {"gear_inferred_rows", c.gear_inferred_rows},
+          {"gear_out_of_range_rows", c.gear_out_of_range_rows},
           {"windows_with_invalid", c.windows_with_invalid},
           {"filter_failures", c.filter_failures}};
 }
@@ -141,7 +144,8 @@ ordered_json diagnostics_json(const PipelineDiagnostics& d) {
               {"lash_pending", d.rom_lash_pending},
               {"sb_not_in_rom", d.sb_not_in_rom}};
   j["vdv"] = {{"windows", d.vdv_windows}, {"invalid_windows", d.vdv_invalid_windows}};
-  j["dropped"] = {{"events", d.events_dropped}, {"windows", d.windows_dropped}};
+  j["dlc_mismatches"] = d.dlc_mismatches;
+  j["dropped"] = {{"events", d.events_dropped}, {"windows", d.windows_dropped}, {"notices", d.notices_dropped}};
   return j;
 }
 

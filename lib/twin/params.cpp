@@ -560,7 +560,12 @@ void apply_mapping(VehicleParams& p, const YAML::Node& node, const std::string& 
 VehicleParams load_document(const YAML::Node& root, const std::string& origin) {
   VehicleParams p = default_params();
   std::vector<std::string> problems;
-  if (!root.IsNull()) {
+  // An empty file is a mistake (a file given is meant to say something), not "all defaults".
+  if (root.IsNull()) {
+    problems.push_back(origin +
+                       ": the vehicle file is empty (it must be a mapping of sections; config/vehicle.yaml "
+                       "lists every parameter)");
+  } else {
     if (!root.IsMap()) {
       problems.push_back(where(origin, root) + ": the vehicle file must be a mapping of sections");
     } else {

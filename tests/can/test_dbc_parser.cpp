@@ -59,9 +59,10 @@ TEST_CASE("every corpus DBC parses", "[dbc][corpus]") {
     CHECK(r.ok());
     CHECK(r.error_count() == 0);
     parsed += r.ok() ? 1U : 0U;
-    // Every diagnostic names file:line:column, except the whole-file encoding note.
+    // Every diagnostic names file:line:column, except the whole-file notes (encoding, no messages).
     for (const auto& d : r.diagnostics) {
       if (d.message.find("not valid UTF-8") != std::string::npos) continue;
+      if (d.message.find("defines no messages") != std::string::npos) continue;
       CHECK(d.line > 0);
       CHECK(d.column > 0);
       CHECK(d.file.find(file) != std::string::npos);

@@ -23,6 +23,7 @@
 #include "pipeline/pipeline.hpp"
 #include "pipeline/pipeline_config.hpp"
 #include "pipeline/pipeline_json.hpp"
+#include "pipeline/pipeline_warnings.hpp"
 
 namespace dl::cli {
 namespace {
@@ -37,6 +38,7 @@ struct AnalyzeOptions {
   std::size_t frf_segment = 1024;
   std::size_t max_errors = 20;
   bool quiet = false;
+  bool strict = false;
 };
 
 std::string fmt_or_dash(const nlohmann::ordered_json& v, const char* spec) {
@@ -157,6 +159,45 @@ void print_frf(const FrfCollector& c) {
   }
 }
 
+// The warnings channel of one run: each warning to stderr as `warning: FILE[:LINE]: text` (after
+// max_shown of them only counted) and all of them, up to max_kept, into diagnostics.warnings.
+class WarningLog {
+ public:
+  WarningLog(std::string file, std::size_t max_shown) : file_(std::move(file)), max_shown_(max_shown) {}
+  void add(pipeline::Warning w, std::uint64_t line) {
+    ++count_;
+    const std::string where = line > 0 ? fmt::format("{}:{}", file_, line) : file_;
+    if (count_ <= max_shown_) std::fprintf(stderr, "warning: %s: %s\n", where.c_str(), w.text.c_str());
+    if (json_.size() >= max_kept) return;
+    nlohmann::ordered_json j = {{"kind", pipeline::to_string(w.kind)}, {"file", file_}};
+    j["line"] = line > 0 ? nlohmann::ordered_json(line) : nlohmann::ordered_json(nullptr);
+    j["message"] = w.text;
+    json_.push_back(std::move(j));
+  }
+  void print_suppressed() const {
+    if (count_ > max_shown_)
+      std::fprintf(stderr, "warning: %s: %zu warnings in all, %zu not shown (--max-errors)\n", file_.c_str(), count_,
+                   count_ - max_shown_);
+  }
+  [[nodiscard]] std::size_t count() const noexcept { return count_; }
+  [[nodiscard]] nlohmann::ordered_json json() const {
+    nlohmann::ordered_json j = json_;
+    if (count_ > json_.size())
+      j.push_back({{"kind", "suppressed"},
+                   {"file", file_},
+                   {"line", nullptr},
+                   {"message", fmt::format("{} more warnings not listed", count_ - json_.size())}});
+    return j;
+  }
+
+ private:
+  static constexpr std::size_t max_kept = 1000;
+  std::string file_;
+  std::size_t max_shown_;
+  std::size_t count_ = 0;
+  nlohmann::ordered_json json_ = nlohmann::ordered_json::array();
+};
+
 int run_analyze(const AnalyzeOptions& opt) {
   pipeline::AnalyzerConfig config;
   try {
@@ -221,36 +262,43 @@ int run_analyze(const AnalyzeOptions& opt) {
                    w.window.vdv_torque, w.window.twvdv_product, w.window.twvdv_geometric, w.window.valid ? 1 : 0);
     }
   };
-  // The held frame a time event concerns is the one pushed before the current one (or the last).
+  WarningLog warnings(reader.path(), opt.max_errors);
+  for (auto& f : pipeline::fallback_warnings(*pipeline)) warnings.add(std::move(f), 0);
+  // A notice names a frame by its push ordinal; the frames pushed are the log's lines in order,
+  // and a notice concerns the current frame or the one held back before it.
+  std::uint64_t pushed = 0;
   std::uint64_t lines[2] = {0, 0};
-  std::uint64_t time_events = 0;
-  std::size_t time_shown = 0;
-  const auto report_time = [&](std::uint64_t held_line) {
-    if (pipeline->time_event_count() == time_events) return;
-    time_events = pipeline->time_event_count();
-    if (time_shown++ >= opt.max_errors) return;
-    const pipeline::TimeEvent& t = pipeline->last_time_event();
-    const double jump_s = (static_cast<double>(t.t_ns) - static_cast<double>(t.previous_ns)) * 1e-9;
-    std::fprintf(stderr, "warning: %s:%llu: %s\n", reader.path().c_str(), static_cast<unsigned long long>(held_line),
-                 t.kind == pipeline::TimeEventKind::glitch
-                     ? fmt::format("timestamp {:+.6f} s off the log's time, alone: dropped as a glitch", jump_s).c_str()
-                     : fmt::format("the log's time jumps by {:+.6f} s here: a new segment starts", jump_s).c_str());
+  std::map<std::uint64_t, std::uint64_t> problem_lines;  // first bad frame of a message -> line
+  pipeline::FrameNotice notice;
+  const auto take_notices = [&] {
+    while (pipeline->pop_notice(notice)) {
+      const std::uint64_t line = notice.frame == pushed ? lines[1] : lines[0];
+      if (notice.kind == pipeline::NoticeKind::time_glitch || notice.kind == pipeline::NoticeKind::time_jump) {
+        warnings.add({pipeline::warning_kind(notice.kind), notice.frame, pipeline::describe(notice, codec)}, line);
+      } else {
+        problem_lines[notice.frame] = line;  // told once, with its count, at the end
+      }
+    }
   };
   const auto start = std::chrono::steady_clock::now();
   can::CanFrame frame;
   while (reader.next(frame)) {
     lines[0] = lines[1];
     lines[1] = reader.line_number();
+    ++pushed;
     pipeline->push(frame);
-    report_time(lines[0]);
+    take_notices();
     drain();
   }
   pipeline->finish();
-  report_time(lines[1]);
-  if (time_shown > opt.max_errors)
-    std::fprintf(stderr, "warning: %s: %zu time glitches and jumps in all\n", reader.path().c_str(), time_shown);
+  take_notices();
   drain();
-  if (reader.frame_count() == 0) std::fprintf(stderr, "warning: %s: no frames\n", reader.path().c_str());
+  if (reader.frame_count() == 0) warnings.add({pipeline::WarningKind::log, 0, "no frames"}, 0);
+  for (auto& run : pipeline::run_warnings(*pipeline)) {
+    const auto it = problem_lines.find(run.frame);
+    warnings.add(std::move(run), it == problem_lines.end() ? 0 : it->second);
+  }
+  warnings.print_suppressed();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (csv != nullptr && !close_output(csv)) {
     std::fprintf(stderr, "%s: cannot write\n", opt.windows_csv.c_str());
@@ -264,6 +312,7 @@ int run_analyze(const AnalyzeOptions& opt) {
   out["diagnostics"] = pipeline::diagnostics_json(pipeline->diagnostics());
   out["diagnostics"]["log"] = {
       {"file", reader.path()}, {"lines", reader.line_number()}, {"malformed_lines", reader.error_count()}};
+  out["diagnostics"]["warnings"] = warnings.json();
   if (!opt.json_path.empty()) {
     if (!write_output(opt.json_path, out.dump(2) + "\n")) {
       std::fprintf(stderr, "%s: cannot write\n", opt.json_path.c_str());
@@ -282,7 +331,12 @@ int run_analyze(const AnalyzeOptions& opt) {
   }
   if (shown > opt.max_errors)
     std::fprintf(stderr, "%s: ... %zu more malformed lines not shown\n", reader.path().c_str(), shown - opt.max_errors);
-  return reader.error_count() == 0 ? exit_ok : exit_failed;
+  if (reader.error_count() != 0) return exit_failed;
+  if (opt.strict && warnings.count() > 0) {
+    std::fprintf(stderr, "%s: %zu warnings, failing as --strict asks\n", reader.path().c_str(), warnings.count());
+    return exit_failed;
+  }
+  return exit_ok;
 }
 
 }  // namespace
@@ -312,10 +366,11 @@ void register_analyze_commands(CLI::App& app) {
   cmd->add_option("--print-config", opt.print_config,
                   "write the complete configuration (every tunable) as YAML here ('-' for standard output)")
       ->check(output_file());
-  cmd->add_option("--max-errors", opt.max_errors, "malformed log lines to print")
+  cmd->add_option("--max-errors", opt.max_errors, "malformed log lines, and warnings, to print")
       ->check(integer_range(0, 1000000000))
       ->capture_default_str();
   cmd->add_flag("-q,--quiet", opt.quiet, "no summary on standard output");
+  cmd->add_flag("--strict", opt.strict, "exit 1 when there is any warning (CI, acceptance runs)");
   cmd->callback([] {
     const int rc = run_analyze(opt);
     if (rc != exit_ok) throw CLI::RuntimeError(rc);

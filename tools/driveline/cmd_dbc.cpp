@@ -32,7 +32,7 @@ DbcSummary summarize(const can::Database& db) {
 }
 
 // Prints the file's summary line and its diagnostics; true if it parsed.
-bool check_dbc(const std::string& path, std::size_t max_warnings, bool quiet) {
+bool check_dbc(const std::string& path, std::size_t max_warnings, bool quiet, bool strict) {
   if (const std::string problem = input_file_problem(path, false); !problem.empty()) {
     std::fprintf(stderr, "%s\n", problem.c_str());
     std::printf("%s: FAILED (%s)\n", path.c_str(), problem.c_str());
@@ -59,6 +59,10 @@ bool check_dbc(const std::string& path, std::size_t max_warnings, bool quiet) {
       "%zu warnings%s\n",
       path.c_str(), s.messages, s.signals, s.multiplexed, s.fd, s.extended, warnings,
       result.database->converted_from_cp1252 ? " (CP1252 text converted to UTF-8)" : "");
+  if (strict && warnings > 0) {
+    std::fprintf(stderr, "%s: %zu warnings, failing as --strict asks\n", path.c_str(), warnings);
+    return false;
+  }
   return true;
 }
 
@@ -69,18 +73,20 @@ void register_dbc_commands(CLI::App& app) {
   dbc->require_subcommand(1);
   auto* check = dbc->add_subcommand("check",
                                     "Parse DBC files; print messages, signals, multiplexed messages and "
-                                    "warnings per file; exit 1 if any file fails to parse");
+                                    "warnings per file; exit 1 if any file fails to parse (or, with --strict, warns)");
   static std::vector<std::string> files;
   static std::size_t max_warnings = 20;
   static bool quiet = false;
+  static bool strict = false;
   check->add_option("files", files, "DBC files")->required();
   check->add_option("--max-warnings", max_warnings, "warnings to print per file")
       ->check(integer_range(0, 1000000000))
       ->capture_default_str();
   check->add_flag("-q,--quiet", quiet, "print errors and the summary line only");
+  check->add_flag("--strict", strict, "exit 1 when a file has any warning");
   check->callback([] {
     bool all_ok = true;
-    for (const auto& path : files) all_ok = check_dbc(path, max_warnings, quiet) && all_ok;
+    for (const auto& path : files) all_ok = check_dbc(path, max_warnings, quiet, strict) && all_ok;
     if (!all_ok) throw CLI::RuntimeError(exit_failed);
   });
 }

@@ -191,6 +191,15 @@ int run_decode(const DecodeOptions& opt) {
     if (d.severity == can::Severity::error) std::fprintf(stderr, "%s\n", d.to_string().c_str());
   }
   if (!parsed.ok()) return exit_failed;
+  // The DBC's warnings are dbc check's to list; one line says they exist, and a DBC that
+  // defines no message (decodes nothing) says so itself.
+  if (parsed.database->messages.empty()) {
+    std::fprintf(stderr, "warning: %s: the file defines no messages (BO_): nothing can be decoded with it\n",
+                 opt.dbc_path.c_str());
+  } else if (parsed.warning_count() > 0) {
+    std::fprintf(stderr, "warning: %s: %zu DBC warnings (driveline dbc check %s lists them)\n", opt.dbc_path.c_str(),
+                 parsed.warning_count(), opt.dbc_path.c_str());
+  }
   const can::Codec codec(*parsed.database);
   std::vector<can::SignalValue> values(codec.max_signal_count());
 
