@@ -64,10 +64,9 @@ void message_warnings(const Pipeline& p, std::vector<Warning>& out) {
     const can::MessageCodec& mc = messages[m];
     const std::string name = fmt::format("message {} ({})", mc.name(), id_text(mc.id(), mc.extended()));
     if (h.dlc_mismatches > 0) {
-      const std::string effect =
-          h.decode_failures == 0
-              ? std::string("the bound signals still fit")
-              : fmt::format("{} of them did not carry every bound signal", h.decode_failures);
+      const std::string effect = h.decode_failures == 0
+                                     ? std::string("the bound signals still fit")
+                                     : fmt::format("{} of them did not carry every bound signal", h.decode_failures);
       add(out, WarningKind::dlc_mismatch,
           fmt::format("{}: {} of {} frames have another data length than the DBC's {} bytes; {} (first such frame "
                       "here)",
@@ -135,7 +134,8 @@ void gear_warnings(const Pipeline& p, const PipelineDiagnostics& d, std::vector<
 
 void unknown_warnings(const Pipeline& p, const PipelineDiagnostics& d, std::vector<Warning>& out) {
   const std::uint64_t data = d.frames - d.error_frames - d.remote_frames - d.time_glitches;
-  if (data < unknown_min_frames || static_cast<double>(d.unknown_ids) <= unknown_share_limit * static_cast<double>(data))
+  if (data < unknown_min_frames ||
+      static_cast<double>(d.unknown_ids) <= unknown_share_limit * static_cast<double>(data))
     return;
   std::string ids;
   for (const std::uint32_t key : p.unknown_id_sample())

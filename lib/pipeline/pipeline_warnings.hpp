@@ -20,18 +20,18 @@
 namespace dl::pipeline {
 
 enum class WarningKind : std::uint8_t {
-  time_glitch,         // one frame's timestamp out of line: dropped
-  time_jump,           // the clock jumped: a new segment
-  dlc_mismatch,        // a bound message's frames have another length than the DBC's
-  decode_failure,      // a bound message's frames did not carry its bound signals
-  fallback,            // a channel is not bound: a feature is off or computed another way
-  channel_never_seen,  // a bound channel had no sample in the whole input
-  no_bound_channel,    // not one bound channel had a sample: the wrong DBC or log?
-  unknown_ids,         // most frames have ids the DBC does not know
-  gear_never_reported, // the gear channel never named a driving gear
-  gear_out_of_range,   // the gear channel said values outside 0..max_gears
-  notices_dropped,     // the owner did not drain the notices in time
-  log,                 // the input itself (the owner's: an empty log, ...)
+  time_glitch,          // one frame's timestamp out of line: dropped
+  time_jump,            // the clock jumped: a new segment
+  dlc_mismatch,         // a bound message's frames have another length than the DBC's
+  decode_failure,       // a bound message's frames did not carry its bound signals
+  fallback,             // a channel is not bound: a feature is off or computed another way
+  channel_never_seen,   // a bound channel had no sample in the whole input
+  no_bound_channel,     // not one bound channel had a sample: the wrong DBC or log?
+  unknown_ids,          // most frames have ids the DBC does not know
+  gear_never_reported,  // the gear channel never named a driving gear
+  gear_out_of_range,    // the gear channel said values outside 0..max_gears
+  notices_dropped,      // the owner did not drain the notices in time
+  log,                  // the input itself (the owner's: an empty log, ...)
 };
 [[nodiscard]] std::string_view to_string(WarningKind kind) noexcept;
 

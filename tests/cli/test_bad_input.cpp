@@ -185,7 +185,9 @@ std::string filter(const std::string& log, const std::function<bool(const std::s
   return out;
 }
 
-bool id_is(const std::string& line, const std::string& id) { return line.find(" can0 " + id + "#") != std::string::npos; }
+bool id_is(const std::string& line, const std::string& id) {
+  return line.find(" can0 " + id + "#") != std::string::npos;
+}
 
 // The frame's data hex with the first byte's low nibble (GearEngaged in TCM_Status) set to v.
 std::string set_gear(const std::string& line, int v) {
@@ -268,15 +270,17 @@ struct Scratch {
     std::size_t i = 0;
     const auto at = [&](std::size_t k, double dt) {
       i = 0;
-      return filter(base, [](const std::string&) { return true; },
-                    [&, k, dt](const std::string& l) { return ++i == k ? shift_time(l, dt) : l; });
+      return filter(
+          base, [](const std::string&) { return true; },
+          [&, k, dt](const std::string& l) { return ++i == k ? shift_time(l, dt) : l; });
     };
     write("glitch.log", at(2001, 1e8));
     write("hour_ahead.log", at(2001, 3600.0));
     write("e18.log", at(2001, 1e9 * 1e9 - 1.7e9));
     i = 0;
-    write("month_gap.log", filter(base, [](const std::string&) { return true; },
-                                  [&](const std::string& l) { return ++i > 2500 ? shift_time(l, 2592000.0) : l; }));
+    write("month_gap.log", filter(
+                               base, [](const std::string&) { return true; },
+                               [&](const std::string& l) { return ++i > 2500 ? shift_time(l, 2592000.0) : l; }));
     std::string first;
     std::string second;
     i = 0;
@@ -314,9 +318,8 @@ struct Scratch {
     write("no_tiss.log", filter(base, [](const std::string& l) { return !id_is(l, "0D0"); }));
     write("gear0.log", filter(base, all, [](const std::string& l) { return id_is(l, "0D4") ? set_gear(l, 0) : l; }));
     write("gear15.log", filter(base, all, [](const std::string& l) { return id_is(l, "0D4") ? set_gear(l, 15) : l; }));
-    write("short_dlc.log", filter(base, all, [](const std::string& l) {
-            return id_is(l, "0D0") ? l.substr(0, l.find('#') + 7) : l;
-          }));
+    write("short_dlc.log",
+          filter(base, all, [](const std::string& l) { return id_is(l, "0D0") ? l.substr(0, l.find('#') + 7) : l; }));
     write("long_dlc.log", filter(base, all, [](const std::string& l) {
             return id_is(l, "0D4") ? l.substr(0, l.find('#') + 1) + "000000" : l;
           }));
@@ -349,15 +352,19 @@ struct Scratch {
     write("range.yaml", replace_line(ok, "  pedal_on_pct:", "  pedal_on_pct: -3"));
     write("not_number.yaml", replace_line(ok, "  pedal_on_pct:", "  pedal_on_pct: five"));
     write("nan_value.yaml", replace_line(ok, "  pedal_on_pct:", "  pedal_on_pct: .nan"));
-    write("no_vehicle.yaml", replace_line(replace_line(replace_line(replace_line(ok, "vehicle:", ""), "  gear_ratios:", ""),
-                                                       "  final_drive:", ""),
-                                          "  tire_rolling_radius_m:", ""));
+    write("no_vehicle.yaml",
+          replace_line(
+              replace_line(replace_line(replace_line(ok, "vehicle:", ""), "  gear_ratios:", ""), "  final_drive:", ""),
+              "  tire_rolling_radius_m:", ""));
     write("vehicle_string.yaml",
-          replace_line(replace_line(replace_line(replace_line(ok, "vehicle:", "vehicle: vehicle.yaml"), "  gear_ratios:", ""),
-                                    "  final_drive:", ""),
-                       "  tire_rolling_radius_m:", ""));
-    write("eleven_gears.yaml", replace_line(ok, "  gear_ratios:", "  gear_ratios: [5, 4, 3, 2.5, 2, 1.7, 1.4, 1.2, 1, 0.8, 0.6]"));
-    write("scale0.yaml", replace_line(ok, "  tiss_rpm:", "  tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed, scale: 0}"));
+          replace_line(
+              replace_line(replace_line(replace_line(ok, "vehicle:", "vehicle: vehicle.yaml"), "  gear_ratios:", ""),
+                           "  final_drive:", ""),
+              "  tire_rolling_radius_m:", ""));
+    write("eleven_gears.yaml",
+          replace_line(ok, "  gear_ratios:", "  gear_ratios: [5, 4, 3, 2.5, 2, 1.7, 1.4, 1.2, 1, 0.8, 0.6]"));
+    write("scale0.yaml",
+          replace_line(ok, "  tiss_rpm:", "  tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed, scale: 0}"));
     write("no_tiss.yaml", replace_line(ok, "  tiss_rpm:", ""));
     write("no_trigger.yaml", replace_line(replace_line(ok, "  pedal_pct:", ""), "  engine_torque_nm:", ""));
     write("no_pedal.yaml", replace_line(ok, "  pedal_pct:", ""));
@@ -404,7 +411,8 @@ TEST_CASE("bad input files: exit code and a message naming the file, line or key
     const Run r = args.find("--log - ") != std::string::npos ? driveline(args, "printf ''") : driveline(args);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     INFO("driveline " << args << "\nexit " << r.exit_code << "\nstderr: " << r.err.substr(0, 3000)
-                      << "\nstdout: " << r.out.substr(0, 1000) << "\n" << seconds << " s");
+                      << "\nstdout: " << r.out.substr(0, 1000) << "\n"
+                      << seconds << " s");
     CHECK(r.exit_code == c.exit_code);
     CHECK((c.on_stdout ? r.out : r.err).find(token) != std::string::npos);
   }

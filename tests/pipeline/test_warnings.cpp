@@ -152,6 +152,7 @@ TEST_CASE("fallbacks: each unbound channel that changes a method is named, a ful
   const Pipeline reduced(codec, config);
   const auto f = dl::pipeline::fallback_warnings(reduced);
   REQUIRE(f.size() == 2);
-  CHECK(contains(f[0].text, "channels.pedal_pct is not bound: tip-ins and tip-outs are triggered on the engine torque"));
+  CHECK(
+      contains(f[0].text, "channels.pedal_pct is not bound: tip-ins and tip-outs are triggered on the engine torque"));
   CHECK(contains(f[1].text, "channels.seat_accel_x_g is not bound: VDV and TWVDV are computed from TOSSd"));
 }
