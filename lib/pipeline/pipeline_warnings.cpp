@@ -112,6 +112,23 @@ void channel_warnings(const Pipeline& p, const PipelineDiagnostics& d, std::vect
   }
 }
 
+// A channel seen but not throughout: its gaps and the grid values they left invalid, its
+// NaN/inf samples (dropped by the resampler).
+void partial_channel_warnings(const Pipeline& p, const PipelineDiagnostics& d, std::vector<Warning>& out) {
+  for (std::size_t c = 0; c < dsp::channel_count; ++c) {
+    const dsp::ResamplerCounters& k = d.channel[c];
+    if (!d.present[c] || k.accepted == 0) continue;
+    const auto ch = static_cast<Channel>(c);
+    if (k.gaps > 0 || k.stale_outputs > 0)
+      add(out, WarningKind::channel_gaps,
+          fmt::format("{}: {} gaps in its samples; {} grid values were too old and left invalid", binding_text(p, ch),
+                      k.gaps, k.stale_outputs));
+    if (k.nonfinite > 0)
+      add(out, WarningKind::channel_nonfinite,
+          fmt::format("{}: {} samples were NaN or infinite (dropped)", binding_text(p, ch), k.nonfinite));
+  }
+}
+
 void gear_warnings(const Pipeline& p, const PipelineDiagnostics& d, std::vector<Warning>& out) {
   if (!d.present[dsp::index(Channel::gear)] || d.channel[dsp::index(Channel::gear)].accepted == 0) return;
   const detect::DetectorCounters& k = d.detector;
@@ -163,6 +180,10 @@ std::string_view to_string(WarningKind kind) noexcept {
       return "channel_never_seen";
     case WarningKind::no_bound_channel:
       return "no_bound_channel";
+    case WarningKind::channel_gaps:
+      return "channel_gaps";
+    case WarningKind::channel_nonfinite:
+      return "channel_nonfinite";
     case WarningKind::unknown_ids:
       return "unknown_ids";
     case WarningKind::gear_never_reported:
@@ -241,6 +262,7 @@ std::vector<Warning> run_warnings(const Pipeline& p) {
   const PipelineDiagnostics d = p.diagnostics();
   message_warnings(p, out);
   channel_warnings(p, d, out);
+  partial_channel_warnings(p, d, out);
   gear_warnings(p, d, out);
   unknown_warnings(p, d, out);
   if (d.notices_dropped > 0)

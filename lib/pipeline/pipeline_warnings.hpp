@@ -27,6 +27,8 @@ enum class WarningKind : std::uint8_t {
   fallback,             // a channel is not bound: a feature is off or computed another way
   channel_never_seen,   // a bound channel had no sample in the whole input
   no_bound_channel,     // not one bound channel had a sample: the wrong DBC or log?
+  channel_gaps,         // a bound channel stopped for longer than its staleness limit
+  channel_nonfinite,    // a bound channel carried NaN or infinite values
   unknown_ids,          // most frames have ids the DBC does not know
   gear_never_reported,  // the gear channel never named a driving gear
   gear_out_of_range,    // the gear channel said values outside 0..max_gears

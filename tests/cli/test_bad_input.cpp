@@ -85,6 +85,7 @@ const std::vector<BadInput> cases = {
     {"analyze --config {d}/ok.yaml --log {d}/short_dlc.log -q", 0, "{d}/short_dlc.log:"},
     {"analyze --config {d}/ok.yaml --log {d}/long_dlc.log -q", 0, "the bound signals still fit"},
     {"analyze --config {d}/ok.yaml --log {d}/unknown_only.log -q", 0, "(100.0 %) have ids the DBC does not know"},
+    {"analyze --config {d}/ok.yaml --log {d}/pedal_gap.log -q", 0, "channels.pedal_pct (ECM_Pedal.AccelPedalPosition, id 0x150): 1 gaps in its samples;"},
     {"analyze --config {d}/ok.yaml --log {d}/no_pedal.log -q --strict", 1, "failing as --strict asks"},
     {"analyze --config {d}/ok.yaml --log - -q", 0, "warning: <stdin>: no frames"},
     // ---- the analyzer file ----
@@ -316,6 +317,11 @@ struct Scratch {
     write("no_pedal.log", filter(base, [](const std::string& l) { return !id_is(l, "150"); }));
     write("no_seat.log", filter(base, [](const std::string& l) { return !id_is(l, "300"); }));
     write("no_tiss.log", filter(base, [](const std::string& l) { return !id_is(l, "0D0"); }));
+    std::size_t line = 0;  // the pedal silent for lines 2000-3000 (about 0.6 s)
+    write("pedal_gap.log", filter(base, [&](const std::string& l) {
+            ++line;
+            return !(id_is(l, "150") && line > 2000 && line < 3000);
+          }));
     write("gear0.log", filter(base, all, [](const std::string& l) { return id_is(l, "0D4") ? set_gear(l, 0) : l; }));
     write("gear15.log", filter(base, all, [](const std::string& l) { return id_is(l, "0D4") ? set_gear(l, 15) : l; }));
     write("short_dlc.log",
