@@ -24,6 +24,7 @@ cat <<'LEGEND'
 
 legend: typ TI tip-in, TO tip-out, SB throttle stab (a TI with its TO within 1 s); ramp and peak:
 prop-shaft torque; slip: lock-up slip factor (Eq. 10, rpm s); tcc: lock-up clutch in the event;
+decay: the clutch during the free decay, which files the shuffle under the locked or open ROM row;
 pp_rpm / pp_g: peak-to-peak shuffle of TIS and seat acceleration (1-12 Hz band); lash: crossings
 of the lash zone, impact: where the last one landed; f_Hz, zeta: the shuffle fit; vdv: ISO 2631
 vibration dose, m/s^1.75. In the ROM table (std) is the spread of n events.

@@ -30,6 +30,18 @@ std::string_view to_string(TccClass c) noexcept {
   return "unknown";
 }
 
+std::string_view to_string(LockupState s) noexcept {
+  switch (s) {
+    case LockupState::locked:
+      return "locked";
+    case LockupState::open:
+      return "open";
+    case LockupState::unknown:
+      break;
+  }
+  return "unknown";
+}
+
 std::string_view to_string(ImpactSide s) noexcept {
   switch (s) {
     case ImpactSide::none:
@@ -64,6 +76,8 @@ std::string_view to_string(WindowSignal s) noexcept {
       return "wheel_rpm";
     case WindowSignal::seat_g:
       return "seat_g";
+    case WindowSignal::tcc_state:
+      return "tcc_state";
   }
   return "?";
 }

@@ -20,11 +20,17 @@ enum class EventType : std::uint8_t { ti, to, sb };
 enum class TriggerSource : std::uint8_t { pedal, torque };
 enum class TccClass : std::uint8_t { unknown, locked, controlled_slip, open };
 enum class ImpactSide : std::uint8_t { unknown, none, differential, transmission };
+// The lock-up clutch during the free decay: locked couples the engine inertia into the shuffle
+// mode; open or slipping decouples it (a slipping friction clutch passes a torque that does not
+// depend on the slip speed to first order), which is another mode.
+enum class LockupState : std::uint8_t { unknown, locked, open };
 
 [[nodiscard]] std::string_view to_string(EventType t) noexcept;      // "TI", "TO", "SB"
 [[nodiscard]] std::string_view to_string(TriggerSource s) noexcept;  // "pedal", "torque"
 [[nodiscard]] std::string_view to_string(TccClass c) noexcept;       // "locked", "controlled_slip", "open", "unknown"
-[[nodiscard]] std::string_view to_string(ImpactSide s) noexcept;  // "differential", "transmission", "none", "unknown"
+[[nodiscard]] std::string_view to_string(ImpactSide s) noexcept;
+[[nodiscard]] std::string_view to_string(
+    LockupState s) noexcept;  // "locked", "open", "unknown"  // "differential", "transmission", "none", "unknown"
 
 // The signals captured in every event window (speeds on the TIS plane).
 enum class WindowSignal : std::uint8_t {
@@ -37,8 +43,9 @@ enum class WindowSignal : std::uint8_t {
   diff_rpm,   // ring gear x i_gear x i_fd (Eq. 3)
   wheel_rpm,  // mean of the rear wheels x i_gear x i_fd
   seat_g,
+  tcc_state,  // the TCM's lock-up state, 0 open, 1 slipping, 2 locked (after the binding's value map)
 };
-inline constexpr std::size_t window_signal_count = 9;
+inline constexpr std::size_t window_signal_count = 10;
 [[nodiscard]] constexpr std::size_t index(WindowSignal s) noexcept { return static_cast<std::size_t>(s); }
 [[nodiscard]] std::string_view to_string(WindowSignal s) noexcept;
 
@@ -91,6 +98,9 @@ struct Event {
   Metric slip_factor_rpm_s;  // Eq. 10: integral of (engine - TIS) over the metric window
   Metric peak_flare_rpm;     // Eq. 16: largest engine - TIS
   TccClass tcc = TccClass::unknown;
+  // The lock-up state from the onset on (see onset_metric): from the TCM's state when bound,
+  // else from the engine-TIS flare (relocked or not).
+  LockupState decay_lockup = LockupState::unknown;
   std::array<Metric, speed_channel_count> pp_rpm{};  // band-passed peak-to-peak, TIS plane
   Metric pp_seat_g;
   int lash_crossings = -1;                       // full torque reversals through a flat near-zero region; -1 unknown

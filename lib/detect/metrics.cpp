@@ -193,6 +193,23 @@ bool lash_metrics(const EventWindow& w, MetricContext m, Event& e, std::size_t& 
   return true;
 }
 
+namespace {
+
+// The TCM's state decides when it is bound and valid over the decay (the least locked value
+// seen from the onset on); else the flare: a decay that starts relocked is a locked one.
+LockupState decay_lockup(const EventWindow& w, std::size_t onset, bool relocked, bool flare_known) noexcept {
+  const std::size_t s = index(WindowSignal::tcc_state);
+  if (w.present[s] && w.invalid[s] == 0 && onset < w.size) {
+    const auto tcc = w[WindowSignal::tcc_state];
+    const double least = *std::min_element(tcc.begin() + static_cast<std::ptrdiff_t>(onset), tcc.end());
+    return std::lround(least) >= 2 ? LockupState::locked : LockupState::open;
+  }
+  if (!flare_known) return LockupState::unknown;
+  return relocked ? LockupState::locked : LockupState::open;
+}
+
+}  // namespace
+
 std::size_t onset_metric(const EventWindow& w, MetricContext m, std::size_t contact, Event& e) noexcept {
   const bool stab = e.type == EventType::sb && w.sb_release > w.trigger;
   const bool falling = e.type != EventType::ti;  // a TO, or an SB after its release
@@ -217,6 +234,9 @@ std::size_t onset_metric(const EventWindow& w, MetricContext m, std::size_t cont
   }
   onset = std::min(onset + grid_samples(m.config.onset_delay_s, fs), w.size);
   e.onset_ns = w.t0_ns + static_cast<std::int64_t>(onset) * grid_period_ns(fs);
+  e.decay_lockup =
+      decay_lockup(w, onset, e.relocked,
+                   usable(w, m.config, WindowSignal::engine_rpm) && usable(w, m.config, WindowSignal::tis_rpm));
   return onset;
 }
 

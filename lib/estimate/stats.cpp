@@ -229,7 +229,9 @@ template class GatedStats<3>;
 
 void EstimateTables::configure(const RobustStatsConfig& c) noexcept {
   for (auto& g : shuffle_) {
-    for (auto& k : g) k.configure(c);
+    for (auto& k : g) {
+      for (auto& l : k) l.configure(c);
+    }
   }
   for (auto& l : lash_) l.configure(c);
 }
@@ -238,12 +240,13 @@ namespace {
 bool gear_ok(int gear) noexcept { return gear >= 1 && gear <= config::max_gears; }
 std::size_t slot(int gear) noexcept { return static_cast<std::size_t>(gear - 1); }
 std::size_t slot(EventKind k) noexcept { return k == EventKind::tip_in ? 0 : 1; }
+std::size_t slot(Lockup l) noexcept { return l == Lockup::locked ? 0 : 1; }
 }  // namespace
 
 bool EstimateTables::add_shuffle(int gear, EventKind kind, double freq_hz, double zeta, double amplitude,
-                                 AddResult* result) noexcept {
+                                 AddResult* result, Lockup lockup) noexcept {
   if (!gear_ok(gear)) return false;
-  const AddResult r = shuffle_[slot(gear)][slot(kind)].add(freq_hz, zeta, amplitude);
+  const AddResult r = shuffle_[slot(gear)][slot(kind)][slot(lockup)].add(freq_hz, zeta, amplitude);
   if (result != nullptr) *result = r;
   return true;
 }
@@ -256,8 +259,8 @@ bool EstimateTables::add_lash(int gear, double lash_deg, double k_drive_nm_per_d
   return true;
 }
 
-ShuffleStatsSummary EstimateTables::shuffle(int gear, EventKind kind) const noexcept {
-  return gear_ok(gear) ? shuffle_[slot(gear)][slot(kind)].summary() : ShuffleStatsSummary{};
+ShuffleStatsSummary EstimateTables::shuffle(int gear, EventKind kind, Lockup lockup) const noexcept {
+  return gear_ok(gear) ? shuffle_[slot(gear)][slot(kind)][slot(lockup)].summary() : ShuffleStatsSummary{};
 }
 
 LashStatsSummary EstimateTables::lash(int gear) const noexcept {

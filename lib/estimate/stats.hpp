@@ -145,6 +145,8 @@ class RobustStats {
 // ---- per gear and event type ----
 
 enum class EventKind : std::uint8_t { tip_in, tip_out };
+// The lock-up clutch during the decay: a shuffle mode of its own (the engine coupled or not).
+enum class Lockup : std::uint8_t { locked, open };
 
 struct ShuffleStatsSummary {
   StatsSummary freq_hz;  // gates the event (the dissertation rejects on frequency)
@@ -184,21 +186,22 @@ class LashStats {
   detail::GatedStats<3> g_{};
 };
 
-// The tables the pipeline keeps: shuffle per gear x {TI, TO}, lash per gear (TI events).
+// The tables the pipeline keeps: shuffle per gear x {TI, TO} x {locked, open}, lash per gear
+// (TI events; the lash is geometry, whatever the clutch does).
 class EstimateTables {
  public:
   void configure(const RobustStatsConfig& c) noexcept;
   // False (nothing added) for a gear outside 1..config::max_gears.
-  bool add_shuffle(int gear, EventKind kind, double freq_hz, double zeta, double amplitude,
-                   AddResult* result = nullptr) noexcept;
+  bool add_shuffle(int gear, EventKind kind, double freq_hz, double zeta, double amplitude, AddResult* result = nullptr,
+                   Lockup lockup = Lockup::locked) noexcept;
   bool add_lash(int gear, double lash_deg, double k_drive_nm_per_deg, double k_coast_nm_per_deg,
                 AddResult* result = nullptr) noexcept;
   // Empty summaries for a gear outside 1..config::max_gears.
-  [[nodiscard]] ShuffleStatsSummary shuffle(int gear, EventKind kind) const noexcept;
+  [[nodiscard]] ShuffleStatsSummary shuffle(int gear, EventKind kind, Lockup lockup = Lockup::locked) const noexcept;
   [[nodiscard]] LashStatsSummary lash(int gear) const noexcept;
 
  private:
-  std::array<std::array<ShuffleStats, 2>, config::max_gears> shuffle_{};
+  std::array<std::array<std::array<ShuffleStats, 2>, 2>, config::max_gears> shuffle_{};  // [gear][kind][lockup]
   std::array<LashStats, config::max_gears> lash_{};
 };
 

@@ -81,6 +81,7 @@ Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : conf
   wp[wi(WindowSignal::diff_rpm)] = has(Channel::diff_speed_rpm) && ratios;
   wp[wi(WindowSignal::wheel_rpm)] = (has(Channel::wheel_rl_rpm) || has(Channel::wheel_rr_rpm)) && ratios;
   wp[wi(WindowSignal::seat_g)] = has(Channel::seat_accel_x_g);
+  wp[wi(WindowSignal::tcc_state)] = has(Channel::tcc_locked);
   detector_.configure(d, wp);
 
   config_.twvdv.vdv.sample_rate_hz = fs;
@@ -120,6 +121,15 @@ void Pipeline::bind(const can::Codec& codec) {
     slot_channel_.push_back(static_cast<Channel>(c));
     slot_scale_.push_back(b->scale);
     slot_offset_.push_back(b->offset);
+    SlotMap map;
+    if (is_enumerated(static_cast<Channel>(c))) {
+      const std::vector<ValueCode> values = b->values.empty() ? identity_values(static_cast<Channel>(c)) : b->values;
+      if (values.size() > map.entries.size())
+        throw std::invalid_argument(text_format("channels.{}: at most {} values", name, map.entries.size()));
+      std::copy(values.begin(), values.end(), map.entries.begin());
+      map.n = static_cast<std::uint8_t>(values.size());
+    }
+    slot_map_.push_back(map);
   }
   selection_.emplace(codec, refs);
   slot_values_.assign(selection_->max_bound_per_message(), can::SlotValue{});
@@ -194,6 +204,34 @@ void Pipeline::note_message(std::int32_t message, const can::CanFrame& frame, st
   if (!notices_.push(n)) ++diag_.notices_dropped;
 }
 
+// An enumerated value through the binding's map; one outside it is counted and dropped (the
+// channel holds its last value or goes stale), never read as some other state.
+bool Pipeline::map_value(std::size_t slot, double value, double& code) noexcept {
+  const SlotMap& m = slot_map_[slot];
+  for (std::size_t i = 0; i < m.n; ++i) {
+    if (std::fabs(m.entries[i].value - value) <= 1e-9 * std::max(1.0, std::fabs(value))) {
+      code = m.entries[i].code;
+      return true;
+    }
+  }
+  const Channel c = slot_channel_[slot];
+  UnexpectedValues& u = diag_.unexpected[dsp::index(c)];
+  ++u.count;
+  bool known = false;
+  for (std::size_t i = 0; i < u.distinct; ++i) known = known || u.sample[i] == value;
+  if (!known && u.distinct < u.sample.size()) u.sample[u.distinct++] = value;
+  if (u.first_frame == 0) {
+    u.first_frame = current_ordinal_;
+    FrameNotice n;
+    n.kind = NoticeKind::unexpected_value;
+    n.frame = current_ordinal_;
+    n.channel = c;
+    n.value = value;
+    if (!notices_.push(n)) ++diag_.notices_dropped;
+  }
+  return false;
+}
+
 void Pipeline::note_unknown(const can::CanFrame& frame) noexcept {
   ++diag_.unknown_ids;
   if (unknown_id_count_ == unknown_ids_.size()) return;
@@ -249,7 +287,9 @@ void Pipeline::ingest(const can::CanFrame& frame, std::uint64_t ordinal) noexcep
     note_message(m, frame, expected - written);
   for (std::size_t k = 0; k < written; ++k) {
     const can::SlotValue& v = slot_values_[k];
-    bank_.push(slot_channel_[v.slot], frame.timestamp_ns, slot_scale_[v.slot] * v.value + slot_offset_[v.slot]);
+    double x = slot_scale_[v.slot] * v.value + slot_offset_[v.slot];
+    if (slot_map_[v.slot].n > 0 && !map_value(v.slot, v.value, x)) continue;
+    bank_.push(slot_channel_[v.slot], frame.timestamp_ns, x);
   }
   dsp::GridRow row;
   while (bank_.next_row(row)) process_row(row);
@@ -271,6 +311,7 @@ void Pipeline::process_row(const dsp::GridRow& row) noexcept {
     have_row_ = true;
   }
   fill_detector_row(row);
+  check_tcc(row);
   run_vdv(row);
   if (detector_.process(drow_)) handle_event();
 }
@@ -292,6 +333,7 @@ void Pipeline::fill_detector_row(const dsp::GridRow& row) noexcept {
   put(WindowSignal::tos_rpm, Channel::toss_rpm);  // the detector projects the speeds onto TIS
   put(WindowSignal::diff_rpm, Channel::diff_speed_rpm);
   put(WindowSignal::seat_g, Channel::seat_accel_x_g);
+  put(WindowSignal::tcc_state, Channel::tcc_locked);
   // Rear wheels: their mean (the differential's output), or the one that is valid.
   const bool rl = row.valid(Channel::wheel_rl_rpm);
   const bool rr = row.valid(Channel::wheel_rr_rpm);
@@ -301,6 +343,16 @@ void Pipeline::fill_detector_row(const dsp::GridRow& row) noexcept {
                                                     : (rl ? row[Channel::wheel_rl_rpm] : row[Channel::wheel_rr_rpm]);
   }
   d.tcc_state = row.valid(Channel::tcc_locked) ? static_cast<int>(std::lround(row[Channel::tcc_locked])) : -1;
+}
+
+void Pipeline::check_tcc(const dsp::GridRow& row) noexcept {
+  if (!row.valid(Channel::tcc_locked) || !row.valid(Channel::engine_speed_rpm) || !row.valid(Channel::tiss_rpm)) return;
+  const long k = std::lround(row[Channel::tcc_locked]);
+  if (k < 0 || k > 2) return;
+  const auto i = static_cast<std::size_t>(k);
+  ++diag_.tcc_rows[i];
+  if (std::fabs(row[Channel::engine_speed_rpm] - row[Channel::tiss_rpm]) < config_.detector.lock_flare_rpm)
+    ++diag_.tcc_rows_no_flare[i];
 }
 
 void Pipeline::run_vdv(const dsp::GridRow& row) noexcept {
@@ -348,8 +400,10 @@ void Pipeline::handle_event() noexcept {
   } else if (r.shuffle.ok()) {
     const estimate::EventKind kind =
         r.event.type == detect::EventType::ti ? estimate::EventKind::tip_in : estimate::EventKind::tip_out;
+    const estimate::Lockup lockup =
+        r.event.decay_lockup == detect::LockupState::open ? estimate::Lockup::open : estimate::Lockup::locked;
     r.in_rom_shuffle = true;
-    r.rom_shuffle = rom_.add_shuffle(gear, kind, r.shuffle.freq_hz, r.shuffle.zeta, r.shuffle.amplitude);
+    r.rom_shuffle = rom_.add_shuffle(gear, kind, r.shuffle.freq_hz, r.shuffle.zeta, r.shuffle.amplitude, lockup);
     if (r.rom_shuffle == estimate::AddResult::accepted) ++diag_.rom_shuffle_accepted;
     if (r.rom_shuffle == estimate::AddResult::rejected) ++diag_.rom_shuffle_rejected;
     if (r.rom_shuffle == estimate::AddResult::pending) ++diag_.rom_shuffle_pending;

@@ -39,6 +39,7 @@
 #include "estimate/lash.hpp"
 #include "estimate/shuffle.hpp"
 #include "estimate/stats.hpp"
+#include "pipeline/channel_values.hpp"
 #include "pipeline/frame_clock.hpp"
 #include "rom/rom_store.hpp"
 
@@ -49,6 +50,10 @@ struct ChannelBinding {
   std::string signal;   // SG_ name
   double scale = 1.0;   // channel value = scale * physical + offset
   double offset = 0.0;
+  // Enumerated channels (channel_values.hpp): decoded value -> the channel's code, instead of
+  // scale/offset; a value not listed is unexpected (counted, dropped). Empty: the channel's own
+  // codes are expected as they are.
+  std::vector<ValueCode> values;
 };
 
 enum class ShuffleSignal : std::uint8_t { tis, tos, diff, prop_torque, engine };
@@ -97,6 +102,14 @@ struct VdvWindowResult {
   bool seat = true;  // false: the acceleration is TOSSd (Eq. 21)
 };
 
+// An enumerated channel's values outside its map (first few distinct ones kept for the warning).
+struct UnexpectedValues {
+  std::uint64_t count = 0;
+  std::array<double, 4> sample{};
+  std::uint8_t distinct = 0;
+  std::uint64_t first_frame = 0;
+};
+
 struct PipelineDiagnostics {
   std::uint64_t frames = 0;
   std::uint64_t error_frames = 0;
@@ -128,6 +141,12 @@ struct PipelineDiagnostics {
   std::uint64_t windows_dropped = 0;
   std::uint64_t dlc_mismatches = 0;   // frames of bound messages whose length differs from the DBC's
   std::uint64_t notices_dropped = 0;  // frame notices the owner did not drain in time
+  std::array<UnexpectedValues, dsp::channel_count> unexpected{};  // enumerated channels only
+  // Rows with the TCM's lock-up state k (0 open, 1 slipping, 2 locked) and engine and TIS
+  // speed valid, and of those the ones with no flare (|engine - TIS| < detector.lock_flare_rpm):
+  // a state that disagrees with the speeds is a misread encoding.
+  std::array<std::uint64_t, 3> tcc_rows{};
+  std::array<std::uint64_t, 3> tcc_rows_no_flare{};
 };
 
 // Fixed-capacity FIFO for the outputs (capacity set once; discard-new when full).
@@ -165,15 +184,17 @@ class OutputRing {
 // of that message are only counted: see MessageHealth). `frame` is the ordinal (1-based, in push
 // order) of the frame concerned; for a time event that is the frame held back, the one pushed
 // before the current one (or the last).
-enum class NoticeKind : std::uint8_t { time_glitch, time_jump, dlc_mismatch, decode_failure };
+enum class NoticeKind : std::uint8_t { time_glitch, time_jump, dlc_mismatch, decode_failure, unexpected_value };
 struct FrameNotice {
   NoticeKind kind = NoticeKind::time_glitch;
   std::uint64_t frame = 0;
-  std::int64_t t_ns = 0;         // that frame's timestamp
-  std::int64_t previous_ns = 0;  // time events: the newest accepted time before it
-  std::int32_t message = -1;     // message events: the codec's message index
-  std::uint8_t len = 0;          // message events: the frame's data bytes
-  std::uint8_t missing = 0;      // message events: bound signals the frame did not carry
+  std::int64_t t_ns = 0;                          // that frame's timestamp
+  std::int64_t previous_ns = 0;                   // time events: the newest accepted time before it
+  std::int32_t message = -1;                      // message events: the codec's message index
+  std::uint8_t len = 0;                           // message events: the frame's data bytes
+  std::uint8_t missing = 0;                       // message events: bound signals the frame did not carry
+  dsp::Channel channel = dsp::Channel::tiss_rpm;  // unexpected_value: the enumerated channel
+  double value = 0.0;                             // unexpected_value: the decoded value
 };
 
 // Per bound message, what its frames failed to deliver (the rest are counted in diagnostics).
@@ -246,6 +267,8 @@ class Pipeline {
   void note_time_event(NoticeKind kind) noexcept;
   void note_message(std::int32_t message, const can::CanFrame& frame, std::size_t missing) noexcept;
   void note_unknown(const can::CanFrame& frame) noexcept;
+  [[nodiscard]] bool map_value(std::size_t slot, double value, double& code) noexcept;
+  void check_tcc(const dsp::GridRow& row) noexcept;
   void restart_segment() noexcept;
   void process_row(const dsp::GridRow& row) noexcept;
   void fill_detector_row(const dsp::GridRow& row) noexcept;
@@ -261,6 +284,11 @@ class Pipeline {
   std::vector<dsp::Channel> slot_channel_;  // selection slot -> channel
   std::vector<double> slot_scale_;
   std::vector<double> slot_offset_;
+  struct SlotMap {  // an enumerated channel's value map (n == 0: not enumerated)
+    std::array<ValueCode, 32> entries{};
+    std::uint8_t n = 0;
+  };
+  std::vector<SlotMap> slot_map_;
   std::vector<can::SlotValue> slot_values_;  // one frame's decoded bound signals
 
   dsp::ChannelBank bank_;

@@ -1,5 +1,6 @@
 #include "pipeline/pipeline_config.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cctype>
 #include <cmath>
@@ -288,8 +289,10 @@ struct Loader {
             out.explicit_scale[dsp::index(*c)] = true;
           } else if (field == "offset") {
             binding.offset = f.second.as<double>();
+          } else if (field == "values") {
+            ok = value_map(*c, f.second, key + ".values", binding) && ok;
           } else {
-            problem(f.first, key + "." + field, "unknown field (message, signal, scale, offset)");
+            problem(f.first, key + "." + field, "unknown field (message, signal, scale, offset, values)");
             ok = false;
           }
         } catch (const YAML::Exception&) {
@@ -301,6 +304,76 @@ struct Loader {
       out.pipeline.channels[dsp::index(*c)] = binding;
       channel_nodes[dsp::index(*c)] = b;
     }
+  }
+
+  // `values: {0: open, 1: locked}` or `values: dbc` (resolved against the DBC in check_bindings).
+  bool value_map(Channel c, const YAML::Node& n, const std::string& key, ChannelBinding& b) {
+    if (!is_enumerated(c)) return problem(n, key, "only the enumerated channels (tcc_locked, gear) take values"), false;
+    if (n.IsScalar() && n.as<std::string>() == "dbc") {
+      values_from_dbc[dsp::index(c)] = true;
+      return true;
+    }
+    if (!n.IsMap() || n.size() == 0)
+      return problem(n, key, "a mapping {decoded value: label}, or dbc for the DBC's VAL_ table"), false;
+    bool ok = true;
+    for (const auto& kv : n) {
+      double value = 0.0;
+      if (!config::parse_number(kv.first, value)) {
+        problem(kv.first, key, text_format("'{}' is not a number (the decoded value)", kv.first.Scalar()));
+        ok = false;
+        continue;
+      }
+      const std::optional<double> code = code_of(c, kv.second.Scalar());
+      if (!code) {
+        problem(kv.second, key,
+                text_format("'{}' is not a label of {} ({})", kv.second.Scalar(), dsp::channel_name(c),
+                            vocabulary_text(c)));
+        ok = false;
+        continue;
+      }
+      b.values.push_back({value, *code});
+    }
+    if (b.values.size() > max_values) problem(n, key, text_format("at most {} values", max_values)), ok = false;
+    return ok;
+  }
+  static constexpr std::size_t max_values = 32;
+  std::array<bool, dsp::channel_count> values_from_dbc{};
+
+  // The DBC's VAL_ labels of the signal as a value map: labelled values take the label's code,
+  // a label outside the vocabulary makes its value unexpected, unlabelled codes stay themselves.
+  // `required` (values: dbc): no usable label is an error; else the channel's codes are kept.
+  void dbc_values(Channel c, const can::Signal& s, const std::string& key, bool required, ChannelBinding& b) {
+    const YAML::Node& at = channel_nodes[dsp::index(c)];
+    std::vector<ValueCode> map;
+    std::vector<double> labelled;
+    std::string unknown;
+    for (const auto& l : s.value_labels) {
+      const double value = static_cast<double>(l.value) * s.factor + s.offset;
+      labelled.push_back(value);
+      if (const auto code = code_of(c, l.label)) {
+        map.push_back({value, *code});
+      } else {
+        unknown += (unknown.empty() ? "" : ", ") + text_format("{} '{}'", config::format_number(value), l.label);
+      }
+    }
+    if (map.empty()) {
+      if (required)
+        problem(at, key + ".values",
+                text_format("signal '{}' has no VAL_ label that names a state ({}){}", s.name, vocabulary_text(c),
+                            unknown.empty() ? "" : ": " + unknown));
+      return;
+    }
+    for (const ValueCode& v : identity_values(c)) {
+      if (std::find(labelled.begin(), labelled.end(), v.value) == labelled.end()) map.push_back(v);
+    }
+    if (map.size() > max_values) return problem(at, key + ".values", text_format("at most {} values", max_values));
+    b.values = map;
+    const bool same =
+        unknown.empty() && std::all_of(map.begin(), map.end(), [](const ValueCode& v) { return v.value == v.code; });
+    if (same) return;  // the DBC says what the channel expects anyway
+    out.notes.push_back(text_format("{}: {}: values from the DBC's VAL_ table of '{}'{}", config::where(origin, at),
+                                    key, s.name,
+                                    unknown.empty() ? "" : "; not a state, so unexpected if seen: " + unknown));
   }
 
   // A ratio or a length: one finite number above zero.
@@ -452,6 +525,7 @@ struct Loader {
         continue;
       }
       if (!usable(*m, *s, key, c)) continue;
+      if (is_enumerated(ch) && b->values.empty()) dbc_values(ch, *s, key, values_from_dbc[c], *b);
       b->signal = s->name;
       b->message = m->name;
       double scale = 1.0;
@@ -588,6 +662,16 @@ std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view 
                      b->signal);
     if (config.explicit_scale[c]) s += text_format(", scale: {}", b->scale);
     if (b->offset != 0.0) s += text_format(", offset: {}", b->offset);
+    const bool identity =
+        std::all_of(b->values.begin(), b->values.end(), [](const ValueCode& v) { return v.value == v.code; });
+    if (!identity) {
+      std::string map;
+      for (const ValueCode& v : b->values) {
+        map += text_format("{}{}: {}", map.empty() ? "" : ", ", config::format_number(v.value),
+                           code_name(static_cast<Channel>(c), v.code));
+      }
+      s += text_format(", values: {{{}}}", map);
+    }
     s += "}\n";
   }
   std::string current;

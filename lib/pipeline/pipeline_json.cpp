@@ -20,7 +20,7 @@ ordered_json number(bool valid, double v) {
 ordered_json shuffle_json(const rom::ShuffleParams& p) {
   return {{"freq_hz", number(p.valid, p.freq_hz)},
           {"zeta", number(p.valid, p.zeta)},
-          {"std_hz", number(p.valid, p.std_hz)},
+          {"std_hz", number(p.n >= 2, p.std_hz)},  // one event has no spread: null, not 0
           {"n", p.n}};
 }
 
@@ -81,6 +81,7 @@ ordered_json event_json(const EventResult& r, std::int64_t origin_ns) {
   j["peak_torque_nm"] = number(peak);
   j["slip_factor"] = number(e.slip_factor_rpm_s);
   j["tcc"] = std::string(detect::to_string(e.tcc));
+  j["lockup"] = std::string(detect::to_string(e.decay_lockup));  // during the decay: the ROM bucket
   j["pp_tiss_rpm"] = number(pp_tis);
   j["pp_seat_g"] = number(e.pp_seat_g);
   j["lash_crossings"] = e.lash_crossings >= 0 ? ordered_json(e.lash_crossings) : ordered_json(nullptr);
@@ -100,8 +101,10 @@ ordered_json rom_json(const rom::RomSnapshot& rom) {
     const rom::LashParams& l = p.lash;
     j[std::to_string(g)] = {{"ti", shuffle_json(p.ti)},
                             {"to", shuffle_json(p.to)},
+                            {"ti_open", shuffle_json(p.ti_open)},
+                            {"to_open", shuffle_json(p.to_open)},
                             {"lash_deg", number(l.valid, l.lash_deg)},
-                            {"lash_std_deg", number(l.valid, l.lash_std_deg)},
+                            {"lash_std_deg", number(l.n >= 2, l.lash_std_deg)},
                             {"lash_n", l.n},
                             {"k_drive_nm_deg", number(l.valid, l.k_drive_nm_per_deg)},
                             {"k_coast_nm_deg", number(l.valid, l.k_coast_nm_per_deg)}};

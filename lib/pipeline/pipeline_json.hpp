@@ -1,16 +1,20 @@
 // pipeline_json.hpp — the pipeline's results as the JSON other tools read (issue 4 item 9).
 //
 //   {"events": [{"type", "t_s", "gear", "ramp_rate_nm_s", "peak_torque_nm", "slip_factor", "tcc",
-//                "pp_tiss_rpm", "pp_seat_g", "lash_crossings", "impact_side", "freq_hz", "zeta",
-//                "vdv", "twvdv"}],
-//    "rom": {"3": {"ti": {"freq_hz", "zeta", "std_hz", "n"}, "to": {...}, "lash_deg",
-//                  "lash_std_deg", "lash_n", "k_drive_nm_deg", "k_coast_nm_deg"}},
+//                "lockup", "pp_tiss_rpm", "pp_seat_g", "lash_crossings", "impact_side", "freq_hz",
+//                "zeta", "vdv", "twvdv"}],
+//    "rom": {"3": {"ti": {"freq_hz", "zeta", "std_hz", "n"}, "to": {...}, "ti_open": {...},
+//                  "to_open": {...}, "lash_deg", "lash_std_deg", "lash_n", "k_drive_nm_deg",
+//                  "k_coast_nm_deg"}},
 //    "diagnostics": {...}}
 //
 // Meanings. t_s: seconds from the first frame of the input. ramp_rate_nm_s and peak_torque_nm:
 // the measured prop-shaft torque when that channel is bound (the dissertation finds it the better
 // predictor, Fig. 27-31), else the CAN engine torque. slip_factor: Eq. 10 in rpm s over the
-// metric window. tcc: "locked" | "controlled_slip" | "open" | "unknown". pp_tiss_rpm: band-passed
+// metric window. tcc: "locked" | "controlled_slip" | "open" | "unknown" over the metric window;
+// lockup: "locked" | "open" | "unknown" during the free decay, which files the shuffle estimate
+// under ti/to (locked, or unknown: no converter state known) or ti_open/to_open (open or
+// slipping: the engine decoupled, another mode). pp_tiss_rpm: band-passed
 // peak-to-peak TIS speed. impact_side of the first lash crossing: "differential" (coast-to-drive)
 // | "transmission" (drive-to-coast) | "none" | "unknown". freq_hz / zeta: the event's shuffle
 // estimate; vdv / twvdv: peak of the 1.5 s windows overlapping the event (m/s^1.75; TWVDV in the

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "config/gears.hpp"
+#include "config/text.hpp"
 
 namespace dl::pipeline {
 
@@ -88,7 +89,9 @@ void channel_warnings(const Pipeline& p, const PipelineDiagnostics& d, std::vect
     if (!d.present[c]) continue;
     ++bound;
     const dsp::ResamplerCounters& k = d.channel[c];
-    if (k.accepted + k.nonfinite + k.duplicates + k.backwards == 0) never.push_back(static_cast<Channel>(c));
+    // Values dropped as unexpected have their own warning (value_warnings), which says more.
+    if (k.accepted + k.nonfinite + k.duplicates + k.backwards == 0 && d.unexpected[c].count == 0)
+      never.push_back(static_cast<Channel>(c));
   }
   if (d.frames == 0 || never.empty()) return;
   if (never.size() == bound) {
@@ -149,6 +152,52 @@ void gear_warnings(const Pipeline& p, const PipelineDiagnostics& d, std::vector<
   }
 }
 
+// An enumerated channel's values outside its map; the map in force says what was expected.
+void value_warnings(const Pipeline& p, const PipelineDiagnostics& d, std::vector<Warning>& out) {
+  for (std::size_t c = 0; c < dsp::channel_count; ++c) {
+    const UnexpectedValues& u = d.unexpected[c];
+    if (u.count == 0) continue;
+    const auto ch = static_cast<Channel>(c);
+    std::string seen;
+    for (std::size_t i = 0; i < u.distinct; ++i)
+      seen += (seen.empty() ? "" : ", ") + config::format_number(u.sample[i]);
+    const auto& b = p.config().channels[c];
+    std::string expected;
+    for (const ValueCode& v : b->values.empty() ? identity_values(ch) : b->values)
+      expected +=
+          (expected.empty() ? "" : ", ") + fmt::format("{} {}", config::format_number(v.value), code_name(ch, v.code));
+    add(out, WarningKind::unexpected_value,
+        fmt::format("{} said {} on {} frames (first here), outside its values ({}): dropped, not reinterpreted; give "
+                    "the binding a values: map if the DBC encodes it otherwise",
+                    binding_text(p, ch), seen, u.count, expected),
+        u.first_frame);
+  }
+}
+
+// The TCM's state against the speeds: a clutch read as slipping that never flares is locked in
+// the vehicle's encoding (0 unlocked / 1 locked read as 0/1/2), one read as locked that always
+// flares is not locked.
+void tcc_warnings(const Pipeline& p, const PipelineDiagnostics& d, std::vector<Warning>& out) {
+  const double min_rows = p.config().detector.sample_rate_hz;  // a second of evidence
+  const double flare = p.config().detector.lock_flare_rpm;
+  const auto share = [&](std::size_t k) {
+    return static_cast<double>(d.tcc_rows_no_flare[k]) / static_cast<double>(d.tcc_rows[k]);
+  };
+  const std::string who = binding_text(p, Channel::tcc_locked);
+  if (static_cast<double>(d.tcc_rows[1]) >= min_rows && share(1) > 0.9) {
+    add(out, WarningKind::tcc_encoding,
+        fmt::format("{} reads 1 (slipping) on {} rows, {:.0f} % of them with engine and TIS within {} rpm (no slip): "
+                    "is 1 'locked' in this vehicle's encoding? give the binding values: {{0: open, 1: locked}}",
+                    who, d.tcc_rows[1], 100.0 * share(1), config::format_number(flare)));
+  }
+  if (static_cast<double>(d.tcc_rows[2]) >= min_rows && share(2) < 0.1) {
+    add(out, WarningKind::tcc_encoding,
+        fmt::format("{} reads 2 (locked) on {} rows, but engine and TIS differ by more than {} rpm on {:.0f} % of "
+                    "them: is 2 'locked' in this vehicle's encoding?",
+                    who, d.tcc_rows[2], config::format_number(flare), 100.0 * (1.0 - share(2))));
+  }
+}
+
 void unknown_warnings(const Pipeline& p, const PipelineDiagnostics& d, std::vector<Warning>& out) {
   const std::uint64_t data = d.frames - d.error_frames - d.remote_frames - d.time_glitches;
   if (data < unknown_min_frames ||
@@ -190,6 +239,10 @@ std::string_view to_string(WarningKind kind) noexcept {
       return "gear_never_reported";
     case WarningKind::gear_out_of_range:
       return "gear_out_of_range";
+    case WarningKind::unexpected_value:
+      return "unexpected_value";
+    case WarningKind::tcc_encoding:
+      return "tcc_encoding";
     case WarningKind::notices_dropped:
       return "notices_dropped";
     case WarningKind::log:
@@ -206,6 +259,8 @@ WarningKind warning_kind(NoticeKind kind) noexcept {
       return WarningKind::time_jump;
     case NoticeKind::dlc_mismatch:
       return WarningKind::dlc_mismatch;
+    case NoticeKind::unexpected_value:
+      return WarningKind::unexpected_value;
     case NoticeKind::decode_failure:
       break;
   }
@@ -218,6 +273,9 @@ std::string describe(const FrameNotice& n, const can::Codec& codec) {
     return fmt::format("timestamp {:+.6f} s off the log's time, alone: dropped as a glitch", jump_s);
   if (n.kind == NoticeKind::time_jump)
     return fmt::format("the log's time jumps by {:+.6f} s here: a new segment starts", jump_s);
+  if (n.kind == NoticeKind::unexpected_value)
+    return fmt::format("channels.{} said {}, not one of its values (dropped)", dsp::channel_name(n.channel),
+                       config::format_number(n.value));
   const auto& messages = codec.messages();
   if (n.message < 0 || static_cast<std::size_t>(n.message) >= messages.size()) return "a bound message's frame";
   const can::MessageCodec& m = messages[static_cast<std::size_t>(n.message)];
@@ -264,6 +322,8 @@ std::vector<Warning> run_warnings(const Pipeline& p) {
   channel_warnings(p, d, out);
   partial_channel_warnings(p, d, out);
   gear_warnings(p, d, out);
+  value_warnings(p, d, out);
+  tcc_warnings(p, d, out);
   unknown_warnings(p, d, out);
   if (d.notices_dropped > 0)
     add(out, WarningKind::notices_dropped,

@@ -19,9 +19,9 @@ ShuffleParams shuffle_params(const estimate::ShuffleStatsSummary& s) noexcept {
 }  // namespace
 
 estimate::AddResult RomStore::add_shuffle(int gear, estimate::EventKind kind, double freq_hz, double zeta,
-                                          double amplitude) noexcept {
+                                          double amplitude, estimate::Lockup lockup) noexcept {
   estimate::AddResult r = estimate::AddResult::rejected;
-  if (!tables_.add_shuffle(gear, kind, freq_hz, zeta, amplitude, &r)) return estimate::AddResult::rejected;
+  if (!tables_.add_shuffle(gear, kind, freq_hz, zeta, amplitude, &r, lockup)) return estimate::AddResult::rejected;
   return r;
 }
 
@@ -39,6 +39,8 @@ RomSnapshot RomStore::snapshot() const noexcept {
     GearParams& p = out.gear[static_cast<std::size_t>(g - 1)];
     p.ti = shuffle_params(tables_.shuffle(g, estimate::EventKind::tip_in));
     p.to = shuffle_params(tables_.shuffle(g, estimate::EventKind::tip_out));
+    p.ti_open = shuffle_params(tables_.shuffle(g, estimate::EventKind::tip_in, estimate::Lockup::open));
+    p.to_open = shuffle_params(tables_.shuffle(g, estimate::EventKind::tip_out, estimate::Lockup::open));
     const estimate::LashStatsSummary l = tables_.lash(g);
     p.lash.n = l.lash_deg.n;
     p.lash.valid = p.lash.n > 0;

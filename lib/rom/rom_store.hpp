@@ -39,10 +39,14 @@ struct LashParams {
 };
 
 struct GearParams {
-  ShuffleParams ti;
+  ShuffleParams ti;  // lock-up clutch locked during the decay (or no converter state known)
   ShuffleParams to;
+  ShuffleParams ti_open;  // lock-up open or slipping: the engine decoupled, another mode
+  ShuffleParams to_open;
   LashParams lash;
-  [[nodiscard]] bool any() const noexcept { return ti.valid || to.valid || lash.valid; }
+  [[nodiscard]] bool any() const noexcept {
+    return ti.valid || to.valid || ti_open.valid || to_open.valid || lash.valid;
+  }
 };
 
 struct RomSnapshot {
@@ -53,8 +57,8 @@ struct RomSnapshot {
 class RomStore {
  public:
   void configure(const estimate::RobustStatsConfig& config) noexcept { tables_.configure(config); }
-  estimate::AddResult add_shuffle(int gear, estimate::EventKind kind, double freq_hz, double zeta,
-                                  double amplitude) noexcept;
+  estimate::AddResult add_shuffle(int gear, estimate::EventKind kind, double freq_hz, double zeta, double amplitude,
+                                  estimate::Lockup lockup = estimate::Lockup::locked) noexcept;
   estimate::AddResult add_lash(int gear, double lash_deg, double k_drive_nm_per_deg,
                                double k_coast_nm_per_deg) noexcept;
   [[nodiscard]] RomSnapshot snapshot() const noexcept;

@@ -124,9 +124,8 @@ TEST_CASE("analyze writes exactly the documented JSON keys and a summary table",
   CHECK(top == std::vector<std::string>{"events", "rom", "diagnostics"});
   REQUIRE(!j["events"].empty());
   const std::vector<std::string> event_keys{
-      "type", "t_s",         "gear",      "ramp_rate_nm_s", "peak_torque_nm", "slip_factor",
-      "tcc",  "pp_tiss_rpm", "pp_seat_g", "lash_crossings", "impact_side",    "freq_hz",
-      "zeta", "vdv",         "twvdv"};
+      "type",        "t_s",       "gear",           "ramp_rate_nm_s", "peak_torque_nm", "slip_factor", "tcc", "lockup",
+      "pp_tiss_rpm", "pp_seat_g", "lash_crossings", "impact_side",    "freq_hz",        "zeta",        "vdv", "twvdv"};
   for (const auto& e : j["events"]) {
     std::vector<std::string> keys;
     for (const auto& [k, v] : e.items()) keys.push_back(k);
@@ -135,8 +134,8 @@ TEST_CASE("analyze writes exactly the documented JSON keys and a summary table",
   REQUIRE(j["rom"].contains("3"));
   std::vector<std::string> rom_keys;
   for (const auto& [k, v] : j["rom"]["3"].items()) rom_keys.push_back(k);
-  CHECK(rom_keys ==
-        std::vector<std::string>{"ti", "to", "lash_deg", "lash_std_deg", "lash_n", "k_drive_nm_deg", "k_coast_nm_deg"});
+  CHECK(rom_keys == std::vector<std::string>{"ti", "to", "ti_open", "to_open", "lash_deg", "lash_std_deg", "lash_n",
+                                             "k_drive_nm_deg", "k_coast_nm_deg"});
   for (const char* side : {"ti", "to"}) {
     std::vector<std::string> keys;
     for (const auto& [k, v] : j["rom"]["3"][side].items()) keys.push_back(k);
@@ -152,7 +151,7 @@ TEST_CASE("analyze writes exactly the documented JSON keys and a summary table",
                               "xz -dc " + source_dir + "/data/recordings/road_g3_56.log.xz");
   CHECK(table.exit_code == 0);
   CHECK(table.out.find("TI") != std::string::npos);
-  CHECK(table.out.find("gear | TI f_Hz") != std::string::npos);
+  CHECK(table.out.find("gear lockup | TI f_Hz") != std::string::npos);
   CHECK(table.out.find("triggers TI") != std::string::npos);
 }
 

@@ -248,7 +248,7 @@ TEST_CASE("analyze on a 6-speed with its own Motorola DBC finds the 3rd-gear eve
   for (const std::string side : {"ti", "to"}) {
     const json& rom = j["rom"]["3"][side];
     const double tf = truth[side + "_freq_hz"].get<double>();
-    INFO(side << ": ROM " << rom << " truth " << tf << " Hz");
+    INFO(side << ": ROM " << rom << " truth " << tf << " Hz; all of 3rd " << j["rom"]["3"]);
     REQUIRE(rom["freq_hz"].is_number());
     CHECK(std::abs(rom["freq_hz"].get<double>() - tf) <= 0.03 * tf);
   }

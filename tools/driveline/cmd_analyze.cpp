@@ -46,14 +46,15 @@ std::string fmt_or_dash(const nlohmann::ordered_json& v, const char* spec) {
 }
 
 void print_events(const nlohmann::ordered_json& events) {
-  std::printf("%-3s %9s %4s %9s %8s %6s %-15s %7s %7s %4s %-12s %6s %6s %7s\n", "typ", "t_s", "gear", "ramp_Nm/s",
-              "peak_Nm", "slip", "tcc", "pp_rpm", "pp_g", "lash", "impact", "f_Hz", "zeta", "vdv");
+  std::printf("%-3s %9s %4s %9s %8s %6s %-15s %-7s %7s %7s %4s %-12s %6s %6s %7s\n", "typ", "t_s", "gear", "ramp_Nm/s",
+              "peak_Nm", "slip", "tcc", "decay", "pp_rpm", "pp_g", "lash", "impact", "f_Hz", "zeta", "vdv");
   for (const auto& e : events) {
-    std::printf("%-3s %9.3f %4d %9s %8s %6s %-15s %7s %7s %4s %-12s %6s %6s %7s\n",
+    std::printf("%-3s %9.3f %4d %9s %8s %6s %-15s %-7s %7s %7s %4s %-12s %6s %6s %7s\n",
                 e["type"].get<std::string>().c_str(), e["t_s"].get<double>(), e["gear"].get<int>(),
                 fmt_or_dash(e["ramp_rate_nm_s"], "{:.0f}").c_str(), fmt_or_dash(e["peak_torque_nm"], "{:.0f}").c_str(),
                 fmt_or_dash(e["slip_factor"], "{:.1f}").c_str(), e["tcc"].get<std::string>().c_str(),
-                fmt_or_dash(e["pp_tiss_rpm"], "{:.1f}").c_str(), fmt_or_dash(e["pp_seat_g"], "{:.3f}").c_str(),
+                e["lockup"].get<std::string>().c_str(), fmt_or_dash(e["pp_tiss_rpm"], "{:.1f}").c_str(),
+                fmt_or_dash(e["pp_seat_g"], "{:.3f}").c_str(),
                 e["lash_crossings"].is_null() ? "-" : std::to_string(e["lash_crossings"].get<int>()).c_str(),
                 e["impact_side"].get<std::string>().c_str(), fmt_or_dash(e["freq_hz"], "{:.3f}").c_str(),
                 fmt_or_dash(e["zeta"], "{:.3f}").c_str(), fmt_or_dash(e["vdv"], "{:.3f}").c_str());
@@ -61,18 +62,22 @@ void print_events(const nlohmann::ordered_json& events) {
 }
 
 void print_rom(const nlohmann::ordered_json& rom) {
-  std::printf("\n%-4s | %-26s | %-26s | %-22s | %s\n", "gear", "TI f_Hz (std) zeta n", "TO f_Hz (std) zeta n",
-              "lash_deg (std) n", "k_drive/k_coast Nm/deg");
+  std::printf("\n%-4s %-6s | %-26s | %-26s | %-22s | %s\n", "gear", "lockup", "TI f_Hz (std) zeta n",
+              "TO f_Hz (std) zeta n", "lash_deg (std) n", "k_drive/k_coast Nm/deg");
+  const auto side = [](const nlohmann::ordered_json& s) {
+    return fmt::format("{} ({}) {} {}", fmt_or_dash(s["freq_hz"], "{:.3f}"), fmt_or_dash(s["std_hz"], "{:.3f}"),
+                       fmt_or_dash(s["zeta"], "{:.3f}"), s["n"].get<std::uint64_t>());
+  };
   for (const auto& [gear, g] : rom.items()) {
-    const auto side = [](const nlohmann::ordered_json& s) {
-      return fmt::format("{} ({}) {} {}", fmt_or_dash(s["freq_hz"], "{:.3f}"), fmt_or_dash(s["std_hz"], "{:.3f}"),
-                         fmt_or_dash(s["zeta"], "{:.3f}"), s["n"].get<std::uint64_t>());
-    };
     const std::string lash = fmt::format("{} ({}) {}", fmt_or_dash(g["lash_deg"], "{:.2f}"),
                                          fmt_or_dash(g["lash_std_deg"], "{:.2f}"), g["lash_n"].get<std::uint64_t>());
-    std::printf("%-4s | %-26s | %-26s | %-22s | %s / %s\n", gear.c_str(), side(g["ti"]).c_str(), side(g["to"]).c_str(),
-                lash.c_str(), fmt_or_dash(g["k_drive_nm_deg"], "{:.1f}").c_str(),
+    std::printf("%-4s %-6s | %-26s | %-26s | %-22s | %s / %s\n", gear.c_str(), "locked", side(g["ti"]).c_str(),
+                side(g["to"]).c_str(), lash.c_str(), fmt_or_dash(g["k_drive_nm_deg"], "{:.1f}").c_str(),
                 fmt_or_dash(g["k_coast_nm_deg"], "{:.1f}").c_str());
+    // The open/slipping clutch is its own mode (the engine decoupled): its own row, never pooled.
+    if (g["ti_open"]["n"].get<std::uint64_t>() + g["to_open"]["n"].get<std::uint64_t>() > 0)
+      std::printf("%-4s %-6s | %-26s | %-26s |\n", gear.c_str(), "open", side(g["ti_open"]).c_str(),
+                  side(g["to_open"]).c_str());
   }
 }
 
