@@ -2,8 +2,12 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <unordered_map>
+
+#include "config/param_table.hpp"
 
 namespace dl::config {
 
@@ -19,6 +23,129 @@ bool parse_number(const YAML::Node& node, double& out) {
   if (first != last && *first == '+') ++first;
   const auto res = std::from_chars(first, last, out);
   return res.ec == std::errc{} && res.ptr == last && std::isfinite(out);
+}
+
+namespace {
+
+// The containers already walked, bucketed by source position so identity (Node::is) is checked
+// against the one or two nodes that start there (a block mapping and its flow-mapping first key).
+class Visited {
+ public:
+  // False when `node` was seen before; else records it.
+  bool insert(const YAML::Node& node) {
+    auto& bucket = by_pos_[node.Mark().pos];
+    for (const YAML::Node& n : bucket) {
+      if (n.is(node)) return false;
+    }
+    bucket.push_back(node);
+    return true;
+  }
+
+ private:
+  std::unordered_map<int, std::vector<YAML::Node>> by_pos_;
+};
+
+// The walk keeps one segment per container ("engine", "[2]") and its parent, so a path is only
+// spelled out for a key that is reported: deep nesting costs no path copies.
+struct Segment {
+  std::size_t parent = 0;
+  std::string name;
+};
+
+// No YAML::Node here: sorting would assign them, and assigning a Node rewrites the document.
+struct Repeat {
+  const std::string* key = nullptr;  // the node's scalar, alive as long as the document
+  int pos = 0;
+  int line = 0;
+  int first_line = 0;
+  std::size_t map = 0;  // segment of the mapping holding it
+};
+
+struct Walk {
+  std::vector<Segment> segments{{0, ""}};                 // [0] is the root
+  std::vector<std::pair<YAML::Node, std::size_t>> stack;  // containers to visit, segment each
+  std::vector<Repeat> repeats;
+  Visited visited;
+
+  std::string path(std::size_t segment, const std::string& key) const {
+    std::vector<const std::string*> parts{&key};
+    for (std::size_t s = segment; s != 0; s = segments[s].parent) parts.push_back(&segments[s].name);
+    std::string out;
+    for (auto it = parts.rbegin(); it != parts.rend(); ++it) {
+      if (!out.empty() && (*it)->front() != '[') out += '.';
+      out += **it;
+    }
+    return out;
+  }
+
+  // Queues `children` (in document order) to pop first to last. push_back only: YAML::Node's
+  // assignment rebinds the node it refers to, which shuffling a vector of them would do.
+  void queue(std::vector<std::pair<YAML::Node, std::string>>& children, std::size_t parent) {
+    while (!children.empty()) {
+      segments.push_back({parent, std::move(children.back().second)});
+      stack.emplace_back(children.back().first, segments.size() - 1);
+      children.pop_back();
+    }
+  }
+
+  void visit_map(const YAML::Node& map, std::size_t segment) {
+    std::unordered_map<std::string, int> first_line;
+    std::vector<std::pair<YAML::Node, std::string>> children;
+    for (auto it = map.begin(); it != map.end(); ++it) {
+      if (!it->first.IsScalar()) continue;
+      const auto [seen, fresh] = first_line.emplace(it->first.Scalar(), it->first.Mark().line + 1);
+      const YAML::Mark at = it->first.Mark();
+      if (!fresh) repeats.push_back({&it->first.Scalar(), at.pos, at.line + 1, seen->second, segment});
+      if (it->second.IsMap() || it->second.IsSequence()) children.emplace_back(it->second, it->first.Scalar());
+    }
+    queue(children, segment);
+  }
+
+  void visit_sequence(const YAML::Node& seq, std::size_t segment) {
+    std::vector<std::pair<YAML::Node, std::string>> children;
+    std::size_t i = 0;
+    for (const YAML::Node& item : seq) {
+      if (item.IsMap() || item.IsSequence()) children.emplace_back(item, "[" + std::to_string(i) + "]");
+      ++i;
+    }
+    queue(children, segment);
+  }
+};
+
+// Past this many, the rest are counted: a generated file can repeat a key thousands of times.
+constexpr std::size_t max_listed = 100;
+
+}  // namespace
+
+std::vector<std::string> duplicate_keys(const YAML::Node& root, const std::string& origin) {
+  Walk w;
+  if (root.IsMap() || root.IsSequence()) w.stack.emplace_back(root, 0);
+  while (!w.stack.empty()) {
+    const auto [node, segment] = std::move(w.stack.back());
+    w.stack.pop_back();
+    if (!w.visited.insert(node)) continue;
+    if (node.IsMap()) {
+      w.visit_map(node, segment);
+    } else {
+      w.visit_sequence(node, segment);
+    }
+  }
+  std::stable_sort(w.repeats.begin(), w.repeats.end(), [](const Repeat& a, const Repeat& b) { return a.pos < b.pos; });
+  std::vector<std::string> problems;
+  for (std::size_t i = 0; i < w.repeats.size() && i < max_listed; ++i) {
+    const Repeat& r = w.repeats[i];
+    problems.push_back(origin + ":" + std::to_string(r.line) + ": duplicate key '" + w.path(r.map, *r.key) +
+                       "' (first at line " + std::to_string(r.first_line) + ")");
+  }
+  if (w.repeats.size() > max_listed) {
+    problems.push_back(origin + ": " + std::to_string(w.repeats.size() - max_listed) + " more duplicate keys");
+  }
+  return problems;
+}
+
+void require_unique_keys(const YAML::Node& root, const std::string& origin) {
+  std::vector<std::string> problems = duplicate_keys(root, origin);
+  if (!problems.empty()) throw ConfigError(std::move(problems));
 }
 
 }  // namespace dl::config

@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <set>
 #include <sstream>
 
 #include "config/text.hpp"
@@ -530,7 +529,6 @@ void load_leaf(const Spec& s, VehicleParams& p, const YAML::Node& node, const st
 
 void apply_mapping(VehicleParams& p, const YAML::Node& node, const std::string& prefix, const std::string& origin,
                    std::vector<std::string>& problems) {
-  std::set<std::string> seen;
   for (auto it = node.begin(); it != node.end(); ++it) {
     const std::string at = where(origin, it->first);
     if (!it->first.IsScalar()) {
@@ -539,10 +537,6 @@ void apply_mapping(VehicleParams& p, const YAML::Node& node, const std::string& 
     }
     const std::string name = it->first.Scalar();
     const std::string full = prefix.empty() ? name : prefix + "." + name;
-    if (!seen.insert(name).second) {
-      problems.push_back(at + ": " + full + ": duplicate key");
-      continue;
-    }
     if (const Spec* s = find_spec(full)) {
       load_leaf(*s, p, it->second, at, origin, problems);
     } else if (is_section(full)) {
@@ -639,6 +633,7 @@ VehicleParams load_vehicle_yaml_text(std::string_view text, const std::string& o
   } catch (const YAML::Exception& e) {
     throw ConfigError({origin + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax: " + e.msg});
   }
+  config::require_unique_keys(root, origin);
   return load_document(root, origin);
 }
 

@@ -79,15 +79,11 @@ struct Reader {
       return false;
     }
     bool ok = true;
-    std::set<std::string> seen;
     for (auto it = n.begin(); it != n.end(); ++it) {
       const std::string k = it->first.Scalar();
       const std::string full = prefix.empty() ? k : prefix + "." + k;
       if (allowed.count(k) == 0) {
         fail(it->first, full, "unknown key");
-        ok = false;
-      } else if (!seen.insert(k).second) {
-        fail(it->first, full, "duplicate key");
         ok = false;
       }
     }
@@ -215,6 +211,7 @@ ScenarioRun load_scenario_text(const std::string& text, const std::string& origi
   } catch (const YAML::Exception& e) {
     throw ConfigError({origin + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax: " + e.msg});
   }
+  config::require_unique_keys(root, origin);
   ScenarioRun run{Scenario{}, vehicle};
   Scenario& s = run.scenario;
   s.origin = origin;

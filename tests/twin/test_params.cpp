@@ -93,8 +93,8 @@ TEST_CASE("YAML errors name the file, line and key", "[twin][params]") {
           std::string::npos);
   }
   SECTION("duplicate key") {
-    CHECK(load_error("body:\n  mass_kg: 800\n  mass_kg: 900\n").find("test.yaml:3: body.mass_kg: duplicate key") !=
-          std::string::npos);
+    CHECK(load_error("body:\n  mass_kg: 800\n  mass_kg: 900\n") ==
+          "test.yaml:3: duplicate key 'body.mass_kg' (first at line 2)");
   }
   SECTION("syntax error") {
     CHECK(load_error("engine:\n  inertia_kgm2: [0.3\n").find("test.yaml:") != std::string::npos);
