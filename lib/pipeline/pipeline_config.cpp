@@ -513,7 +513,7 @@ AnalyzerConfig load_analyzer_config_text(std::string_view text, const std::strin
   } catch (const YAML::Exception& e) {
     throw config::ConfigError({text_format("{}:{}: {}", origin, e.mark.line + 1, e.msg)});
   }
-  config::require_unique_keys(root, origin);
+  config::require_plain_unique_keys(root, origin);
   l.load(root);
   if (!l.problems.empty()) throw config::ConfigError(std::move(l.problems));
   return std::move(l.out);

@@ -633,7 +633,7 @@ VehicleParams load_vehicle_yaml_text(std::string_view text, const std::string& o
   } catch (const YAML::Exception& e) {
     throw ConfigError({origin + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax: " + e.msg});
   }
-  config::require_unique_keys(root, origin);
+  config::require_plain_unique_keys(root, origin);
   return load_document(root, origin);
 }
 

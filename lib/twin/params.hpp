@@ -293,7 +293,7 @@ struct VehicleParams {
 
 // Applies a YAML mapping (same keys as the vehicle file, any subset) onto `params`. Used for
 // scenario overrides. Problems are appended to `problems` as "origin:line: key: ...". Repeated
-// keys are not looked for here: the document was checked by config::require_unique_keys.
+// keys are not looked for here: the document was checked by config::require_plain_unique_keys.
 void apply_yaml(VehicleParams& params, const YAML::Node& node, const std::string& origin,
                 std::vector<std::string>& problems);
 

@@ -211,7 +211,7 @@ ScenarioRun load_scenario_text(const std::string& text, const std::string& origi
   } catch (const YAML::Exception& e) {
     throw ConfigError({origin + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax: " + e.msg});
   }
-  config::require_unique_keys(root, origin);
+  config::require_plain_unique_keys(root, origin);
   ScenarioRun run{Scenario{}, vehicle};
   Scenario& s = run.scenario;
   s.origin = origin;

@@ -65,3 +65,12 @@ TEST_CASE("analyzer file: the same key in different mappings is no duplicate and
   CHECK(c.pipeline.channels[dl::dsp::index(dl::dsp::Channel::gear)]->signal == "GearEngaged");
   CHECK_NOTHROW(dl::pipeline::load_analyzer_config(pipeline_test::source_dir + "/config/analyzer.yaml"));
 }
+
+TEST_CASE("analyzer file: a key that is a sequence or empty is an error, not an uncaught exception") {
+  // fuzz_analyzer_config: the loader read every top-level key with as<std::string>(), outside its
+  // YAML::Exception guard, so a non-scalar key escaped as a YAML::TypedBadConversion.
+  const auto p = problems(base + "  ~: 6\n[a, b]: 1\n");
+  REQUIRE(p.size() == 2);
+  CHECK(p[0] == "cfg.yaml:10: detector: a key must be a plain name, not empty (null)");
+  CHECK(p[1] == "cfg.yaml:11: <top>: a key must be a plain name, not a sequence");
+}

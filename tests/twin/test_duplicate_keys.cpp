@@ -37,7 +37,8 @@ const std::string procedure = "procedure: {centre_speed_kph: 56}\n";
 }  // namespace
 
 TEST_CASE("vehicle file: a top-level duplicate section names both lines", "[twin][params]") {
-  const auto p = vehicle_problems("engine:\n  inertia_kgm2: 0.3\nbody:\n  mass_kg: 800\nengine:\n  inertia_kgm2: 0.4\n");
+  const auto p =
+      vehicle_problems("engine:\n  inertia_kgm2: 0.3\nbody:\n  mass_kg: 800\nengine:\n  inertia_kgm2: 0.4\n");
   REQUIRE(p.size() == 1);
   CHECK(p[0] == "vehicle.yaml:5: duplicate key 'engine' (first at line 1)");
 }
@@ -70,7 +71,8 @@ TEST_CASE("vehicle file: the same key in different sections is no duplicate and 
   // mass_kg in vehicle and body, rpm in two curves.
   const VehicleParams v = load_vehicle_yaml_text(
       "vehicle:\n  mass_kg: 2500\nbody:\n  mass_kg: 800\n"
-      "engine:\n  max_torque: {rpm: [1000, 2000], nm: [300, 400]}\n  drag_torque: {rpm: [1000, 2000], nm: [-20, -30]}\n",
+      "engine:\n  max_torque: {rpm: [1000, 2000], nm: [300, 400]}\n  drag_torque: {rpm: [1000, 2000], nm: [-20, "
+      "-30]}\n",
       "vehicle.yaml");
   CHECK(v.vehicle.mass_kg == 2500.0);
   CHECK(v.body.mass_kg == 800.0);
@@ -107,4 +109,17 @@ TEST_CASE("scenario: the same key at different levels is no duplicate and loads"
   CHECK(r.scenario.gear == 3);
   REQUIRE(r.scenario.gear_schedule.size() == 2);
   CHECK(r.scenario.gear_schedule[1].gear == 5);
+}
+
+TEST_CASE("vehicle file: a curve key that is a sequence is an error, not an uncaught exception", "[twin][params]") {
+  // fuzz_vehicle_config: load_curve read keys with as<std::string>(), which throws on a sequence.
+  const auto p = vehicle_problems("engine:\n  max_torque: {rpm: [1000, 2000], nm: [300, 400], [4, 350]: 1}\n");
+  REQUIRE(p.size() == 1);
+  CHECK(p[0] == "vehicle.yaml:2: engine.max_torque: a key must be a plain name, not a sequence");
+}
+
+TEST_CASE("scenario: a key that is a mapping is an error naming where", "[twin][scenario]") {
+  const auto p = scenario_problems("gear: 3\n" + procedure + "overrides:\n  {a: 1}: 2\n");
+  REQUIRE(p.size() == 1);
+  CHECK(p[0] == "sc.yaml:4: overrides: a key must be a plain name, not a mapping");
 }
