@@ -149,16 +149,30 @@ sensors:
   tos_teeth: 48  # teeth, [8, 400] transmission output speed tone wheel
   diff_teeth: 40  # teeth, [8, 400] differential (ring gear) pickup
   wheel_teeth: 50  # teeth, [8, 400] ABS tone rings
+  engine_pitch_error_rms: 5e-04  # 1, [0, 0.05] rms tooth-edge position error, fraction of the pitch (a fixed, seeded pattern)
+  tis_pitch_error_rms: 5e-04  # 1, [0, 0.05] rms tooth-edge position error, fraction of the pitch (a fixed, seeded pattern)
+  tos_pitch_error_rms: 5e-04  # 1, [0, 0.05] rms tooth-edge position error, fraction of the pitch (a fixed, seeded pattern)
+  diff_pitch_error_rms: 5e-04  # 1, [0, 0.05] rms tooth-edge position error, fraction of the pitch (a fixed, seeded pattern)
+  wheel_pitch_error_rms: 5e-04  # 1, [0, 0.05] rms tooth-edge position error, fraction of the pitch (a fixed, seeded pattern)
+  speed_method: edge_timed  # edge_timed: edges x pitch / time between last edges; count_per_cycle: edges in the cycle x pitch / cycle time
+  engine_speed_method: inherit  # this wheel's speed method; inherit: sensors.speed_method
+  tis_speed_method: inherit  # this wheel's speed method; inherit: sensors.speed_method
+  tos_speed_method: inherit  # this wheel's speed method; inherit: sensors.speed_method
+  diff_speed_method: inherit  # this wheel's speed method; inherit: sensors.speed_method
+  wheel_speed_method: inherit  # this wheel's speed method; inherit: sensors.speed_method
   timer_resolution_s: 1e-06  # s, [1e-08, 1e-04] edge time-stamp resolution of the speed inputs
-  tooth_spacing_error: 5e-04  # 1, [0, 0.02] rms tooth-to-tooth pitch error, relative to the pitch
   prop_torque_noise_nm: 4  # Nm, [0, 100] rms noise of the prop-shaft strain bridge
-  prop_torque_bandwidth_hz: 40  # Hz, [1, 1000] strain-bridge telemetry low-pass (first order)
+  prop_torque_bandwidth_hz: 40  # Hz, [0, 1000] strain-bridge telemetry low-pass (first order); 0 = instant, sampled when sent
   prop_torque_resolution_nm: 0.5  # Nm, [0.01, 20] strain-bridge resolution
   seat_accel_noise_mps2: 0.03  # m/s^2, [0, 2] rms noise of the seat-track accelerometer (incl. road input)
   seat_accel_bandwidth_hz: 100  # Hz, [1, 1000] accelerometer anti-alias low-pass (first order)
   seat_accel_resolution_mps2: 0.005  # m/s^2, [1e-04, 0.5] accelerometer resolution
+  long_accel_noise_mps2: 0.02  # m/s^2, [0, 2] rms noise of the ABS longitudinal accel
+  long_accel_resolution_mps2: 0  # m/s^2, [0, 0.5] ABS longitudinal accel resolution; 0 = only the DBC signal's factor
   pedal_resolution_pct: 0.4  # %, [0.01, 5] pedal position resolution
+  bus_latency_s: 0  # s, [0, 0.05] fixed delay from a message's cycle slot (when it samples) to its transmission
   bus_jitter_s: 2e-04  # s, [0, 0.002] largest transmit delay of a frame after its cycle slot
+  messages: {}  # per DBC message name: {cycle_s, latency_s, jitter_s}, each optional (default: DBC cycle, bus_latency_s, bus_jitter_s)
 
 linearisation:
   speed_kph: 72  # km/h, [10, 200] vehicle speed of the modal linearisation

@@ -22,7 +22,7 @@ using config::where;
 
 namespace {
 
-enum class Kind { scalar, gears, curve, flag, text };
+enum class Kind { scalar, gears, curve, flag, text, choice, messages };
 
 // A registry row: the shared declaration (key, unit, range: scalar / per-gear element / curve y,
 // meaning) and what the twin needs around it.
@@ -35,6 +35,8 @@ struct Spec {
   Curve& (*curve_ref)(VehicleParams&) = nullptr;
   bool Effects::*effect = nullptr;
   std::string& (*text_ref)(VehicleParams&) = nullptr;
+  SpeedMethod& (*method_ref)(VehicleParams&) = nullptr;
+  SpeedMethod method_def = SpeedMethod::edge_timed;
   GearArray gear_def{};
   std::vector<double> curve_x, curve_y;
   std::string_view x_name, y_name, x_unit;
@@ -124,6 +126,88 @@ Spec curve_spec(std::string_view key, Curve& (*ref)(VehicleParams&), std::string
   s.curve_y = std::move(y);
   s.row.meaning = doc;
   return s;
+}
+
+// A speed-method choice; only a wheel's own key (default inherit) may inherit.
+Spec method_spec(std::string_view key, SpeedMethod& (*ref)(VehicleParams&), SpeedMethod def, std::string_view doc) {
+  Spec s;
+  s.kind = Kind::choice;
+  s.row = {key, "", 0.0, 0.0, doc};
+  s.method_ref = ref;
+  s.method_def = def;
+  return s;
+}
+
+void add_analog_sensors(std::vector<Spec>& r) {
+  r.push_back(DL_SCALAR(sensors.prop_torque_noise_nm, 4, 0, 100, "Nm", "rms noise of the prop-shaft strain bridge"));
+  r.push_back(DL_SCALAR(sensors.prop_torque_bandwidth_hz, 40, 0, 1000, "Hz",
+                        "strain-bridge telemetry low-pass (first order); 0 = instant, sampled when sent"));
+  r.push_back(DL_SCALAR(sensors.prop_torque_resolution_nm, 0.5, 0.01, 20, "Nm", "strain-bridge resolution"));
+  r.push_back(DL_SCALAR(sensors.seat_accel_noise_mps2, 0.03, 0, 2, "m/s^2",
+                        "rms noise of the seat-track accelerometer (incl. road input)"));
+  r.push_back(DL_SCALAR(sensors.seat_accel_bandwidth_hz, 100, 1, 1000, "Hz",
+                        "accelerometer anti-alias low-pass (first order)"));
+  r.push_back(DL_SCALAR(sensors.seat_accel_resolution_mps2, 0.005, 0.0001, 0.5, "m/s^2", "accelerometer resolution"));
+  r.push_back(DL_SCALAR(sensors.long_accel_noise_mps2, 0.02, 0, 2, "m/s^2", "rms noise of the ABS longitudinal accel"));
+  r.push_back(DL_SCALAR(sensors.long_accel_resolution_mps2, 0, 0, 0.5, "m/s^2",
+                        "ABS longitudinal accel resolution; 0 = only the DBC signal's factor"));
+  r.push_back(DL_SCALAR(sensors.pedal_resolution_pct, 0.4, 0.01, 5, "%", "pedal position resolution"));
+}
+
+// The instrumentation, per wheel where a real vehicle differs per wheel. The defaults are the
+// twin's original sensors: edge-timed speeds, 5e-4 pitch error everywhere, a 40 Hz bridge.
+void add_sensors(std::vector<Spec>& r) {
+  const auto teeth = [&r](Spec s) {
+    s.integer = true;
+    r.push_back(s);
+  };
+  teeth(DL_SCALAR(sensors.engine_teeth, 132, 8, 400, "teeth", "flexplate ring gear seen by the engine-speed pickup"));
+  teeth(DL_SCALAR(sensors.tis_teeth, 36, 8, 400, "teeth", "transmission input speed tone wheel"));
+  teeth(DL_SCALAR(sensors.tos_teeth, 48, 8, 400, "teeth", "transmission output speed tone wheel"));
+  teeth(DL_SCALAR(sensors.diff_teeth, 40, 8, 400, "teeth", "differential (ring gear) pickup"));
+  teeth(DL_SCALAR(sensors.wheel_teeth, 50, 8, 400, "teeth", "ABS tone rings"));
+  // Edge positions, not tooth widths: a width is the difference of two edges, so it errs by ~1.41x this.
+  static constexpr std::string_view pitch_doc =
+      "rms tooth-edge position error, fraction of the pitch (a fixed, seeded pattern)";
+  r.push_back(DL_SCALAR(sensors.engine_pitch_error_rms, 5e-4, 0, 0.05, "1", pitch_doc));
+  r.push_back(DL_SCALAR(sensors.tis_pitch_error_rms, 5e-4, 0, 0.05, "1", pitch_doc));
+  r.push_back(DL_SCALAR(sensors.tos_pitch_error_rms, 5e-4, 0, 0.05, "1", pitch_doc));
+  r.push_back(DL_SCALAR(sensors.diff_pitch_error_rms, 5e-4, 0, 0.05, "1", pitch_doc));
+  r.push_back(DL_SCALAR(sensors.wheel_pitch_error_rms, 5e-4, 0, 0.05, "1", pitch_doc));
+  r.push_back(method_spec(
+      "sensors.speed_method", [](VehicleParams& p) -> SpeedMethod& { return p.sensors.speed_method; },
+      SpeedMethod::edge_timed,
+      "edge_timed: edges x pitch / time between last edges; count_per_cycle: edges in the "
+      "cycle x pitch / cycle time"));
+  static constexpr std::string_view wheel_doc = "this wheel's speed method; inherit: sensors.speed_method";
+  r.push_back(method_spec(
+      "sensors.engine_speed_method", [](VehicleParams& p) -> SpeedMethod& { return p.sensors.engine_speed_method; },
+      SpeedMethod::inherit, wheel_doc));
+  r.push_back(method_spec(
+      "sensors.tis_speed_method", [](VehicleParams& p) -> SpeedMethod& { return p.sensors.tis_speed_method; },
+      SpeedMethod::inherit, wheel_doc));
+  r.push_back(method_spec(
+      "sensors.tos_speed_method", [](VehicleParams& p) -> SpeedMethod& { return p.sensors.tos_speed_method; },
+      SpeedMethod::inherit, wheel_doc));
+  r.push_back(method_spec(
+      "sensors.diff_speed_method", [](VehicleParams& p) -> SpeedMethod& { return p.sensors.diff_speed_method; },
+      SpeedMethod::inherit, wheel_doc));
+  r.push_back(method_spec(
+      "sensors.wheel_speed_method", [](VehicleParams& p) -> SpeedMethod& { return p.sensors.wheel_speed_method; },
+      SpeedMethod::inherit, wheel_doc));
+  r.push_back(
+      DL_SCALAR(sensors.timer_resolution_s, 1e-6, 1e-8, 1e-4, "s", "edge time-stamp resolution of the speed inputs"));
+  add_analog_sensors(r);
+  r.push_back(DL_SCALAR(sensors.bus_latency_s, 0, 0, 0.05, "s",
+                        "fixed delay from a message's cycle slot (when it samples) to its transmission"));
+  r.push_back(
+      DL_SCALAR(sensors.bus_jitter_s, 2e-4, 0, 2e-3, "s", "largest transmit delay of a frame after its cycle slot"));
+  Spec m;
+  m.kind = Kind::messages;
+  m.row = {"sensors.messages", "", 0.0, 0.0,
+           "per DBC message name: {cycle_s, latency_s, jitter_s}, each optional (default: DBC cycle, bus_latency_s, "
+           "bus_jitter_s)"};
+  r.push_back(m);
 }
 
 std::vector<Spec> make_registry() {
@@ -320,31 +404,7 @@ std::vector<Spec> make_registry() {
       DL_SCALAR(awd.front_half_shaft_stiffness_nm_per_rad, 6000, 4000, 25000, "Nm/rad", "each front CV half shaft"));
   r.push_back(DL_SCALAR(awd.front_wheel_inertia_kgm2, 1.6, 1.2, 2.0, "kg m^2", "each front wheel + tire"));
 
-  const auto teeth = [&r](Spec s) {
-    s.integer = true;
-    r.push_back(s);
-  };
-  teeth(DL_SCALAR(sensors.engine_teeth, 132, 8, 400, "teeth", "flexplate ring gear seen by the engine-speed pickup"));
-  teeth(DL_SCALAR(sensors.tis_teeth, 36, 8, 400, "teeth", "transmission input speed tone wheel"));
-  teeth(DL_SCALAR(sensors.tos_teeth, 48, 8, 400, "teeth", "transmission output speed tone wheel"));
-  teeth(DL_SCALAR(sensors.diff_teeth, 40, 8, 400, "teeth", "differential (ring gear) pickup"));
-  teeth(DL_SCALAR(sensors.wheel_teeth, 50, 8, 400, "teeth", "ABS tone rings"));
-  r.push_back(
-      DL_SCALAR(sensors.timer_resolution_s, 1e-6, 1e-8, 1e-4, "s", "edge time-stamp resolution of the speed inputs"));
-  r.push_back(DL_SCALAR(sensors.tooth_spacing_error, 5e-4, 0, 0.02, "1",
-                        "rms tooth-to-tooth pitch error, relative to the pitch"));
-  r.push_back(DL_SCALAR(sensors.prop_torque_noise_nm, 4, 0, 100, "Nm", "rms noise of the prop-shaft strain bridge"));
-  r.push_back(
-      DL_SCALAR(sensors.prop_torque_bandwidth_hz, 40, 1, 1000, "Hz", "strain-bridge telemetry low-pass (first order)"));
-  r.push_back(DL_SCALAR(sensors.prop_torque_resolution_nm, 0.5, 0.01, 20, "Nm", "strain-bridge resolution"));
-  r.push_back(DL_SCALAR(sensors.seat_accel_noise_mps2, 0.03, 0, 2, "m/s^2",
-                        "rms noise of the seat-track accelerometer (incl. road input)"));
-  r.push_back(DL_SCALAR(sensors.seat_accel_bandwidth_hz, 100, 1, 1000, "Hz",
-                        "accelerometer anti-alias low-pass (first order)"));
-  r.push_back(DL_SCALAR(sensors.seat_accel_resolution_mps2, 0.005, 0.0001, 0.5, "m/s^2", "accelerometer resolution"));
-  r.push_back(DL_SCALAR(sensors.pedal_resolution_pct, 0.4, 0.01, 5, "%", "pedal position resolution"));
-  r.push_back(
-      DL_SCALAR(sensors.bus_jitter_s, 2e-4, 0, 2e-3, "s", "largest transmit delay of a frame after its cycle slot"));
+  add_sensors(r);
 
   r.push_back(DL_SCALAR(linearisation.speed_kph, 72, 10, 200, "km/h", "vehicle speed of the modal linearisation"));
   r.push_back(
@@ -503,6 +563,90 @@ void load_flag(const Spec& s, VehicleParams& p, const YAML::Node& node, const st
   problems.push_back(at + ": " + std::string(s.row.key) + ": expected true or false");
 }
 
+void load_choice(const Spec& s, VehicleParams& p, const YAML::Node& node, const std::string& at,
+                 std::vector<std::string>& problems) {
+  const bool may_inherit = s.method_def == SpeedMethod::inherit;
+  for (std::size_t i = may_inherit ? 0 : 1; node.IsScalar() && i < speed_method_names.size(); ++i) {
+    if (node.Scalar() == speed_method_names[i]) {
+      s.method_ref(p) = static_cast<SpeedMethod>(i);
+      return;
+    }
+  }
+  problems.push_back(at + ": " + std::string(s.row.key) + ": expected " + (may_inherit ? "inherit, " : "") +
+                     "edge_timed or count_per_cycle");
+}
+
+// The fields of one sensors.messages entry, with the ranges a real bus allows.
+constexpr std::array<config::ParamRow, 3> message_rows{{
+    {"cycle_s", "s", 1e-3, 10, "transmit cycle"},
+    {"latency_s", "s", 0, 0.05, "delay from the cycle slot to transmission"},
+    {"jitter_s", "s", 0, 0.01, "largest extra random delay"},
+}};
+
+std::optional<double>& message_field(MessageTiming& m, std::size_t i) {
+  return i == 0 ? m.cycle_s : i == 1 ? m.latency_s : m.jitter_s;
+}
+
+void load_message(MessageTiming& m, const YAML::Node& node, const std::string& key, const std::string& origin,
+                  std::vector<std::string>& problems) {
+  if (!node.IsMap()) {
+    problems.push_back(where(origin, node) + ": " + key + ": expected a mapping of cycle_s, latency_s, jitter_s");
+    return;
+  }
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    const std::string at = where(origin, it->first);
+    const std::string field = it->first.IsScalar() ? it->first.Scalar() : "";
+    const auto row = std::find_if(message_rows.begin(), message_rows.end(),
+                                  [&](const config::ParamRow& r) { return r.key == field; });
+    if (row == message_rows.end()) {
+      problems.push_back(at + ": " + key + "." + field + ": unknown key (expected cycle_s, latency_s, jitter_s)");
+      continue;
+    }
+    double v = 0.0;
+    if (!parse_number(it->second, v) || !row->in_range(v)) {
+      problems.push_back(at + ": " + key + "." + field + ": expected a number in " + config::range_text(*row));
+      continue;
+    }
+    message_field(m, static_cast<std::size_t>(row - message_rows.begin())) = v;
+  }
+}
+
+// Entries merge by message name, field by field, so an override can change one field of one message.
+void load_messages(VehicleParams& p, const YAML::Node& node, const std::string& at, const std::string& origin,
+                   std::vector<std::string>& problems) {
+  if (node.IsNull()) return;
+  if (!node.IsMap()) {
+    problems.push_back(at + ": sensors.messages: expected a mapping of DBC message names");
+    return;
+  }
+  std::set<std::string> seen;
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    const std::string name = it->first.IsScalar() ? it->first.Scalar() : "";
+    const std::string key = "sensors.messages." + name;
+    if (name.empty() || !seen.insert(name).second) {
+      problems.push_back(where(origin, it->first) + ": " + key + ": " +
+                         (name.empty() ? "expected a message name" : "duplicate key"));
+      continue;
+    }
+    auto& list = p.sensors.messages;
+    auto m = std::find_if(list.begin(), list.end(), [&](const MessageTiming& e) { return e.message == name; });
+    if (m == list.end()) m = list.insert(list.end(), MessageTiming{name, {}, {}, {}, {}});
+    m->origin = where(origin, it->first);
+    load_message(*m, it->second, key, origin, problems);
+  }
+}
+
+// "NAME: {cycle_s: 0.01, latency_s: 0.001}", the fields it sets.
+std::string message_yaml(MessageTiming m) {
+  std::string fields;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < message_rows.size(); ++i) {
+    if (const auto& v = message_field(m, i))
+      append_item(fields, n++, std::string(message_rows[i].key) + ": " + format_number(*v));
+  }
+  return m.message + ": {" + fields + "}";
+}
+
 void load_leaf(const Spec& s, VehicleParams& p, const YAML::Node& node, const std::string& at,
                const std::string& origin, std::vector<std::string>& problems) {
   switch (s.kind) {
@@ -524,6 +668,12 @@ void load_leaf(const Spec& s, VehicleParams& p, const YAML::Node& node, const st
       } else {
         problems.push_back(at + ": " + std::string(s.row.key) + ": expected text");
       }
+      break;
+    case Kind::choice:
+      load_choice(s, p, node, at, problems);
+      break;
+    case Kind::messages:
+      load_messages(p, node, at, origin, problems);
       break;
   }
 }
@@ -618,6 +768,12 @@ VehicleParams default_params() {
         break;
       case Kind::text:
         s.text_ref(p) = std::string(s.text_def);
+        break;
+      case Kind::choice:
+        s.method_ref(p) = s.method_def;
+        break;
+      case Kind::messages:
+        p.sensors.messages.clear();
         break;
       case Kind::curve: {
         Curve c;
@@ -715,6 +871,15 @@ std::string to_yaml(const VehicleParams& params, std::string_view header_comment
         break;
       case Kind::text:
         out += indent + leaf + ": \"" + s.text_ref(p) + "\"  # " + std::string(s.row.meaning) + "\n";
+        break;
+      case Kind::choice:
+        out += indent + leaf + ": " + std::string(speed_method_names[static_cast<std::size_t>(s.method_ref(p))]) +
+               "  # " + std::string(s.row.meaning) + "\n";
+        break;
+      case Kind::messages:
+        out += indent + leaf + ":" + (p.sensors.messages.empty() ? " {}" : "") + "  # " + std::string(s.row.meaning) +
+               "\n";
+        for (const MessageTiming& m : p.sensors.messages) out += indent + "  " + message_yaml(m) + "\n";
         break;
       case Kind::gears: {
         out += indent + leaf + ": [";

@@ -27,6 +27,8 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -229,24 +231,59 @@ struct AwdSection {
   double front_wheel_inertia_kgm2;
 };
 
-// The instrumentation: toothed-wheel speed pickups (edge timing), the prop-shaft strain bridge,
-// the seat-track accelerometer, the pedal sensor and the bus. Cycle times come from the DBC.
+// How a controller turns tone-wheel edges into a speed (sensors.hpp says what each does).
+// `inherit` is only for a wheel's own key: take sensors.speed_method.
+enum class SpeedMethod : std::uint8_t { inherit, edge_timed, count_per_cycle };
+inline constexpr std::array<std::string_view, 3> speed_method_names{"inherit", "edge_timed", "count_per_cycle"};
+
+// Transmit timing of one DBC message, by its name; an absent field keeps the general value
+// (cycle: the DBC's GenMsgCycleTime; latency and jitter: sensors.bus_latency_s, bus_jitter_s).
+struct MessageTiming {
+  std::string message;
+  std::optional<double> cycle_s;
+  std::optional<double> latency_s;
+  std::optional<double> jitter_s;
+  std::string origin;  // "file:line" of its entry, for errors found against the DBC
+};
+
+// The instrumentation: toothed-wheel speed pickups, the prop-shaft strain bridge, the
+// seat-track and ABS accelerometers, the pedal sensor and the bus. Per wheel: teeth, the rms
+// of its fixed tooth-edge position error pattern and its speed method. Cycle times come from
+// the DBC unless `messages` gives one.
 struct SensorsSection {
   double engine_teeth;
   double tis_teeth;
   double tos_teeth;
   double diff_teeth;
   double wheel_teeth;
+  double engine_pitch_error_rms;
+  double tis_pitch_error_rms;
+  double tos_pitch_error_rms;
+  double diff_pitch_error_rms;
+  double wheel_pitch_error_rms;
+  SpeedMethod speed_method;
+  SpeedMethod engine_speed_method;
+  SpeedMethod tis_speed_method;
+  SpeedMethod tos_speed_method;
+  SpeedMethod diff_speed_method;
+  SpeedMethod wheel_speed_method;
   double timer_resolution_s;
-  double tooth_spacing_error;
   double prop_torque_noise_nm;
-  double prop_torque_bandwidth_hz;
+  double prop_torque_bandwidth_hz;  // 0: instant (no filter)
   double prop_torque_resolution_nm;
   double seat_accel_noise_mps2;
   double seat_accel_bandwidth_hz;
   double seat_accel_resolution_mps2;
+  double long_accel_noise_mps2;
+  double long_accel_resolution_mps2;  // 0: only the DBC signal's factor
   double pedal_resolution_pct;
+  double bus_latency_s;
   double bus_jitter_s;
+  std::vector<MessageTiming> messages;
+  // A wheel's own method, or the general one when it inherits.
+  [[nodiscard]] SpeedMethod method(SpeedMethod wheel) const noexcept {
+    return wheel == SpeedMethod::inherit ? speed_method : wheel;
+  }
 };
 
 struct LinearisationSection {

@@ -142,7 +142,10 @@ struct Binding {
 struct TxMessage {
   const can::MessageCodec* codec = nullptr;
   double cycle_s = 0.0;
+  double latency_s = 0.0;
+  double jitter_s = 0.0;
   double next_s = 0.0;
+  bool carries_prop_torque = false;
   std::vector<Binding> bindings;
   std::uint64_t counter = 0;
 };
@@ -181,7 +184,12 @@ struct Recorder::Impl {
   Rng rng;
   std::normal_distribution<double> normal{0.0, 1.0};
   std::array<ToothedWheel, wheel_count> wheels{};
+  std::array<bool, wheel_count> counting{};  // count_per_cycle wheels: updated every step
+  bool any_counting = false;
   AnalogChannel prop_torque, seat_accel;
+  // An instant bridge reads the torque at its slot, interpolated over the step that reached it.
+  double bridge_t0_s = -1.0, bridge_t0_nm = 0.0;
+  double max_jitter_s = 0.0;
   Observables latest{};
   std::array<double, config::max_gears> gear_speed_sum{};  // for the truth: mean speed driven per gear
   std::array<double, config::max_gears> gear_speed_n{};
@@ -199,30 +207,77 @@ struct Recorder::Impl {
       if (g != run.scenario.gear) (void)Simulator(run.params, g);  // throws now, not mid-run, for a bad step
     }
     bind(db);
+    configure_wheels(run.params.sensors);
     const auto& s = run.params.sensors;
-    const std::array<double, wheel_count> teeth{s.engine_teeth, s.tis_teeth,   s.tos_teeth,   s.diff_teeth,
-                                                s.wheel_teeth,  s.wheel_teeth, s.wheel_teeth, s.wheel_teeth};
-    for (std::size_t i = 0; i < wheel_count; ++i) {
-      wheels[i].configure(static_cast<int>(teeth[i]), s.timer_resolution_s, s.tooth_spacing_error, rng);
-    }
     prop_torque.configure(s.prop_torque_bandwidth_hz, s.prop_torque_noise_nm, s.prop_torque_resolution_nm);
     seat_accel.configure(s.seat_accel_bandwidth_hz, s.seat_accel_noise_mps2, s.seat_accel_resolution_mps2);
   }
 
+  void configure_wheels(const SensorsSection& s) {
+    struct Spec {
+      double teeth, pitch_error_rms;
+      SpeedMethod method;
+    };
+    const Spec engine{s.engine_teeth, s.engine_pitch_error_rms, s.engine_speed_method};
+    const Spec wheel{s.wheel_teeth, s.wheel_pitch_error_rms, s.wheel_speed_method};
+    const std::array<Spec, wheel_count> spec{engine,
+                                             {s.tis_teeth, s.tis_pitch_error_rms, s.tis_speed_method},
+                                             {s.tos_teeth, s.tos_pitch_error_rms, s.tos_speed_method},
+                                             {s.diff_teeth, s.diff_pitch_error_rms, s.diff_speed_method},
+                                             wheel,
+                                             wheel,
+                                             wheel,
+                                             wheel};
+    for (std::size_t i = 0; i < wheel_count; ++i) {
+      wheels[i].configure(static_cast<int>(spec[i].teeth), s.timer_resolution_s, spec[i].pitch_error_rms, rng,
+                          s.method(spec[i].method));
+      counting[i] = wheels[i].method() == SpeedMethod::count_per_cycle;
+      any_counting = any_counting || counting[i];
+    }
+  }
+
+  // The configured timing of DBC message `m`: sensors.messages by name over the general values.
+  [[nodiscard]] MessageTiming timing_of(const can::Message& m) const {
+    const SensorsSection& s = run.params.sensors;
+    MessageTiming t{m.name, m.cycle_time_ms * 1e-3, s.bus_latency_s, s.bus_jitter_s, {}};
+    for (const MessageTiming& e : s.messages) {
+      if (e.message != m.name) continue;
+      if (e.cycle_s) t.cycle_s = e.cycle_s;
+      if (e.latency_s) t.latency_s = e.latency_s;
+      if (e.jitter_s) t.jitter_s = e.jitter_s;
+    }
+    return t;
+  }
+
+  void check_message_names(const can::Database& db) const {
+    std::vector<std::string> unknown;
+    for (const MessageTiming& e : run.params.sensors.messages) {
+      const bool found = std::any_of(db.messages.begin(), db.messages.end(),
+                                     [&](const can::Message& m) { return m.name == e.message; });
+      if (!found) unknown.push_back(e.origin + ": sensors.messages." + e.message + ": no such message in the DBC");
+    }
+    if (!unknown.empty()) throw config::ConfigError(std::move(unknown));
+  }
+
   void bind(const can::Database& db) {
+    check_message_names(db);
     std::vector<std::string> missing;
     for (auto name : required_signals) {
       bool found = false;
-      for (const auto& m : db.messages) found = found || (m.cycle_time_ms > 0 && m.find_signal(name) != nullptr);
+      for (const auto& m : db.messages) found = found || (*timing_of(m).cycle_s > 0 && m.find_signal(name) != nullptr);
       if (!found) missing.push_back("dbc: no cyclic message carries signal " + std::string(name));
     }
     if (!missing.empty()) throw config::ConfigError(std::move(missing));
     for (const auto& m : db.messages) {
-      if (m.cycle_time_ms == 0 || m.is_pseudo || m.invalid_id) continue;
+      const MessageTiming timing = timing_of(m);
+      if (!(*timing.cycle_s > 0) || m.is_pseudo || m.invalid_id) continue;
       TxMessage t;
       t.codec = codec.find(m.id, m.extended);
       if (t.codec == nullptr) continue;
-      t.cycle_s = m.cycle_time_ms * 1e-3;
+      t.cycle_s = *timing.cycle_s;
+      t.latency_s = *timing.latency_s;
+      t.jitter_s = *timing.jitter_s;
+      max_jitter_s = std::max(max_jitter_s, t.jitter_s);
       t.next_s = std::round(rng.uniform() * t.cycle_s * 1e4) * 1e-4;  // each node starts at its own phase
       for (std::size_t i = 0; i < t.codec->signal_count(); ++i) {
         Binding b;
@@ -235,6 +290,7 @@ struct Recorder::Impl {
           b.a = it->a;
           b.b = it->b;
           b.state = it->a;
+          t.carries_prop_torque = t.carries_prop_torque || b.source == Source::prop_torque;
         } else if (name.size() >= 7 && name.compare(name.size() - 7, 7, "Counter") == 0) {
           b.source = Source::counter;
         } else if (name.size() >= 8 && name.compare(name.size() - 8, 8, "Checksum") == 0) {
@@ -316,13 +372,15 @@ struct Recorder::Impl {
       case Source::diff_speed:
         return speeds[w_diff] * rpm;
       case Source::prop_torque:
+        if (prop_torque.instant()) prop_torque.update(bridge_at(t_s), 0.0);
         return prop_torque.sample(rng);
       case Source::pedal_pct:
         return quantise(100.0 * o.pedal, run.params.sensors.pedal_resolution_pct);
       case Source::seat_accel:
         return seat_accel.sample(rng);
       case Source::long_accel:
-        return o.chassis_accel_mps2 + 0.02 * normal(rng);
+        return quantise(o.chassis_accel_mps2 + run.params.sensors.long_accel_noise_mps2 * normal(rng),
+                        run.params.sensors.long_accel_resolution_mps2);
       case Source::time_ms:
         return std::floor(t_s * 1e3);
       case Source::odometer_km:
@@ -360,38 +418,70 @@ struct Recorder::Impl {
     ++m.counter;
   }
 
-  // One sample per message: a tone wheel is read by the one message that carries its speed.
+  // The true prop-shaft torque at `t_s`, inside the step just taken: linear between its ends
+  // when the step's start was observed (see run()), else the step's end.
+  [[nodiscard]] double bridge_at(double t_s) const noexcept {
+    const Observables now = sim.observe();
+    if (bridge_t0_s < 0.0 || now.t_s <= bridge_t0_s || t_s < bridge_t0_s) return now.prop_torque_nm;
+    const double w = (t_s - bridge_t0_s) / (now.t_s - bridge_t0_s);
+    return bridge_t0_nm + std::min(w, 1.0) * (now.prop_torque_nm - bridge_t0_nm);
+  }
+
+  // Before a step: an instant bridge due inside it needs the torque at the step's start.
+  void observe_bridge_start(double t0_s, double h_s) noexcept {
+    bridge_t0_s = -1.0;
+    for (const TxMessage& m : tx) {
+      if (m.carries_prop_torque && m.next_s <= t0_s + h_s) {
+        bridge_t0_s = t0_s;
+        bridge_t0_nm = sim.observe().prop_torque_nm;
+        return;
+      }
+    }
+  }
+
+  // One sample per message, at its slot: a tone wheel is read by the one message that carries its speed.
   void sample_wheels(const TxMessage& m, std::array<double, wheel_count>& speeds) noexcept {
+    const double t = m.next_s;
     for (const Binding& b : m.bindings) {
       switch (b.source) {
         case Source::engine_speed:
-          speeds[w_engine] = wheels[w_engine].sample();
+          speeds[w_engine] = wheels[w_engine].sample(t);
           break;
         case Source::tis_speed:
-          speeds[w_tis] = wheels[w_tis].sample();
+          speeds[w_tis] = wheels[w_tis].sample(t);
           break;
         case Source::tos_speed:
-          speeds[w_tos] = wheels[w_tos].sample();
+          speeds[w_tos] = wheels[w_tos].sample(t);
           break;
         case Source::diff_speed:
-          speeds[w_diff] = wheels[w_diff].sample();
+          speeds[w_diff] = wheels[w_diff].sample(t);
           break;
         case Source::wheel_fl:
-          speeds[w_fl] = wheels[w_fl].sample();
+          speeds[w_fl] = wheels[w_fl].sample(t);
           break;
         case Source::wheel_fr:
-          speeds[w_fr] = wheels[w_fr].sample();
+          speeds[w_fr] = wheels[w_fr].sample(t);
           break;
         case Source::wheel_rl:
-          speeds[w_rl] = wheels[w_rl].sample();
+          speeds[w_rl] = wheels[w_rl].sample(t);
           break;
         case Source::wheel_rr:
-          speeds[w_rr] = wheels[w_rr].sample();
+          speeds[w_rr] = wheels[w_rr].sample(t);
           break;
         default:
           break;
       }
     }
+  }
+
+  // count_per_cycle wheels every step: the slot closing a cycle may fall in any step, and all
+  // edges up to it must have been seen when it is sampled.
+  void count_step(double t0_s, double t1_s, std::array<double, wheel_count>& a_prev) noexcept {
+    const auto a1 = angles();
+    for (std::size_t i = 0; i < wheel_count; ++i) {
+      if (counting[i]) wheels[i].update(t0_s, a_prev[i], t1_s, a1[i]);
+    }
+    a_prev = a1;
   }
 
   void start() {
@@ -433,17 +523,19 @@ RecordingStats Recorder::run(const Sink& sink) {
   const auto steps_per_obs = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(2e-3 / h)));
   const double obs_dt = static_cast<double>(steps_per_obs) * h;
   const auto epoch_ns = static_cast<std::int64_t>(std::llround(im.options.epoch_s * 1e9));
-  const double jitter = im.run.params.sensors.bus_jitter_s;
+  const double jitter = im.max_jitter_s;
+  const bool instant_bridge = im.prop_torque.instant();
   std::vector<can::CanFrame> heap_storage;
   heap_storage.reserve(1024);
   std::priority_queue<can::CanFrame, std::vector<can::CanFrame>, Later> pending(Later{}, std::move(heap_storage));
   std::array<double, wheel_count> speeds{};
-  for (std::size_t i = 0; i < wheel_count; ++i) speeds[i] = im.wheels[i].sample();
+  for (std::size_t i = 0; i < wheel_count; ++i) speeds[i] = im.wheels[i].sample(sim.time_s());
   RecordingStats stats;
   const double x0 = sim.state()[dof_chassis];
   const auto n_steps = static_cast<std::uint64_t>(std::llround(im.run.scenario.duration_s / h));
   double next_due_s = 0.0;
   auto a0 = im.angles();
+  auto a_step = a0;
   std::uint64_t to_tick = 0, to_obs = steps_per_obs;
   const auto steps_per_wheel = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(1e-3 / h)));
   std::uint64_t to_wheel = steps_per_wheel;
@@ -456,14 +548,18 @@ RecordingStats Recorder::run(const Sink& sink) {
           im.driver.update(t0, ecu_dt, sim.state()[vel(dof_chassis)], sim.state()[dof_chassis] - x0);
       apply_command(sim, c);
     }
+    if (instant_bridge) im.observe_bridge_start(t0, h);
     sim.step();
     const double t1 = sim.time_s();
-    // Tone wheels every `steps_per_wheel` steps: edge times are interpolated in angle, and over
-    // 1 ms a shaft's angle is linear in time to far better than the timer resolution.
+    if (im.any_counting) im.count_step(t0, t1, a_step);
+    // Edge-timed tone wheels every `steps_per_wheel` steps: edge times are interpolated in angle,
+    // and over 1 ms a shaft's angle is linear in time to far better than the timer resolution.
     if (--to_wheel == 0) {
       to_wheel = steps_per_wheel;
       const auto a1 = im.angles();
-      for (std::size_t i = 0; i < wheel_count; ++i) im.wheels[i].update(t_wheel, a0[i], t1, a1[i]);
+      for (std::size_t i = 0; i < wheel_count; ++i) {
+        if (!im.counting[i]) im.wheels[i].update(t_wheel, a0[i], t1, a1[i]);
+      }
       a0 = a1;
       t_wheel = t1;
     }
@@ -482,7 +578,7 @@ RecordingStats Recorder::run(const Sink& sink) {
         im.sample_wheels(m, speeds);
         can::CanFrame f;
         im.encode(m, m.next_s, speeds, f);
-        const double at = m.next_s + jitter * im.rng.uniform();
+        const double at = m.next_s + m.latency_s + m.jitter_s * im.rng.uniform();
         f.timestamp_ns = epoch_ns + static_cast<std::int64_t>(std::llround(at * 1e9));
         pending.push(f);
         m.next_s += m.cycle_s;

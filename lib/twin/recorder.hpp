@@ -1,9 +1,11 @@
 // recorder.hpp — runs a scenario on the twin and turns it into a CAN recording and its truth.
 //
-// Design note. Every message of the DBC with a GenMsgCycleTime is transmitted at that cycle, each
-// node with its own (seeded) phase and a small transmit delay, so the bus interleaves like a
-// vehicle's. The messages the daemon reads carry the sensors (sensors.hpp); the rest is
-// background traffic with plausible, slowly varying contents (steering, yaw, temperatures,
+// Design note. Every message of the DBC with a GenMsgCycleTime (or a cycle_s in the vehicle's
+// sensors.messages) is transmitted at that cycle, each node with its own (seeded) phase. Its
+// sensors are sampled at the cycle slot; the frame leaves latency_s after it plus a random delay
+// up to jitter_s (sensors.bus_latency_s / bus_jitter_s, or the message's own), so the bus
+// interleaves like a vehicle's and the data is as old as a real ECU's. The messages the daemon reads carry the sensors
+// (sensors.hpp); the rest is background traffic with plausible, slowly varying contents (steering, yaw, temperatures,
 // odometer, radar targets, network management) so the recording has the frame rate and mix of
 // a real powertrain bus. Signals are bound to sources by name once, at construction; values
 // outside a signal's DBC range are clamped (and counted) before the project's codec encodes
@@ -49,7 +51,8 @@ struct RecordingStats {
 class Recorder {
  public:
   using Sink = std::function<void(const can::CanFrame&)>;
-  // Throws config::ConfigError when the DBC lacks a message the recorder needs (named), or when the
+  // Throws config::ConfigError when the DBC lacks a message the recorder needs (named), when
+  // sensors.messages names a message the DBC does not have (file:line and name), or when the
   // scenario's gears cannot be simulated at the configured step.
   Recorder(const ScenarioRun& run, const can::Database& dbc, RecorderOptions options = {});
   ~Recorder();

@@ -344,7 +344,7 @@ TEST_CASE("tone-wheel speed measurement", "[twin][sensors]") {
         t += 5e-4;
         a += speed * 5e-4;
       }
-      CHECK(w.sample() == Approx(speed).epsilon(1e-5));
+      CHECK(w.sample(t) == Approx(speed).epsilon(1e-5));
     }
   }
   SECTION("pitch errors add tooth noise but no bias") {
@@ -360,7 +360,7 @@ TEST_CASE("tone-wheel speed measurement", "[twin][sensors]") {
         t += 5e-4;
         a += speed * 5e-4;
       }
-      const double s = w.sample();
+      const double s = w.sample(t);
       sum += s;
       spread = std::max(spread, std::abs(s - speed));
     }
@@ -377,6 +377,6 @@ TEST_CASE("tone-wheel speed measurement", "[twin][sensors]") {
       t += 5e-4;
       a += 5e-4;
     }
-    CHECK(w.sample() == 1.0);
+    CHECK(w.sample(t) == 1.0);
   }
 }
