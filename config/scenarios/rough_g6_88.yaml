@@ -1,0 +1,34 @@
+# Table 2 road procedure in gear 6 around 88 km/h (the same drive and seed as road_g6_88.yaml),
+# measured with rough but ordinary production sensors instead of the twin's default ones: every
+# speed is a plain count of tone-wheel edges over its 10 ms message cycle (quantised to one tooth
+# per cycle, half a cycle late), every tone wheel has a 1 % rms tooth-edge error pattern (a tooth's
+# width errs by ~1.4 %), the 40-tooth ring-gear pickup sees ~2.5-4 teeth per reading, and the
+# prop-shaft strain bridge is read without a filter. The sensors block is the same in every
+# rough_g*.yaml (tests/twin/test_sensors.cpp checks it).
+name: rough_g6_88
+duration_s: 173
+gear: 6
+calibration: normal
+drive: 2wd
+payload: false
+seed: 688
+procedure:
+  centre_speed_kph: 88
+  band_kph: 6
+  tip_in_pedal: 0.35
+  stab_pedal: 0.5
+  stab_s: 0.5
+overrides:
+  sensors:
+    engine_teeth: 132
+    tis_teeth: 36
+    tos_teeth: 48
+    diff_teeth: 40
+    wheel_teeth: 50
+    engine_pitch_error_rms: 0.01
+    tis_pitch_error_rms: 0.01
+    tos_pitch_error_rms: 0.01
+    diff_pitch_error_rms: 0.01
+    wheel_pitch_error_rms: 0.01
+    speed_method: count_per_cycle
+    prop_torque_bandwidth_hz: 0
