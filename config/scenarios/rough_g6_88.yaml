@@ -1,9 +1,10 @@
 # Table 2 road procedure in gear 6 around 88 km/h (the same drive and seed as road_g6_88.yaml),
 # measured with rough but ordinary production sensors instead of the twin's default ones: every
-# speed is a plain count of tone-wheel edges over its 10 ms message cycle (quantised to one tooth
-# per cycle, half a cycle late), every tone wheel has a 1 % rms tooth-edge error pattern (a tooth's
-# width errs by ~1.4 %), the 40-tooth ring-gear pickup sees ~2.5-4 teeth per reading, and the
-# prop-shaft strain bridge is read without a filter. The sensors block is the same in every
+# shaft speed the analyzer reads (TIS, TOS, ring gear, wheels) is a plain count of tone-wheel edges
+# over its 10 ms message cycle (quantised to one tooth per cycle, half a cycle late) with a 1 % rms
+# tooth-edge error pattern (a tooth's width errs by ~1.4 %): the 40-tooth ring-gear pickup sees
+# ~2.5-4 teeth per reading. Engine speed stays edge-timed (the ECM times every crank edge) and
+# the prop-shaft strain bridge is read without a filter. The sensors block is the same in every
 # rough_g*.yaml (tests/twin/test_sensors.cpp checks it).
 name: rough_g6_88
 duration_s: 173
@@ -25,10 +26,10 @@ overrides:
     tos_teeth: 48
     diff_teeth: 40
     wheel_teeth: 50
-    engine_pitch_error_rms: 0.01
     tis_pitch_error_rms: 0.01
     tos_pitch_error_rms: 0.01
     diff_pitch_error_rms: 0.01
     wheel_pitch_error_rms: 0.01
     speed_method: count_per_cycle
+    engine_speed_method: edge_timed  # the ECM times every crank edge (it needs the angle)
     prop_torque_bandwidth_hz: 0

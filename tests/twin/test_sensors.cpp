@@ -352,7 +352,8 @@ TEST_CASE("the defaults reproduce the bundled recording's frames", "[twin][senso
   CHECK(i > 4000);
 }
 
-TEST_CASE("the rough-sensor scenarios: one sensors block, counted speeds on every wheel", "[twin][sensors][rough]") {
+TEST_CASE("the rough-sensor scenarios: one sensors block, counted speeds on every analyzed wheel",
+          "[twin][sensors][rough]") {
   std::vector<std::string> names;
   for (const auto& e : std::filesystem::directory_iterator(source_dir + "/config/scenarios")) {
     if (e.path().stem().string().rfind("rough_", 0) == 0) names.push_back(e.path().stem().string());
@@ -370,10 +371,10 @@ TEST_CASE("the rough-sensor scenarios: one sensors block, counted speeds on ever
     sensors_only.sensors = rough.params.sensors;
     CHECK(to_yaml(sensors_only) == to_yaml(rough.params));  // nothing but the sensors changed
     const SensorsSection& s = rough.params.sensors;
-    for (SpeedMethod m :
-         {s.engine_speed_method, s.tis_speed_method, s.tos_speed_method, s.diff_speed_method, s.wheel_speed_method}) {
+    for (SpeedMethod m : {s.tis_speed_method, s.tos_speed_method, s.diff_speed_method, s.wheel_speed_method}) {
       CHECK(s.method(m) == SpeedMethod::count_per_cycle);
     }
+    CHECK(s.method(s.engine_speed_method) == SpeedMethod::edge_timed);
     for (double rms : {s.tis_pitch_error_rms, s.tos_pitch_error_rms, s.diff_pitch_error_rms, s.wheel_pitch_error_rms}) {
       CHECK(rms == 0.01);
     }
