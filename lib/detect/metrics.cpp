@@ -195,14 +195,17 @@ bool lash_metrics(const EventWindow& w, MetricContext m, Event& e, std::size_t& 
 
 namespace {
 
-// The TCM's state decides when it is bound and valid over the decay (the least locked value
-// seen from the onset on); else the flare: a decay that starts relocked is a locked one.
+// The TCM's state decides when it is bound and valid over the decay: locked when it reads
+// locked on most of the decay (a TCM flags a brief controlled slip around the pedal change and
+// in the decay's tail, which does not make the decay another mode); else the flare: a decay that
+// starts relocked is a locked one.
 LockupState decay_lockup(const EventWindow& w, std::size_t onset, bool relocked, bool flare_known) noexcept {
   const std::size_t s = index(WindowSignal::tcc_state);
   if (w.present[s] && w.invalid[s] == 0 && onset < w.size) {
     const auto tcc = w[WindowSignal::tcc_state];
-    const double least = *std::min_element(tcc.begin() + static_cast<std::ptrdiff_t>(onset), tcc.end());
-    return std::lround(least) >= 2 ? LockupState::locked : LockupState::open;
+    const auto locked = std::count_if(tcc.begin() + static_cast<std::ptrdiff_t>(onset), tcc.end(),
+                                      [](double v) { return std::lround(v) >= 2; });
+    return 2 * static_cast<std::size_t>(locked) >= w.size - onset ? LockupState::locked : LockupState::open;
   }
   if (!flare_known) return LockupState::unknown;
   return relocked ? LockupState::locked : LockupState::open;
