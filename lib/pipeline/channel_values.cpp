@@ -33,13 +33,8 @@ constexpr std::array<Label, 14> tcc_labels{{{"open", 0},
 constexpr std::array<std::string_view, 3> tcc_names{"open", "slipping", "locked"};
 
 // Neutral, park and reverse all say "no forward gear" to the pipeline.
-constexpr std::array<Label, 7> gear_words{{{"neutral", 0},
-                                           {"n", 0},
-                                           {"park", 0},
-                                           {"p", 0},
-                                           {"reverse", 0},
-                                           {"r", 0},
-                                           {"none", 0}}};
+constexpr std::array<Label, 7> gear_words{
+    {{"neutral", 0}, {"n", 0}, {"park", 0}, {"p", 0}, {"reverse", 0}, {"r", 0}, {"none", 0}}};
 
 std::string normalised(std::string_view label) {
   std::string s;
@@ -72,6 +67,11 @@ std::optional<double> code_of(dsp::Channel c, std::string_view label) {
     for (const Label& l : tcc_labels) {
       if (l.text == s) return l.code;
     }
+    // Longer labels ("Lock-up engaged", "TCC unlocked"): the word that decides, negations first.
+    const auto has = [&](std::string_view w) { return s.find(w) != std::string::npos; };
+    if (has("unlock") || has("open") || has("disengag") || has("releas")) return 0.0;
+    if (has("slip")) return 1.0;
+    if (has("lock") || has("engag") || has("closed")) return 2.0;
     return std::nullopt;
   }
   if (c == dsp::Channel::gear) {

@@ -25,6 +25,7 @@ namespace dl::pipeline {
 struct ValueCode {
   double value = 0.0;  // as decoded (DBC physical value)
   double code = 0.0;   // the channel's code
+  friend bool operator==(const ValueCode&, const ValueCode&) = default;
 };
 
 // True for the channels with a vocabulary (tcc_locked, gear).

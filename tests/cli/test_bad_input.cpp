@@ -95,6 +95,10 @@ const std::vector<BadInput> cases = {
     {"analyze --config {d}/syntax.yaml --log {d}/base.log", 2, "{d}/syntax.yaml:"},
     {"analyze --config {d}/junk.bin --log {d}/base.log", 2, "{d}/junk.bin"},
     {"analyze --config {d}/unknown_key.yaml --log {d}/base.log", 2, "unknown_section: unknown key"},
+    {"analyze --config {d}/dup_key.yaml --log {d}/base.log", 2, "duplicate key 'detector.pedal_on_pct' (first at line"},
+    {"analyze --config {d}/dup_channel.yaml --log {d}/base.log", 2, "duplicate key 'channels.tiss_rpm' (first at line"},
+    {"analyze --config {d}/tcc_bad_label.yaml --log {d}/base.log", 2, "channels.tcc_locked.values: 'warp' is not a label of tcc_locked"},
+    {"analyze --config {d}/ok.yaml --log {d}/tcc_foreign.log -q", 0, "reads 1 (slipping) on"},
     {"analyze --config {d}/no_dbc_key.yaml --log {d}/base.log", 2, "dbc: missing"},
     {"analyze --config {d}/dbc_dir.yaml --log {d}/base.log", 2, "dbc"},
     {"analyze --config {d}/dbc_absent.yaml --log {d}/base.log", 2, "absent.dbc"},
@@ -138,6 +142,8 @@ const std::vector<BadInput> cases = {
     {"modes --config {d}/veh_range.yaml", 2, "engine.inertia_kgm2"},
     {"modes --config {d}/veh_nan.yaml", 2, "engine.inertia_kgm2"},
     {"modes --config {d}/veh_text.yaml", 2, "engine.inertia_kgm2"},
+    {"modes --config {d}/veh_dup.yaml", 2, "duplicate key 'engine.inertia_kgm2' (first at line"},
+    {"sim --scenario {d}/scn_dup.yaml --dbc {dbc} --out {d}/sim.log", 2, "duplicate key 'seed' (first at line"},
     {"modes --config {d}/syntax.yaml", 2, "{d}/syntax.yaml:"},
     {"sweep --config {d}/veh_range.yaml --param engine.inertia_kgm2", 2, "engine.inertia_kgm2"},
     {"sweep --param no.such_param", 2, "no.such_param"},
@@ -327,6 +333,17 @@ struct Scratch {
     write("gear15.log", filter(base, all, [](const std::string& l) { return id_is(l, "0D4") ? set_gear(l, 15) : l; }));
     write("short_dlc.log",
           filter(base, all, [](const std::string& l) { return id_is(l, "0D0") ? l.substr(0, l.find('#') + 7) : l; }));
+    write("tcc_foreign.log", filter(base, all, [](const std::string& l) {  // TccState 2 -> 1, 1 -> 0
+            if (!id_is(l, "0D4")) return l;
+            std::string x = l;
+            const auto hash = x.find('#');
+            const int b = std::stoi(x.substr(hash + 1, 2), nullptr, 16);
+            const int tcc = (b >> 4) & 3;
+            char buf[3];
+            std::snprintf(buf, sizeof buf, "%02X", (b & 0xCF) | ((tcc == 2 ? 1 : 0) << 4));
+            x.replace(hash + 1, 2, buf);
+            return x;
+          }));
     write("long_dlc.log", filter(base, all, [](const std::string& l) {
             return id_is(l, "0D4") ? l.substr(0, l.find('#') + 1) + "000000" : l;
           }));
@@ -378,6 +395,11 @@ struct Scratch {
     write("no_seat.yaml", replace_line(ok, "  seat_accel_x_g:", ""));
     write("no_gear.yaml", replace_line(ok, "  gear:", ""));
     write("no_prop.yaml", replace_line(ok, "  prop_torque_nm:", ""));
+    write("dup_key.yaml", replace_line(ok, "  pedal_on_pct:", "  pedal_on_pct: 5\n  pedal_on_pct: 6"));
+    write("dup_channel.yaml", replace_line(ok, "  tiss_rpm:", tiss + "\n" + tiss));
+    write("tcc_bad_label.yaml",
+          replace_line(ok, "  tcc_locked:",
+                       "  tcc_locked: {message: TCM_Status, signal: TccState, values: {0: open, 1: warp}}"));
   }
 
   void make_dbcs() const {
@@ -395,8 +417,10 @@ struct Scratch {
     write("veh_range.yaml", replace_line(v, "  inertia_kgm2:", "  inertia_kgm2: -1"));
     write("veh_nan.yaml", replace_line(v, "  inertia_kgm2:", "  inertia_kgm2: .nan"));
     write("veh_text.yaml", replace_line(v, "  inertia_kgm2:", "  inertia_kgm2: heavy"));
+    write("veh_dup.yaml", replace_line(v, "  inertia_kgm2:", "  inertia_kgm2: 0.2\n  inertia_kgm2: 0.3"));
     const std::string s = run_tool::read_file(source_dir + "/config/scenarios/road_g3_56.yaml");
     write("scn_unknown.yaml", s + "warp_factor: 9\n");
+    write("scn_dup.yaml", s + "seed: 99\n");
   }
 };
 
