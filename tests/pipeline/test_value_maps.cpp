@@ -146,7 +146,8 @@ TEST_CASE("values in the analyzer file: a map, dbc labels, and labels outside th
   try {
     const std::string pedal = "  pedal_pct: {message: ECM_Pedal, signal: AccelPedalPosition}";
     std::string y = yaml;
-    y.replace(y.find(pedal), pedal.size(), "  pedal_pct: {message: ECM_Pedal, signal: AccelPedalPosition, values: {0: open}}");
+    y.replace(y.find(pedal), pedal.size(),
+              "  pedal_pct: {message: ECM_Pedal, signal: AccelPedalPosition, values: {0: open}}");
     std::ofstream(dir + "/b.yaml") << y;
     (void)dl::pipeline::load_analyzer_config(dir + "/b.yaml");
     FAIL("values on a continuous channel must be an error");

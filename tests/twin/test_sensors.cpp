@@ -352,7 +352,7 @@ TEST_CASE("the defaults reproduce the bundled recording's frames", "[twin][senso
   CHECK(i > 4000);
 }
 
-TEST_CASE("the rough-sensor scenarios: one sensors block, counted speeds on every analyzed wheel",
+TEST_CASE("the rough-sensor scenarios: one sensors block, counted ring-gear and wheel speeds",
           "[twin][sensors][rough]") {
   std::vector<std::string> names;
   for (const auto& e : std::filesystem::directory_iterator(source_dir + "/config/scenarios")) {
@@ -371,9 +371,9 @@ TEST_CASE("the rough-sensor scenarios: one sensors block, counted speeds on ever
     sensors_only.sensors = rough.params.sensors;
     CHECK(to_yaml(sensors_only) == to_yaml(rough.params));  // nothing but the sensors changed
     const SensorsSection& s = rough.params.sensors;
-    for (SpeedMethod m : {s.tis_speed_method, s.tos_speed_method, s.diff_speed_method, s.wheel_speed_method}) {
+    for (SpeedMethod m : {s.diff_speed_method, s.wheel_speed_method})
       CHECK(s.method(m) == SpeedMethod::count_per_cycle);
-    }
+    for (SpeedMethod m : {s.tis_speed_method, s.tos_speed_method}) CHECK(s.method(m) == SpeedMethod::edge_timed);
     CHECK(s.method(s.engine_speed_method) == SpeedMethod::edge_timed);
     for (double rms : {s.tis_pitch_error_rms, s.tos_pitch_error_rms, s.diff_pitch_error_rms, s.wheel_pitch_error_rms}) {
       CHECK(rms == 0.01);
@@ -385,11 +385,10 @@ TEST_CASE("the rough-sensor scenarios: one sensors block, counted speeds on ever
   }
 }
 
-TEST_CASE("a rough recording: speeds in whole teeth per 10 ms cycle, ~3 ring-gear teeth a reading",
+TEST_CASE("a rough recording: counted speeds in whole teeth per 10 ms cycle, ~3 ring-gear teeth a reading",
           "[twin][sensors][rough][recording]") {
   const auto frames = record(road("rough_g4_73", 4.0));
-  const std::map<std::string, double> teeth{
-      {"DiffSpeed", 40}, {"TransInputSpeed", 36}, {"TransOutputSpeed", 48}, {"WheelSpeedRL", 50}};
+  const std::map<std::string, double> teeth{{"DiffSpeed", 40}, {"WheelSpeedRL", 50}};  // the counted ones
   for (const auto& [name, n] : teeth) {
     INFO(name);
     const double rpm_per_tooth = 60.0 / (n * 0.01);

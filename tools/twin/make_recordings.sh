@@ -4,7 +4,7 @@
 # as it is, `xz -dc F.log.xz | canplayer` replays it) with its truth JSON. Deterministic: the
 # scenario seeds fix the sensor noise and bus timing, so re-running gives identical files.
 #
-# The rough-sensor set (rough_g*): the same drives and seeds as road_g*, measured with counted
+# The rough-sensor set (rough_g*): the same drives and seeds as road_g*, measured with counted ring-gear and wheel
 # speeds, 1 % tooth errors and an unfiltered torque bridge (config/scenarios/rough_g*.yaml), each
 # long enough for 11 tip-ins with their tip-outs (the scenario's own duration). Other seeds of
 # the same set: `driveline sim --scenario config/scenarios/rough_g3_56.yaml --seed N ...`.
