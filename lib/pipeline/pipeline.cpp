@@ -130,6 +130,11 @@ void Pipeline::bind(const can::Codec& codec) {
       map.n = static_cast<std::uint8_t>(values.size());
     }
     slot_map_.push_back(map);
+    if (!(std::isfinite(b->latency_s) && b->latency_s >= 0.0 && b->latency_s < config_.bank.max_latency_s))
+      throw std::invalid_argument(
+          text_format("channels.{}: latency_s must be finite, >= 0 and below the grid's wait of {} s", name,
+                      config_.bank.max_latency_s));
+    slot_latency_ns_.push_back(std::llround(b->latency_s * 1e9));
   }
   selection_.emplace(codec, refs);
   slot_values_.assign(selection_->max_bound_per_message(), can::SlotValue{});
@@ -289,7 +294,7 @@ void Pipeline::ingest(const can::CanFrame& frame, std::uint64_t ordinal) noexcep
     const can::SlotValue& v = slot_values_[k];
     double x = slot_scale_[v.slot] * v.value + slot_offset_[v.slot];
     if (slot_map_[v.slot].n > 0 && !map_value(v.slot, v.value, x)) continue;
-    bank_.push(slot_channel_[v.slot], frame.timestamp_ns, x);
+    bank_.push(slot_channel_[v.slot], frame.timestamp_ns - slot_latency_ns_[v.slot], x);
   }
   dsp::GridRow row;
   while (bank_.next_row(row)) process_row(row);

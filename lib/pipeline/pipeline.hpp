@@ -54,6 +54,12 @@ struct ChannelBinding {
   // scale/offset; a value not listed is unexpected (counted, dropped). Empty: the channel's own
   // codes are expected as they are.
   std::vector<ValueCode> values;
+  // How long before its frame's timestamp the value was measured (s, >= 0): a speed counted over
+  // a message cycle describes the middle of that cycle, half a cycle before the frame; a filtered
+  // bridge lags by its group delay. The resampler places the value at frame time - latency_s, so
+  // every estimator sees the channels aligned (a lag between relative speed and torque biases the
+  // lash loop). In the analyzer file a number or `half_cycle` (from the DBC's GenMsgCycleTime).
+  double latency_s = 0.0;
 };
 
 enum class ShuffleSignal : std::uint8_t { tis, tos, diff, prop_torque, engine };
@@ -289,6 +295,7 @@ class Pipeline {
     std::uint8_t n = 0;
   };
   std::vector<SlotMap> slot_map_;
+  std::vector<std::int64_t> slot_latency_ns_;
   std::vector<can::SlotValue> slot_values_;  // one frame's decoded bound signals
 
   dsp::ChannelBank bank_;

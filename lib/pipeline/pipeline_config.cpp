@@ -289,10 +289,18 @@ struct Loader {
             out.explicit_scale[dsp::index(*c)] = true;
           } else if (field == "offset") {
             binding.offset = f.second.as<double>();
+          } else if (field == "latency_s") {
+            if (f.second.IsScalar() && f.second.Scalar() == "half_cycle") {
+              half_cycle[dsp::index(*c)] = true;
+            } else if (!config::parse_number(f.second, binding.latency_s) || !(binding.latency_s >= 0.0) ||
+                       binding.latency_s > 0.2) {
+              problem(f.second, key + ".latency_s", "a number of seconds in [0, 0.2], or half_cycle");
+              ok = false;
+            }
           } else if (field == "values") {
             ok = value_map(*c, f.second, key + ".values", binding) && ok;
           } else {
-            problem(f.first, key + "." + field, "unknown field (message, signal, scale, offset, values)");
+            problem(f.first, key + "." + field, "unknown field (message, signal, scale, offset, latency_s, values)");
             ok = false;
           }
         } catch (const YAML::Exception&) {
@@ -337,6 +345,7 @@ struct Loader {
     return ok;
   }
   static constexpr std::size_t max_values = 32;
+  std::array<bool, dsp::channel_count> half_cycle{};
   std::array<bool, dsp::channel_count> values_from_dbc{};
 
   // The DBC's VAL_ labels of the signal as a value map: labelled values take the label's code,
@@ -538,6 +547,13 @@ struct Loader {
         }
       }
       if (m->cycle_time_ms > 0) out.pipeline.bank.channel[c].nominal_cycle_s = m->cycle_time_ms * 1e-3;
+      if (half_cycle[c]) {
+        if (m->cycle_time_ms == 0)
+          problem(channel_nodes[c]["latency_s"], key + ".latency_s",
+                  text_format("half_cycle needs the message's cycle time, and '{}' has no GenMsgCycleTime in {}",
+                              m->name, out.dbc_given));
+        b->latency_s = 0.5e-3 * m->cycle_time_ms;
+      }
     }
   }
 
@@ -663,6 +679,7 @@ std::string analyzer_config_yaml(const AnalyzerConfig& config, std::string_view 
                      b->signal);
     if (config.explicit_scale[c]) s += text_format(", scale: {}", b->scale);
     if (b->offset != 0.0) s += text_format(", offset: {}", b->offset);
+    if (b->latency_s != 0.0) s += text_format(", latency_s: {}", config::format_number(b->latency_s));
     const bool identity =
         std::all_of(b->values.begin(), b->values.end(), [](const ValueCode& v) { return v.value == v.code; });
     if (!identity) {

@@ -11,7 +11,15 @@
 //   channels:                          # logical channel -> DBC message / signal
 //     tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed}
 //     seat_accel_x_g: {message: DAQ_SeatTrackAccel, signal: SeatTrackAccelX}   # m/s^2 -> g by unit
+//     diff_speed_rpm: {message: DAQ_DiffSpeedPropTorque, signal: DiffSpeed, latency_s: half_cycle}
+//     tcc_locked: {message: TCM_Status, signal: TccState, values: {0: open, 1: locked}}
 //   detector: {pedal_on_pct: 5, ...}   # tunables, grouped by stage
+//
+// A binding may declare its measurement latency (`latency_s`: seconds, or `half_cycle` for a
+// speed counted over its message cycle, from the DBC's GenMsgCycleTime) and, for the enumerated
+// channels (tcc_locked, gear), a value map (`values`: {decoded value: label}, or `dbc` for the
+// DBC's VAL_ labels; without one the DBC's labels are used when they name states, else the
+// channel's own codes are expected). See channel_values.hpp and ChannelBinding.
 //
 // The vehicle block has one owner, this file: nothing is taken from the twin's vehicle file and
 // nothing has a default, so a missing or bad field is an error naming file:line: vehicle.<key>.

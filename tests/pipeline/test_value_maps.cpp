@@ -156,3 +156,52 @@ TEST_CASE("values in the analyzer file: a map, dbc labels, and labels outside th
   }
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("latency_s: a channel's value is placed latency_s before its frame, as if the frame were stamped then") {
+  // TIS and TOS share TCM_ShaftSpeeds: declaring 5 ms on both must equal restamping its frames.
+  const std::uint32_t speeds = analyzer().dbc.find_message("TCM_ShaftSpeeds")->id;
+  auto declared = analyzer().pipeline;
+  declared.channels[dl::dsp::index(Channel::tiss_rpm)]->latency_s = 0.005;
+  declared.channels[dl::dsp::index(Channel::toss_rpm)]->latency_s = 0.005;
+  const Analysis a = analyse(run().frames, declared);
+  const Analysis b = analyse(run().frames, analyzer().pipeline, [&](dl::can::CanFrame& f) {
+    if (f.id == speeds) f.timestamp_ns -= 5'000'000;
+    return true;
+  });
+  const Analysis none = analyse(run().frames, analyzer().pipeline);
+  REQUIRE(a.events.size() >= 6);
+  CHECK(events_text(a) == events_text(b));
+  CHECK(rom_text(a) == rom_text(b));
+  CHECK(rom_text(a) != rom_text(none));  // it measures something: the lash loop moves
+}
+
+TEST_CASE("latency_s in the analyzer file: seconds or half_cycle from the DBC's cycle time; bad values named") {
+  const std::string dir = (std::filesystem::temp_directory_path() / "dl_latency").string();
+  std::filesystem::create_directories(dir);
+  std::string yaml = run_tool_read(source_dir + "/config/analyzer.yaml");
+  yaml.replace(yaml.find("dbc: ../dbc/vehicle.dbc"), 23, "dbc: " + source_dir + "/dbc/vehicle.dbc");
+  const std::string tiss = "  tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed}";
+  const auto load = [&](const std::string& binding) {
+    std::string y = yaml;
+    y.replace(y.find(tiss), tiss.size(), binding);
+    std::ofstream(dir + "/a.yaml") << y;
+    return dl::pipeline::load_analyzer_config(dir + "/a.yaml");
+  };
+  const auto half = load("  tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed, latency_s: half_cycle}");
+  CHECK(half.pipeline.channels[dl::dsp::index(Channel::tiss_rpm)]->latency_s == Approx(0.005));  // 10 ms cycle
+  const auto fixed = load("  tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed, latency_s: 0.0035}");
+  CHECK(fixed.pipeline.channels[dl::dsp::index(Channel::tiss_rpm)]->latency_s == 0.0035);
+  CHECK(dl::pipeline::analyzer_config_yaml(fixed, "#").find("latency_s: 0.0035") != std::string::npos);
+  for (const char* bad : {"-0.001", "nan", "soon", "1"}) {
+    INFO(bad);
+    try {
+      (void)load(std::string("  tiss_rpm: {message: TCM_ShaftSpeeds, signal: TransInputSpeed, latency_s: ") + bad +
+                 "}");
+      FAIL("accepted");
+    } catch (const dl::config::ConfigError& e) {
+      CHECK(e.problems()[0].find("channels.tiss_rpm.latency_s: a number of seconds in [0, 0.2], or half_cycle") !=
+            std::string::npos);
+    }
+  }
+  std::filesystem::remove_all(dir);
+}
