@@ -435,6 +435,8 @@ std::string expand(std::string text, const std::string& dir) {
 TEST_CASE("bad input files: exit code and a message naming the file, line or key, for every verb", "[cli][input]") {
   REQUIRE(cases.size() >= 80);
   const Scratch scratch;
+  double slowest_s = 0.0;
+  std::string slowest;
   for (const BadInput& c : cases) {
     const std::string args = expand(c.args, scratch.dir);
     const std::string token = expand(c.token, scratch.dir);
@@ -446,5 +448,12 @@ TEST_CASE("bad input files: exit code and a message naming the file, line or key
                       << seconds << " s");
     CHECK(r.exit_code == c.exit_code);
     CHECK((c.on_stdout ? r.out : r.err).find(token) != std::string::npos);
+    if (seconds > slowest_s) {
+      slowest_s = seconds;
+      slowest = args;
+    }
   }
+  // Reported, not asserted (timing is a benchmark's business): the issue wants each case under 5 s
+  // under ASan, and this line is what the closing note quotes.
+  std::printf("bad input: %zu cases, slowest %.3f s: driveline %s\n", cases.size(), slowest_s, slowest.c_str());
 }
