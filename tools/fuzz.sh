@@ -20,7 +20,8 @@ for target in build/fuzz/fuzz/fuzz_*; do
   for s in "${seeds[@]}"; do [ -d "$s" ] && existing+=("$s"); done
   echo "fuzz: $name for ${seconds}s (seeds: ${existing[*]:-none})"
   # -timeout: an input that takes over 10 s is a finding (a hang), not a wait.
-  if ! "$target" -max_total_time="$seconds" -timeout=10 -max_len=1048576 -rss_limit_mb=4096 -print_final_stats=1 \
+  # halt_on_error: the fuzz preset compiles UBSan recoverable, so a report would otherwise scroll by.
+  if ! UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 "$target" -max_total_time="$seconds" -timeout=10 -max_len=1048576 -rss_limit_mb=4096 -print_final_stats=1 \
       -artifact_prefix="build/fuzz/$name-" "$work" "${existing[@]}" > "build/fuzz/$name.log" 2>&1; then
     echo "fuzz: $name FAILED; last lines of build/fuzz/$name.log:"
     tail -40 "build/fuzz/$name.log"
