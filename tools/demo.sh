@@ -31,7 +31,6 @@ vibration dose, m/s^1.75. In the ROM table (std) is the spread of n events.
 LEGEND
 echo
 /usr/bin/python3 tools/demo/rom_vs_truth.py "$out/mixed_drive.analysis.json" "$rec.truth.json"
-echo "(the mixed drive's tip-ins come with the lock-up clutch open: another mode than the locked truth)"
 echo
 echo "analysis JSON: $out/mixed_drive.analysis.json"
 echo
