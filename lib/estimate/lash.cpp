@@ -38,6 +38,8 @@ std::string_view to_string(LashStatus s) noexcept {
       return "stiffness_out_of_range";
     case LashStatus::bad_order:
       return "bad_order";
+    case LashStatus::too_uncertain:
+      return "too_uncertain";
   }
   return "?";
 }
@@ -48,6 +50,8 @@ struct LashEstimator::Workspace {
   std::size_t n_max = 0;
   std::size_t n = 0;  // samples of the last estimate's traces (0: none)
   std::size_t bias_n = 0, pre_n = 0, range_max_n = 0, min_region = 0;
+  double residual_gain = 1.0;  // white-noise power of x - filtfilt(x) per unit input power
+  double dof_ratio = 1.0;      // independent samples per sample after the low-pass
 };
 
 LashEstimator::LashEstimator() = default;
@@ -74,10 +78,22 @@ std::string_view check(const LashConfig& c) {
   if (!(c.k_min_nm_per_deg > 0.0 && c.k_min_nm_per_deg < c.k_max_nm_per_deg))
     return "0 < k_min_nm_per_deg < k_max_nm_per_deg";
   if (!(c.r2_accept >= 0.0 && c.r2_accept <= 1.0)) return "r2_accept must be in [0, 1]";
+  if (!(c.max_rel_sigma > 0.0 && c.max_rel_sigma <= 10.0)) return "max_rel_sigma must be in (0, 10]";
   return {};
 }
 
 std::size_t samples(double s, double fs) noexcept { return static_cast<std::size_t>(std::lround(s * fs)); }
+
+// sum (delta - h)^2 of the zero-phase filter's impulse response h, from an impulse mid-buffer:
+// the fraction of white-noise power left in x - filtfilt(x), to scale the residual back up.
+double residual_gain(const dsp::SosCoefficients& sos, std::size_t n, std::vector<double>& scratch) {
+  std::vector<double> x(n, 0.0), y(n, 0.0);
+  x[n / 2] = 1.0;
+  if (dsp::sosfiltfilt(sos, x, y, scratch) != dsp::FiltfiltStatus::ok) return 1.0;
+  double g = 0.0;
+  for (std::size_t i = 0; i < n; ++i) g += (x[i] - y[i]) * (x[i] - y[i]);
+  return g > 1e-6 ? g : 1.0;
+}
 
 }  // namespace
 
@@ -109,6 +125,8 @@ bool LashEstimator::configure(const LashConfig& config, std::string_view* error)
   ws->pre_n = samples(config.range_pre_s, fs);
   ws->range_max_n = samples(config.range_max_s, fs);
   ws->min_region = static_cast<std::size_t>(config.min_region_samples);
+  ws->residual_gain = residual_gain(ws->lowpass, ws->n_max, ws->scratch);
+  ws->dof_ratio = std::min(1.0, 2.0 * config.lowpass_hz / fs);
   config_ = config;
   ws_ = std::move(ws);
   configured_ = true;
@@ -128,13 +146,15 @@ std::span<const double> LashEstimator::filtered_torque_nm() const noexcept {
 namespace {
 
 struct Line {
-  double slope = 0.0, intercept = 0.0, r2 = 0.0;
+  double slope = 0.0, intercept = 0.0, r2 = 0.0, intercept_se = 0.0;
   bool valid = false;
 };
 
-// polyfit(x, y, 1) and corrcoef(x, y)² over [begin, end), with x shifted by `x_offset`.
-Line fit(std::span<const double> x, std::span<const double> y, std::size_t begin, std::size_t end,
-         double x_offset = 0.0) noexcept {
+// polyfit(x, y, 1) and corrcoef(x, y)² over [begin, end), with x shifted by `x_offset`; the
+// intercept's standard error counts dof_ratio * n independent samples (residuals of filtered
+// signals are correlated over about 1 / (2 f_c)).
+Line fit(std::span<const double> x, std::span<const double> y, std::size_t begin, std::size_t end, double x_offset,
+         double dof_ratio) noexcept {
   Line l;
   if (end <= begin + 1) return l;
   const auto n = static_cast<double>(end - begin);
@@ -156,6 +176,9 @@ Line fit(std::span<const double> x, std::span<const double> y, std::size_t begin
   l.slope = sxy / sxx;
   l.intercept = my - l.slope * mx;
   l.r2 = sxy * sxy / (sxx * syy);
+  const double n_eff = std::max(3.0, dof_ratio * n);
+  const double s2 = std::max(0.0, syy - l.slope * sxy) / n * n_eff / (n_eff - 2.0);  // per sample
+  l.intercept_se = std::sqrt(s2 * (1.0 / n_eff + mx * mx / (sxx / n * n_eff)));
   l.valid = true;
   return l;
 }
@@ -228,6 +251,10 @@ LashEstimate LashEstimator::estimate(const LashWindow& w) noexcept {
   }
   e.range_end = end + 1;
   fit_regions(e);
+  if (e.coast.size() > 0 && e.drive.size() > 0) {
+    uncertainty(w, e);
+    if (e.ok() && e.lash_sigma_deg > config_.max_rel_sigma * e.lash_deg) e.status = LashStatus::too_uncertain;
+  }
   return e;
 }
 
@@ -301,9 +328,10 @@ void LashEstimator::fit_regions(LashEstimate& e) const noexcept {
     }
   }
   e.torque_offset_nm = count > 0 ? offset / static_cast<double>(count) : 0.0;
-  const Line lc = fit(tq, theta, cb, ce, e.torque_offset_nm), ld = fit(tq, theta, db, peak + 1, e.torque_offset_nm);
-  e.coast = {cb, ce, lc.slope, lc.intercept, lc.r2};
-  e.drive = {db, peak + 1, ld.slope, ld.intercept, ld.r2};
+  const Line lc = fit(tq, theta, cb, ce, e.torque_offset_nm, ws.dof_ratio),
+             ld = fit(tq, theta, db, peak + 1, e.torque_offset_nm, ws.dof_ratio);
+  e.coast = {cb, ce, lc.slope, lc.intercept, lc.r2, lc.intercept_se};
+  e.drive = {db, peak + 1, ld.slope, ld.intercept, ld.r2, ld.intercept_se};
   e.k_coast_nm_per_deg = lc.slope != 0.0 ? 1.0 / lc.slope : 0.0;
   e.k_drive_nm_per_deg = ld.slope != 0.0 ? 1.0 / ld.slope : 0.0;
   e.lash_deg = ld.intercept - lc.intercept;
@@ -317,6 +345,50 @@ void LashEstimator::fit_regions(LashEstimate& e) const noexcept {
   } else {
     e.status = LashStatus::ok;
   }
+}
+
+// Design note step 9: the walk of the integrated speed noise over the traverse and the bias, and
+// the two intercepts' standard errors, in quadrature.
+void LashEstimator::uncertainty(const LashWindow& w, LashEstimate& e) const noexcept {
+  const Workspace& ws = *ws_;
+  double ss = 0.0;
+  const std::size_t from = e.range_begin - ws.bias_n;
+  for (std::size_t i = from; i < e.range_end; ++i) {
+    const double r = (w.upstream_rpm[i] - w.downstream_rpm[i]) - (ws.up[i] - ws.down[i]);
+    ss += r * r;
+  }
+  const double sigma_v = std::sqrt(ss / static_cast<double>(e.range_end - from) / ws.residual_gain);
+  // lash = sum_k c_k theta_k with c the drive intercept's least-squares weights less the coast's
+  // (sum c = 0). With theta a random walk of steps e_m, lash noise = sum_m e_m C_m, C_m the tail
+  // sum of c from m: the walk's variance is step^2 sum C_m^2, exact for any region shapes. A bias
+  // error b tilts theta by b (k - begin): it adds step^2 / B (sum_k c_k k)^2; sum c_k k is the
+  // traverse N between the two intercepts' effective positions.
+  const std::span<const double> tq(ws.torque.data(), ws.n);
+  const auto weight = [&](const LashRegion& r, std::size_t k) {
+    double mx = 0.0, sxx = 0.0;
+    for (std::size_t i = r.begin; i < r.end; ++i) mx += tq[i] - e.torque_offset_nm;
+    mx /= static_cast<double>(r.size());
+    for (std::size_t i = r.begin; i < r.end; ++i)
+      sxx += (tq[i] - e.torque_offset_nm - mx) * (tq[i] - e.torque_offset_nm - mx);
+    return 1.0 / static_cast<double>(r.size()) - mx * (tq[k] - e.torque_offset_nm - mx) / sxx;
+  };
+  double tail = 0.0, walk = 0.0, traverse = 0.0;
+  for (std::size_t k = e.drive.end; k-- > e.coast.begin;) {
+    double c = 0.0;
+    if (k >= e.drive.begin && k < e.drive.end) c += weight(e.drive, k);
+    if (k >= e.coast.begin && k < e.coast.end) c -= weight(e.coast, k);
+    tail += c;
+    walk += tail * tail;
+    traverse += c * static_cast<double>(k - e.coast.begin);
+  }
+  walk -= tail * tail;  // C at the first coast sample is sum c = 0 up to rounding: no step before it
+  const double step_deg = 6.0 * sigma_v / config_.sample_rate_hz;  // one sample's angle noise
+  const double bias_term = ws.bias_n > 0 ? traverse * traverse / static_cast<double>(ws.bias_n) : 0.0;
+  e.speed_noise_rpm = sigma_v;
+  e.traverse_samples = traverse;
+  e.walk_sigma_deg = step_deg * std::sqrt(std::max(0.0, walk) + bias_term);
+  e.fit_sigma_deg = std::hypot(e.coast.intercept_se_deg, e.drive.intercept_se_deg);
+  e.lash_sigma_deg = std::hypot(e.walk_sigma_deg, e.fit_sigma_deg);
 }
 
 }  // namespace dl::estimate

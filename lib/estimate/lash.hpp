@@ -39,6 +39,27 @@
 //     are within [k_min, k_max] (lashleadlag: positive slope and 10–1000 Nm/deg for its torque;
 //     our default floor is 2 Nm/deg because the pipeline passes the torque at the TIS plane, where
 //     a low gear's series stiffness is near 10 Nm/deg).
+//  9. the uncertainty (issue 8: with tone-wheel noise r² stays near 1 while the value is far off,
+//     because a random walk in the displacement is smooth and fits a line well). lash_sigma_deg
+//     is the quadrature sum of
+//     (a) the walk: the relative-speed noise sigma_v (rpm) is the rms of the raw relative speed
+//         less its low-passed copy over the bias span and the range, scaled to the full band by
+//         the filter's exact white-noise residual gain (computed in configure()). Modelled as
+//         white at the grid rate, its integral is a random walk: between the centroids of the
+//         coast and drive regions, N samples apart, the displacement gains 6 sigma_v dt sqrt(N)
+//         (deg; 6 deg/s per rpm); the bias, a mean over B samples, adds 6 sigma_v dt N / sqrt(B)
+//         (its error times the traverse). The low-pass does not change this: its DC gain is 1 and
+//         the traverse is long against its impulse response;
+//     (b) the lines: the least-squares standard error of each intercept at zero torque, with
+//         the residual degrees of freedom cut to the filter's independent samples (about
+//         2 lowpass_hz per second: the residuals of filtered signals are correlated).
+//     The white model is the conservative one for a tone wheel: a per-tooth pitch error repeats
+//     every revolution, so its integral is bounded by the pattern's cumulative error instead of
+//     growing like sqrt(N) — for a traverse of a revolution or more the walk overstates it. It
+//     understates noise that is correlated at the grid rate (a speed held over a longer message
+//     cycle); the per-gear statistics' Birge ratio then widens the interval (stats.hpp).
+//  10. rejected as too_uncertain when lash_sigma_deg > max_rel_sigma * lash_deg: a value whose
+//     own noise is comparable to it carries no information the per-gear figure could use.
 //
 // configure() allocates the window-sized buffers; estimate() allocates nothing and is noexcept.
 #pragma once
@@ -64,6 +85,7 @@ enum class LashStatus : std::uint8_t {
   poor_fit,                // a line's r² below r2_accept
   stiffness_out_of_range,  // a contact stiffness outside [k_min, k_max] (or a negative slope)
   bad_order,               // drive intercept not above the coast intercept
+  too_uncertain,           // lash_sigma_deg above max_rel_sigma * lash_deg
 };
 [[nodiscard]] std::string_view to_string(LashStatus s) noexcept;
 
@@ -84,6 +106,7 @@ struct LashConfig {
   double k_min_nm_per_deg = 2.0;
   double k_max_nm_per_deg = 1000.0;
   double r2_accept = 0.2;
+  double max_rel_sigma = 0.5;  // reject when lash_sigma_deg > this * lash_deg, (0, 10]
 };
 
 struct LashRegion {
@@ -92,6 +115,7 @@ struct LashRegion {
   double slope_deg_per_nm = 0.0;
   double intercept_deg = 0.0;  // displacement at zero (offset-corrected) torque
   double r2 = 0.0;
+  double intercept_se_deg = 0.0;  // least-squares standard error, residual dof cut to the filter's
   [[nodiscard]] std::size_t size() const noexcept { return end > begin ? end - begin : 0; }
 };
 
@@ -108,6 +132,13 @@ struct LashEstimate {
   std::size_t range_end = 0;
   double pre_torque_nm = 0.0;   // T0, the steady torque before the event
   double peak_torque_nm = 0.0;  // Tp, at the overshoot
+  // Standard uncertainty of lash_deg (design note step 9) and its parts, also when not ok (0 when
+  // the regions were not found).
+  double lash_sigma_deg = 0.0;
+  double walk_sigma_deg = 0.0;    // (a) the integrated speed noise over the traverse and the bias
+  double fit_sigma_deg = 0.0;     // (b) both intercepts' standard errors in quadrature
+  double speed_noise_rpm = 0.0;   // sigma_v, the relative speed's white-noise estimate
+  double traverse_samples = 0.0;  // N, coast-region centroid to drive-region centroid
   [[nodiscard]] bool ok() const noexcept { return status == LashStatus::ok; }
 };
 
@@ -149,6 +180,7 @@ class LashEstimator {
   [[nodiscard]] static std::size_t overshoot(std::span<const double> x, std::size_t reversal,
                                              std::size_t last) noexcept;
   void fit_regions(LashEstimate& e) const noexcept;
+  void uncertainty(const LashWindow& w, LashEstimate& e) const noexcept;
   LashConfig config_{};
   bool configured_ = false;
   std::unique_ptr<Workspace> ws_;
