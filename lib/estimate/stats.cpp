@@ -225,6 +225,184 @@ template class GatedStats<3>;
 
 }  // namespace detail
 
+// ---- intervals ----
+
+double t975(std::uint64_t df) noexcept {
+  static constexpr std::array<double, 31> table{
+      1.959964, 12.706205, 4.302653, 3.182446, 2.776445, 2.570582, 2.446912, 2.364624, 2.306004, 2.262157, 2.228139,
+      2.200985, 2.178813,  2.160369, 2.144787, 2.131450, 2.119905, 2.109816, 2.100922, 2.093024, 2.085963, 2.079614,
+      2.073873, 2.068658,  2.063899, 2.059539, 2.055529, 2.051831, 2.048407, 2.045230, 2.042272};  // scipy t.ppf
+  if (df < table.size()) return table[df];
+  // Cornish-Fisher expansion about z (error < 1e-4 beyond 30 dof).
+  const double z = table[0], v = static_cast<double>(df);
+  return z + (z * z * z + z) / (4.0 * v) + (5.0 * std::pow(z, 5) + 16.0 * z * z * z + 3.0 * z) / (96.0 * v * v);
+}
+
+std::size_t mad_screen(const double* x, std::size_t n, double k, bool* keep, double* scratch) noexcept {
+  for (std::size_t i = 0; i < n; ++i) keep[i] = true;
+  if (n < 5) return n;
+  const auto median = [&]() {
+    std::sort(scratch, scratch + n);
+    return n % 2 == 1 ? scratch[n / 2] : 0.5 * (scratch[n / 2 - 1] + scratch[n / 2]);
+  };
+  std::copy(x, x + n, scratch);
+  const double med = median();
+  double mean_abs = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    scratch[i] = std::abs(x[i] - med);
+    mean_abs += scratch[i];
+  }
+  double sigma = 1.4826 * median();
+  if (sigma == 0.0) sigma = 1.2533 * mean_abs / static_cast<double>(n);  // over half identical
+  const double limit = std::max(k, n < 8 ? 8.0 : 5.0) * sigma;
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    keep[i] = !(sigma > 0.0 && std::abs(x[i] - med) > limit);
+    if (keep[i]) ++kept;
+  }
+  return kept;
+}
+
+// ---- shuffle: gated figures, intervals from the screened history ----
+
+void ShuffleStats::configure(const RobustStatsConfig& c) noexcept {
+  g_.configure(c);
+  screen_k_ = std::clamp(std::isfinite(c.reject_sigma) ? c.reject_sigma : 2.0, 1.0, 10.0);
+  h_n_ = 0;
+  h_next_ = 0;
+}
+
+AddResult ShuffleStats::add(double freq_hz, double zeta, double amplitude) noexcept {
+  const AddResult r = g_.add({freq_hz, zeta, amplitude});
+  if (r == AddResult::nonfinite) return r;
+  h_[0][h_next_] = freq_hz;
+  h_[1][h_next_] = zeta;
+  h_next_ = (h_next_ + 1) % history_capacity;
+  h_n_ = std::min(h_n_ + 1, history_capacity);
+  return r;
+}
+
+ShuffleStatsSummary ShuffleStats::summary() const noexcept {
+  ShuffleStatsSummary out{g_.summary(0), g_.summary(1), g_.summary(2), {}, {}};
+  std::array<bool, history_capacity> keep{};
+  std::array<double, history_capacity> scratch{};
+  const std::size_t kept = mad_screen(h_[0].data(), h_n_, screen_k_, keep.data(), scratch.data());
+  if (kept < 2) return out;
+  std::array<Interval*, 2> dst{&out.freq_ci95_hz, &out.zeta_ci95};
+  for (std::size_t c = 0; c < 2; ++c) {
+    Welford w;
+    for (std::size_t i = 0; i < h_n_; ++i) {
+      if (keep[i]) w.add(h_[c][i]);
+    }
+    const double half = t975(kept - 1) * w.stddev() / std::sqrt(static_cast<double>(kept));
+    *dst[c] = {true, w.mean() - half, w.mean() + half};
+  }
+  return out;
+}
+
+// ---- lash: stored values, MAD screen over all, inverse-variance mean ----
+
+void LashStats::configure(const RobustStatsConfig& c) noexcept {
+  config_ = c;
+  config_.reject_sigma = std::clamp(std::isfinite(c.reject_sigma) ? c.reject_sigma : 2.0, 1.0, 10.0);
+  config_.min_count = std::clamp<std::uint32_t>(c.min_count, 3, 16);
+  reset();
+}
+
+void LashStats::reset() noexcept {
+  n_ = 0;
+  next_ = 0;
+  evicted_ = 0;
+  nonfinite_ = 0;
+}
+
+AddResult LashStats::add(double lash_deg, double sigma_deg, double k_drive_nm_per_deg,
+                         double k_coast_nm_per_deg) noexcept {
+  if (!std::isfinite(lash_deg) || !std::isfinite(sigma_deg) || !(sigma_deg > 0.0) ||
+      !std::isfinite(k_drive_nm_per_deg) || !std::isfinite(k_coast_nm_per_deg)) {
+    ++nonfinite_;
+    return AddResult::nonfinite;
+  }
+  const std::size_t at = next_;
+  v_[at] = {lash_deg, sigma_deg, k_drive_nm_per_deg, k_coast_nm_per_deg};
+  next_ = (next_ + 1) % lash_capacity;
+  if (n_ < lash_capacity) {
+    ++n_;
+  } else {
+    ++evicted_;
+  }
+  if (n_ < config_.min_count) return AddResult::pending;
+  std::array<bool, lash_capacity> keep{};
+  (void)screen(keep);
+  return keep[at] ? AddResult::accepted : AddResult::rejected;
+}
+
+namespace {
+
+double median_sorted(std::array<double, LashStats::lash_capacity>& v, std::size_t n) noexcept {
+  std::sort(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n));
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
+std::size_t LashStats::screen(std::array<bool, lash_capacity>& keep) const noexcept {
+  keep.fill(false);
+  std::array<double, lash_capacity> x{}, scratch{};
+  for (std::size_t i = 0; i < n_; ++i) x[i] = v_[i].lash_deg;
+  return mad_screen(x.data(), n_, config_.reject_sigma, keep.data(), scratch.data());
+}
+
+LashStatsSummary LashStats::summary() const noexcept {
+  LashStatsSummary out;
+  out.stored = n_;
+  out.evicted = evicted_;
+  std::array<bool, lash_capacity> keep{};
+  const std::size_t kept = screen(keep);
+  out.lash_deg.rejected = n_ - kept;
+  out.lash_deg.nonfinite = nonfinite_;
+  if (kept == 0) return out;
+  std::array<std::array<double, lash_capacity>, 3> sorted{};
+  std::array<Welford, 3> plain{};
+  double sw = 0.0, swx = 0.0;
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < n_; ++i) {
+    if (!keep[i]) continue;
+    const LashEntry& e = v_[i];
+    const std::array<double, 3> x{e.lash_deg, e.k_drive_nm_per_deg, e.k_coast_nm_per_deg};
+    for (std::size_t c = 0; c < 3; ++c) {
+      sorted[c][j] = x[c];
+      plain[c].add(x[c]);
+    }
+    ++j;
+    // A floor on sigma keeps one value from taking all the weight.
+    const double s = std::max(e.sigma_deg, 1e-3 * std::abs(e.lash_deg));
+    sw += 1.0 / (s * s);
+    swx += e.lash_deg / (s * s);
+  }
+  const double wmean = swx / sw;
+  double chi2 = 0.0;
+  for (std::size_t i = 0; i < n_; ++i) {
+    if (!keep[i]) continue;
+    const double s = std::max(v_[i].sigma_deg, 1e-3 * std::abs(v_[i].lash_deg));
+    chi2 += (v_[i].lash_deg - wmean) * (v_[i].lash_deg - wmean) / (s * s);
+  }
+  std::array<StatsSummary*, 3> dst{&out.lash_deg, &out.k_drive_nm_per_deg, &out.k_coast_nm_per_deg};
+  for (std::size_t c = 0; c < 3; ++c) {
+    dst[c]->n = kept;
+    dst[c]->mean = plain[c].mean();
+    dst[c]->std = plain[c].stddev();
+    dst[c]->median = median_sorted(sorted[c], kept);
+  }
+  out.lash_deg.mean = wmean;
+  out.internal_sigma_deg = 1.0 / std::sqrt(sw);
+  out.birge_ratio = kept >= 2 ? std::sqrt(chi2 / static_cast<double>(kept - 1)) : 0.0;
+  const double half = std::max(t975(0) * out.internal_sigma_deg,
+                               kept >= 2 ? t975(kept - 1) * out.internal_sigma_deg * out.birge_ratio : 0.0);
+  out.lash_ci95_deg = {true, wmean - half, wmean + half};
+  return out;
+}
+
 // ---- tables ----
 
 void EstimateTables::configure(const RobustStatsConfig& c) noexcept {
@@ -251,10 +429,10 @@ bool EstimateTables::add_shuffle(int gear, EventKind kind, double freq_hz, doubl
   return true;
 }
 
-bool EstimateTables::add_lash(int gear, double lash_deg, double k_drive_nm_per_deg, double k_coast_nm_per_deg,
-                              AddResult* result) noexcept {
+bool EstimateTables::add_lash(int gear, double lash_deg, double sigma_deg, double k_drive_nm_per_deg,
+                              double k_coast_nm_per_deg, AddResult* result) noexcept {
   if (!gear_ok(gear)) return false;
-  const AddResult r = lash_[slot(gear)].add(lash_deg, k_drive_nm_per_deg, k_coast_nm_per_deg);
+  const AddResult r = lash_[slot(gear)].add(lash_deg, sigma_deg, k_drive_nm_per_deg, k_coast_nm_per_deg);
   if (result != nullptr) *result = r;
   return true;
 }

@@ -415,7 +415,8 @@ void Pipeline::handle_event() noexcept {
   }
   if (r.lash.ok()) {
     r.in_rom_lash = true;
-    r.rom_lash = rom_.add_lash(gear, r.lash.lash_deg, r.lash.k_drive_nm_per_deg, r.lash.k_coast_nm_per_deg);
+    r.rom_lash = rom_.add_lash(gear, r.lash.lash_deg, r.lash.lash_sigma_deg, r.lash.k_drive_nm_per_deg,
+                               r.lash.k_coast_nm_per_deg);
     if (r.rom_lash == estimate::AddResult::accepted) ++diag_.rom_lash_accepted;
     if (r.rom_lash == estimate::AddResult::rejected) ++diag_.rom_lash_rejected;
     if (r.rom_lash == estimate::AddResult::pending) ++diag_.rom_lash_pending;

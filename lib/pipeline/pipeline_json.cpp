@@ -17,11 +17,28 @@ ordered_json number(bool valid, double v) {
   return valid && std::isfinite(v) ? ordered_json(v) : ordered_json(nullptr);
 }
 
+ordered_json interval(const estimate::Interval& i) {
+  if (!i.valid || !std::isfinite(i.lo) || !std::isfinite(i.hi)) return nullptr;
+  return ordered_json::array({i.lo, i.hi});
+}
+
+// "none": no event; "one_event": a value without an interval; "not_converged": the interval is
+// wider than the limit, so the value is withheld (null) and only the interval shown.
+const char* shuffle_status(const rom::ShuffleParams& p) {
+  if (!p.valid) return "none";
+  if (!p.freq_ci95_hz.valid) return "one_event";
+  return p.converged ? "ok" : "not_converged";
+}
+
 ordered_json shuffle_json(const rom::ShuffleParams& p) {
-  return {{"freq_hz", number(p.valid, p.freq_hz)},
-          {"zeta", number(p.valid, p.zeta)},
+  const bool shown = p.valid && (p.converged || !p.freq_ci95_hz.valid);
+  return {{"freq_hz", number(shown, p.freq_hz)},
+          {"zeta", number(shown, p.zeta)},
           {"std_hz", number(p.n >= 2, p.std_hz)},  // one event has no spread: null, not 0
-          {"n", p.n}};
+          {"n", p.n},
+          {"freq_ci95_hz", interval(p.freq_ci95_hz)},
+          {"zeta_ci95", interval(p.zeta_ci95)},
+          {"status", shuffle_status(p)}};
 }
 
 ordered_json resampler_json(const dsp::ResamplerCounters& c) {
@@ -103,11 +120,14 @@ ordered_json rom_json(const rom::RomSnapshot& rom) {
                             {"to", shuffle_json(p.to)},
                             {"ti_open", shuffle_json(p.ti_open)},
                             {"to_open", shuffle_json(p.to_open)},
-                            {"lash_deg", number(l.valid, l.lash_deg)},
+                            {"lash_deg", number(l.valid && l.converged, l.lash_deg)},
                             {"lash_std_deg", number(l.n >= 2, l.lash_std_deg)},
                             {"lash_n", l.n},
                             {"k_drive_nm_deg", number(l.valid, l.k_drive_nm_per_deg)},
-                            {"k_coast_nm_deg", number(l.valid, l.k_coast_nm_per_deg)}};
+                            {"k_coast_nm_deg", number(l.valid, l.k_coast_nm_per_deg)},
+                            {"lash_ci95_deg", interval(l.lash_ci95_deg)},
+                            {"lash_birge_ratio", number(l.n >= 2, l.birge_ratio)},
+                            {"lash_status", !l.valid ? "none" : (l.converged ? "ok" : "not_converged")}};
   }
   return j;
 }

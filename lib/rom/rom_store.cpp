@@ -1,9 +1,15 @@
 #include "rom/rom_store.hpp"
 
+#include <cmath>
+
 namespace dl::rom {
 namespace {
 
-ShuffleParams shuffle_params(const estimate::ShuffleStatsSummary& s) noexcept {
+bool within(const estimate::Interval& i, double value, double max_rel) noexcept {
+  return i.valid && std::isfinite(value) && i.half_width() <= max_rel * std::abs(value);
+}
+
+ShuffleParams shuffle_params(const estimate::ShuffleStatsSummary& s, double max_rel) noexcept {
   ShuffleParams p;
   p.n = s.freq_hz.n;
   p.valid = p.n > 0;
@@ -13,6 +19,9 @@ ShuffleParams shuffle_params(const estimate::ShuffleStatsSummary& s) noexcept {
   p.zeta = s.zeta.median;
   p.zeta_std = s.zeta.std;
   p.rejected = s.freq_hz.rejected;
+  p.freq_ci95_hz = s.freq_ci95_hz;
+  p.zeta_ci95 = s.zeta_ci95;
+  p.converged = within(p.freq_ci95_hz, p.freq_hz, max_rel);
   return p;
 }
 
@@ -25,10 +34,10 @@ estimate::AddResult RomStore::add_shuffle(int gear, estimate::EventKind kind, do
   return r;
 }
 
-estimate::AddResult RomStore::add_lash(int gear, double lash_deg, double k_drive_nm_per_deg,
+estimate::AddResult RomStore::add_lash(int gear, double lash_deg, double sigma_deg, double k_drive_nm_per_deg,
                                        double k_coast_nm_per_deg) noexcept {
   estimate::AddResult r = estimate::AddResult::rejected;
-  if (!tables_.add_lash(gear, lash_deg, k_drive_nm_per_deg, k_coast_nm_per_deg, &r))
+  if (!tables_.add_lash(gear, lash_deg, sigma_deg, k_drive_nm_per_deg, k_coast_nm_per_deg, &r))
     return estimate::AddResult::rejected;
   return r;
 }
@@ -37,14 +46,18 @@ RomSnapshot RomStore::snapshot() const noexcept {
   RomSnapshot out;
   for (int g = 1; g <= config::max_gears; ++g) {
     GearParams& p = out.gear[static_cast<std::size_t>(g - 1)];
-    p.ti = shuffle_params(tables_.shuffle(g, estimate::EventKind::tip_in));
-    p.to = shuffle_params(tables_.shuffle(g, estimate::EventKind::tip_out));
-    p.ti_open = shuffle_params(tables_.shuffle(g, estimate::EventKind::tip_in, estimate::Lockup::open));
-    p.to_open = shuffle_params(tables_.shuffle(g, estimate::EventKind::tip_out, estimate::Lockup::open));
+    const double f = config_.max_freq_ci95_rel;
+    p.ti = shuffle_params(tables_.shuffle(g, estimate::EventKind::tip_in), f);
+    p.to = shuffle_params(tables_.shuffle(g, estimate::EventKind::tip_out), f);
+    p.ti_open = shuffle_params(tables_.shuffle(g, estimate::EventKind::tip_in, estimate::Lockup::open), f);
+    p.to_open = shuffle_params(tables_.shuffle(g, estimate::EventKind::tip_out, estimate::Lockup::open), f);
     const estimate::LashStatsSummary l = tables_.lash(g);
     p.lash.n = l.lash_deg.n;
     p.lash.valid = p.lash.n > 0;
-    p.lash.lash_deg = l.lash_deg.median;
+    p.lash.lash_deg = l.lash_deg.mean;
+    p.lash.lash_ci95_deg = l.lash_ci95_deg;
+    p.lash.birge_ratio = l.birge_ratio;
+    p.lash.converged = within(l.lash_ci95_deg, l.lash_deg.mean, config_.max_lash_ci95_rel);
     p.lash.lash_std_deg = l.lash_deg.std;
     p.lash.k_drive_nm_per_deg = l.k_drive_nm_per_deg.median;
     p.lash.k_coast_nm_per_deg = l.k_coast_nm_per_deg.median;

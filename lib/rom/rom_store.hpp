@@ -24,14 +24,20 @@ struct ShuffleParams {
   double std_hz = 0.0;
   double zeta = 0.0;  // median damping ratio of the events accepted on frequency
   double zeta_std = 0.0;
+  estimate::Interval freq_ci95_hz{};  // mean +- t s / sqrt(n); invalid below two events
+  estimate::Interval zeta_ci95{};
+  bool converged = false;  // freq_ci95_hz valid and its half-width <= max_freq_ci95_rel * freq_hz
   std::uint64_t n = 0;
   std::uint64_t rejected = 0;  // 2-sigma outliers
 };
 
 struct LashParams {
   bool valid = false;
-  double lash_deg = 0.0;  // median
+  double lash_deg = 0.0;  // inverse-variance weighted mean of the MAD-screened values
   double lash_std_deg = 0.0;
+  estimate::Interval lash_ci95_deg{};
+  bool converged = false;  // half-width <= max_lash_ci95_rel * lash_deg
+  double birge_ratio = 0.0;
   double k_drive_nm_per_deg = 0.0;  // median
   double k_coast_nm_per_deg = 0.0;
   std::uint64_t n = 0;
@@ -56,15 +62,19 @@ struct RomSnapshot {
 
 class RomStore {
  public:
-  void configure(const estimate::RobustStatsConfig& config) noexcept { tables_.configure(config); }
+  void configure(const estimate::RobustStatsConfig& config) noexcept {
+    config_ = config;
+    tables_.configure(config);
+  }
   estimate::AddResult add_shuffle(int gear, estimate::EventKind kind, double freq_hz, double zeta, double amplitude,
                                   estimate::Lockup lockup = estimate::Lockup::locked) noexcept;
-  estimate::AddResult add_lash(int gear, double lash_deg, double k_drive_nm_per_deg,
+  estimate::AddResult add_lash(int gear, double lash_deg, double sigma_deg, double k_drive_nm_per_deg,
                                double k_coast_nm_per_deg) noexcept;
   [[nodiscard]] RomSnapshot snapshot() const noexcept;
   [[nodiscard]] const estimate::EstimateTables& tables() const noexcept { return tables_; }
 
  private:
+  estimate::RobustStatsConfig config_{};
   estimate::EstimateTables tables_{};
 };
 

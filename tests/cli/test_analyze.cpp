@@ -135,11 +135,12 @@ TEST_CASE("analyze writes exactly the documented JSON keys and a summary table",
   std::vector<std::string> rom_keys;
   for (const auto& [k, v] : j["rom"]["3"].items()) rom_keys.push_back(k);
   CHECK(rom_keys == std::vector<std::string>{"ti", "to", "ti_open", "to_open", "lash_deg", "lash_std_deg", "lash_n",
-                                             "k_drive_nm_deg", "k_coast_nm_deg"});
+                                             "k_drive_nm_deg", "k_coast_nm_deg", "lash_ci95_deg", "lash_birge_ratio",
+                                             "lash_status"});
   for (const char* side : {"ti", "to"}) {
     std::vector<std::string> keys;
     for (const auto& [k, v] : j["rom"]["3"][side].items()) keys.push_back(k);
-    CHECK(keys == std::vector<std::string>{"freq_hz", "zeta", "std_hz", "n"});
+    CHECK(keys == std::vector<std::string>{"freq_hz", "zeta", "std_hz", "n", "freq_ci95_hz", "zeta_ci95", "status"});
   }
   const json& d = j["diagnostics"];
   for (const char* k :

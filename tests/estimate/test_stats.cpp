@@ -139,14 +139,15 @@ TEST_CASE("non-finite values are counted and ignored; settings are clamped", "[e
 
 TEST_CASE("companions follow the primary value's acceptance", "[estimate][stats]") {
   LashStats l;
-  for (int i = 0; i < 20; ++i) l.add(14.0 + 0.01 * (i % 5), 100.0, 80.0);
-  CHECK(l.add(30.0, 5000.0, 5000.0) == AddResult::rejected);
+  for (int i = 0; i < 20; ++i) l.add(14.0 + 0.01 * (i % 5), 0.5, 100.0, 80.0);
+  CHECK(l.add(30.0, 0.5, 5000.0, 5000.0) == AddResult::rejected);
   const LashStatsSummary s = l.summary();
   CHECK(s.lash_deg.rejected == 1);
   CHECK(s.k_drive_nm_per_deg.mean == Approx(100.0));
   CHECK(s.k_coast_nm_per_deg.mean == Approx(80.0));
   // A non-finite companion makes the whole entry non-finite.
-  CHECK(l.add(14.0, std::nan(""), 80.0) == AddResult::nonfinite);
+  CHECK(l.add(14.0, 0.5, std::nan(""), 80.0) == AddResult::nonfinite);
+  CHECK(l.add(14.0, 0.0, 100.0, 80.0) == AddResult::nonfinite);  // no uncertainty: no weight
 }
 
 TEST_CASE("tables are per gear and event type; gears outside 1..10 are refused", "[estimate][stats]") {
@@ -157,10 +158,10 @@ TEST_CASE("tables are per gear and event type; gears outside 1..10 are refused",
     CHECK(t.add_shuffle(3, EventKind::tip_out, 3.3, 0.11, 8.0));
   }
   AddResult r{};
-  CHECK(t.add_lash(4, 12.0, 90.0, 85.0, &r));
+  CHECK(t.add_lash(4, 12.0, 0.5, 90.0, 85.0, &r));
   CHECK(r == AddResult::pending);
   CHECK_FALSE(t.add_shuffle(0, EventKind::tip_in, 3.0, 0.1, 1.0));
-  CHECK_FALSE(t.add_lash(11, 1.0, 1.0, 1.0));
+  CHECK_FALSE(t.add_lash(11, 1.0, 1.0, 1.0, 1.0));
   CHECK(t.shuffle(3, EventKind::tip_in).freq_hz.n == 6);
   CHECK(t.shuffle(3, EventKind::tip_in).freq_hz.mean == Approx(3.425));
   CHECK(t.shuffle(3, EventKind::tip_out).freq_hz.mean == Approx(3.3));

@@ -61,22 +61,30 @@ void print_events(const nlohmann::ordered_json& events) {
   }
 }
 
+// A value with its 95 % interval; a withheld (not converged) value shows as "-" with the interval.
+std::string with_ci(const nlohmann::ordered_json& v, const nlohmann::ordered_json& ci, const char* f) {
+  std::string s = fmt_or_dash(v, f);
+  if (ci.is_array()) s += fmt::format(" [{}, {}]", fmt_or_dash(ci[0], f), fmt_or_dash(ci[1], f));
+  return s;
+}
+
 void print_rom(const nlohmann::ordered_json& rom) {
-  std::printf("\n%-4s %-6s | %-26s | %-26s | %-22s | %s\n", "gear", "lockup", "TI f_Hz (std) zeta n",
-              "TO f_Hz (std) zeta n", "lash_deg (std) n", "k_drive/k_coast Nm/deg");
+  std::printf("\n%-4s %-6s | %-34s | %-34s | %-28s | %s\n", "gear", "lockup", "TI f_Hz [95 %] zeta n",
+              "TO f_Hz [95 %] zeta n", "lash_deg [95 %] n", "k_drive/k_coast Nm/deg");
   const auto side = [](const nlohmann::ordered_json& s) {
-    return fmt::format("{} ({}) {} {}", fmt_or_dash(s["freq_hz"], "{:.3f}"), fmt_or_dash(s["std_hz"], "{:.3f}"),
-                       fmt_or_dash(s["zeta"], "{:.3f}"), s["n"].get<std::uint64_t>());
+    return fmt::format("{} {} {}", with_ci(s["freq_hz"], s["freq_ci95_hz"], "{:.3f}"), fmt_or_dash(s["zeta"], "{:.3f}"),
+                       s["n"].get<std::uint64_t>());
   };
   for (const auto& [gear, g] : rom.items()) {
-    const std::string lash = fmt::format("{} ({}) {}", fmt_or_dash(g["lash_deg"], "{:.2f}"),
-                                         fmt_or_dash(g["lash_std_deg"], "{:.2f}"), g["lash_n"].get<std::uint64_t>());
-    std::printf("%-4s %-6s | %-26s | %-26s | %-22s | %s / %s\n", gear.c_str(), "locked", side(g["ti"]).c_str(),
+    const std::string lash =
+        fmt::format("{} {}{}", with_ci(g["lash_deg"], g["lash_ci95_deg"], "{:.2f}"), g["lash_n"].get<std::uint64_t>(),
+                    g["lash_status"] == "not_converged" ? " (not converged)" : "");
+    std::printf("%-4s %-6s | %-34s | %-34s | %-28s | %s / %s\n", gear.c_str(), "locked", side(g["ti"]).c_str(),
                 side(g["to"]).c_str(), lash.c_str(), fmt_or_dash(g["k_drive_nm_deg"], "{:.1f}").c_str(),
                 fmt_or_dash(g["k_coast_nm_deg"], "{:.1f}").c_str());
     // The open/slipping clutch is its own mode (the engine decoupled): its own row, never pooled.
     if (g["ti_open"]["n"].get<std::uint64_t>() + g["to_open"]["n"].get<std::uint64_t>() > 0)
-      std::printf("%-4s %-6s | %-26s | %-26s |\n", gear.c_str(), "open", side(g["ti_open"]).c_str(),
+      std::printf("%-4s %-6s | %-34s | %-34s |\n", gear.c_str(), "open", side(g["ti_open"]).c_str(),
                   side(g["to_open"]).c_str());
   }
 }
