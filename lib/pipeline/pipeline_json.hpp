@@ -23,9 +23,9 @@
 // lash in TIS-plane degrees, stiffness in TIS-plane Nm per degree. freq_ci95_hz / zeta_ci95:
 // [lo, hi], the 95 % interval of the accepted events' mean (mean +- t s / sqrt(n); null below two
 // events). status: "none" (no event) | "one_event" (a value, no interval) | "ok" |
-// "not_converged" (the half-width exceeds stats.max_freq_ci95_rel of the value: freq_hz and zeta
-// are null, the interval stays). lash_deg: the inverse-variance weighted mean of the per-event
-// values (each with its own uncertainty) that pass a median/MAD screen over all stored values;
+// "not_converged" (the half-width exceeds stats.max_freq_ci95_rel of the value, or the interval
+// does not hold the median: freq_hz and zeta are null, the interval stays). lash_deg: the inverse-variance weighted
+// mean of the per-event values (each with its own uncertainty) that pass a median/MAD screen over all stored values;
 // lash_ci95_deg: [lo, hi] its 95 % interval, the wider of the per-event sigmas' and the scatter's
 // (lash_birge_ratio: scatter over promise, ~1 when the per-event sigmas are honest);
 // lash_status: "none" | "ok" | "not_converged" (half-width above stats.max_lash_ci95_rel of the

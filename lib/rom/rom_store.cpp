@@ -5,8 +5,11 @@
 namespace dl::rom {
 namespace {
 
+// Narrow enough, and holding the reported value: a gated median outside the interval of the
+// screened history means the gate kept the wrong cluster (a warm-up screen on a bimodal start).
 bool within(const estimate::Interval& i, double value, double max_rel) noexcept {
-  return i.valid && std::isfinite(value) && i.half_width() <= max_rel * std::abs(value);
+  return i.valid && std::isfinite(value) && i.half_width() <= max_rel * std::abs(value) && i.lo <= value &&
+         value <= i.hi;
 }
 
 ShuffleParams shuffle_params(const estimate::ShuffleStatsSummary& s, double max_rel) noexcept {

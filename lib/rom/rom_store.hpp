@@ -26,7 +26,7 @@ struct ShuffleParams {
   double zeta_std = 0.0;
   estimate::Interval freq_ci95_hz{};  // mean +- t s / sqrt(n); invalid below two events
   estimate::Interval zeta_ci95{};
-  bool converged = false;  // freq_ci95_hz valid and its half-width <= max_freq_ci95_rel * freq_hz
+  bool converged = false;  // freq_ci95_hz valid, half-width <= max_freq_ci95_rel * freq_hz, holds freq_hz
   std::uint64_t n = 0;
   std::uint64_t rejected = 0;  // 2-sigma outliers
 };

@@ -252,9 +252,20 @@ TEST_CASE("analyze on a 6-speed with its own Motorola DBC finds the 3rd-gear eve
     REQUIRE(rom["freq_hz"].is_number());
     CHECK(std::abs(rom["freq_hz"].get<double>() - tf) <= 0.03 * tf);
   }
-  REQUIRE(j["rom"]["3"]["lash_deg"].is_number());
-  CHECK(std::abs(j["rom"]["3"]["lash_deg"].get<double>() - truth["lash_deg"].get<double>()) <=
-        0.10 * truth["lash_deg"].get<double>());
+  // Two TIs: the lash's 95 % interval must hold the truth; the figure itself is withheld until
+  // the interval is within stats.max_lash_ci95_rel (two values that disagree beyond their own
+  // sigmas get t(1) = 12.7 on their scatter), and once given it is within 10 %.
+  const json& rom3 = j["rom"]["3"];
+  INFO("3rd: " << rom3.dump() << " truth lash " << truth["lash_deg"]);
+  REQUIRE(rom3["lash_ci95_deg"].is_array());
+  CHECK(rom3["lash_ci95_deg"][0].get<double>() <= truth["lash_deg"].get<double>());
+  CHECK(rom3["lash_ci95_deg"][1].get<double>() >= truth["lash_deg"].get<double>());
+  if (rom3["lash_status"] == "ok") {
+    CHECK(std::abs(rom3["lash_deg"].get<double>() - truth["lash_deg"].get<double>()) <=
+          0.10 * truth["lash_deg"].get<double>());
+  } else {
+    CHECK(rom3["lash_deg"].is_null());
+  }
 }
 
 TEST_CASE("the 6-speed analysed with the pickup's ratios (what vehicle.yaml used to supply) rejects its events",
