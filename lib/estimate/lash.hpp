@@ -45,11 +45,15 @@
 //     (a) the walk: the relative-speed noise sigma_v (rpm) is the rms of the raw relative speed
 //         less its low-passed copy over the bias span and the range, scaled to the full band by
 //         the filter's exact white-noise residual gain (computed in configure()). Modelled as
-//         white at the grid rate, its integral is a random walk: between the centroids of the
-//         coast and drive regions, N samples apart, the displacement gains 6 sigma_v dt sqrt(N)
-//         (deg; 6 deg/s per rpm); the bias, a mean over B samples, adds 6 sigma_v dt N / sqrt(B)
-//         (its error times the traverse). The low-pass does not change this: its DC gain is 1 and
-//         the traverse is long against its impulse response;
+//         white at the grid rate, its integral is a random walk with a step of 6 sigma_v dt deg
+//         (6 deg/s per rpm): between two points N samples apart, 6 sigma_v dt sqrt(N). The lash
+//         is a linear functional of the displacement (the drive intercept's least-squares weights
+//         less the coast's), so the walk's variance is computed exactly for the actual regions
+//         (lash.cpp). The bias, a mean over B samples, adds 6 sigma_v dt N / sqrt(B) (its error
+//         tilts the displacement over the traverse N). The low-pass does not change this: its DC
+//         gain is 1 and the traverse is long against its impulse response. On the synthetic loop
+//         the sigma comes out 8-10 % above the observed scatter (term (b) counts the
+//         within-region walk a second time);
 //     (b) the lines: the least-squares standard error of each intercept at zero torque, with
 //         the residual degrees of freedom cut to the filter's independent samples (about
 //         2 lowpass_hz per second: the residuals of filtered signals are correlated).
@@ -57,7 +61,13 @@
 //     every revolution, so its integral is bounded by the pattern's cumulative error instead of
 //     growing like sqrt(N) — for a traverse of a revolution or more the walk overstates it. It
 //     understates noise that is correlated at the grid rate (a speed held over a longer message
-//     cycle); the per-gear statistics' Birge ratio then widens the interval (stats.hpp).
+//     cycle); the per-gear statistics' Birge ratio then widens the interval (stats.hpp). Seen on
+//     the twin's road recordings: per-event sigmas 0.15-0.46 deg against an event-to-event
+//     scatter about twice that in 3rd and 5th (Birge 1.8-2.1) — what moves the displacement
+//     there is not white speed noise. A tooth count per cycle is bounded, not a walk (the
+//     counted angle is within one tooth of the true one), but one ring-gear tooth of a 40-tooth
+//     wheel is 9 deg times the overall ratio at the TIS plane: the white estimate sees it as
+//     tens of rpm of noise and the sigma as tens of degrees, which is the right verdict.
 //  10. rejected as too_uncertain when lash_sigma_deg > max_rel_sigma * lash_deg: a value whose
 //     own noise is comparable to it carries no information the per-gear figure could use.
 //
@@ -135,10 +145,12 @@ struct LashEstimate {
   // Standard uncertainty of lash_deg (design note step 9) and its parts, also when not ok (0 when
   // the regions were not found).
   double lash_sigma_deg = 0.0;
-  double walk_sigma_deg = 0.0;    // (a) the integrated speed noise over the traverse and the bias
-  double fit_sigma_deg = 0.0;     // (b) both intercepts' standard errors in quadrature
-  double speed_noise_rpm = 0.0;   // sigma_v, the relative speed's white-noise estimate
-  double traverse_samples = 0.0;  // N, coast-region centroid to drive-region centroid
+  double walk_sigma_deg = 0.0;   // (a) the integrated speed noise over the traverse and the bias
+  double fit_sigma_deg = 0.0;    // (b) both intercepts' standard errors in quadrature
+  double speed_noise_rpm = 0.0;  // sigma_v, the relative speed's white-noise estimate
+  // N = sum c_k k: samples between the two intercepts' effective positions (signed: the drive
+  // intercept extrapolates back in time to zero torque, often to before the coast line's).
+  double traverse_samples = 0.0;
   [[nodiscard]] bool ok() const noexcept { return status == LashStatus::ok; }
 };
 

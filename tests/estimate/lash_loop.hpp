@@ -15,7 +15,6 @@ namespace lash_loop {
 
 using namespace dl::estimate;
 
-
 inline constexpr double fs = 500.0;
 inline constexpr double lash_true_deg = 12.0, k_drive = 30.0, k_coast = 20.0, pre_nm = -40.0, final_nm = 150.0;
 

@@ -8,7 +8,6 @@
 
 using namespace lash_loop;
 
-
 TEST_CASE("lash uncertainty: the per-event sigma matches the scatter over seeds", "[estimate][lash][sigma]") {
   for (double noise_rpm : {1.0, 3.0, 6.0}) {
     const Trials t = run(noise_rpm, 200);
@@ -45,4 +44,3 @@ TEST_CASE("lash uncertainty: an event whose noise is comparable to its lash is t
   c.max_rel_sigma = 0.0;
   CHECK_FALSE(est.configure(c));
 }
-

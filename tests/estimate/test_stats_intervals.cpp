@@ -41,8 +41,7 @@ TEST_CASE("lash uncertainty: the per-gear 95 % interval covers the truth in 90-9
   CHECK(coverage <= 0.995);
 }
 
-TEST_CASE("lash stats: the MAD screen keeps a clean sample and drops a planted outlier anywhere",
-          "[estimate][stats]") {
+TEST_CASE("lash stats: the MAD screen keeps a clean sample and drops a planted outlier anywhere", "[estimate][stats]") {
   std::mt19937_64 rng(5);
   std::normal_distribution<double> n(0.0, 1.0);
   std::vector<double> clean;
@@ -86,8 +85,7 @@ TEST_CASE("lash stats: weights, Birge ratio and the fixed-size history", "[estim
   CHECK(hs.lash_deg.mean == Approx(10.0));
 }
 
-TEST_CASE("shuffle stats: the 95 % interval of the mean covers the centre of normal samples",
-          "[estimate][stats]") {
+TEST_CASE("shuffle stats: the 95 % interval of the mean covers the centre of normal samples", "[estimate][stats]") {
   for (std::uint64_t n_events : {std::uint64_t{3}, std::uint64_t{8}, std::uint64_t{30}}) {
     std::mt19937_64 rng(11 + n_events);
     std::normal_distribution<double> f(3.4, 0.05), z(0.12, 0.02);
