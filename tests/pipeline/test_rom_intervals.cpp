@@ -81,7 +81,8 @@ TEST_CASE("rom json: shuffle intervals, one event, and a median outside its inte
 }
 
 TEST_CASE("analyzer file: the interval limits are tunables with a range", "[pipeline][rom]") {
-  const auto cfg = load(base + "stats:\n  max_lash_ci95_rel: 0.15\n  max_freq_ci95_rel: 0.02\nlash:\n  max_rel_sigma: 0.3\n");
+  const auto cfg =
+      load(base + "stats:\n  max_lash_ci95_rel: 0.15\n  max_freq_ci95_rel: 0.02\nlash:\n  max_rel_sigma: 0.3\n");
   CHECK(cfg.pipeline.stats.max_lash_ci95_rel == 0.15);
   CHECK(cfg.pipeline.stats.max_freq_ci95_rel == 0.02);
   CHECK(cfg.pipeline.lash.max_rel_sigma == 0.3);
