@@ -27,7 +27,8 @@ prop-shaft torque; slip: lock-up slip factor (Eq. 10, rpm s); tcc: lock-up clutc
 decay: the clutch during the free decay, which files the shuffle under the locked or open ROM row;
 pp_rpm / pp_g: peak-to-peak shuffle of TIS and seat acceleration (1-12 Hz band); lash: crossings
 of the lash zone, impact: where the last one landed; f_Hz, zeta: the shuffle fit; vdv: ISO 2631
-vibration dose, m/s^1.75. In the ROM table (std) is the spread of n events.
+vibration dose, m/s^1.75. In the ROM table [95 %] is the 95 % interval of the figure over its n events
+(a figure whose interval is too wide is shown as not converged, -, with its interval).
 LEGEND
 echo
 /usr/bin/python3 tools/demo/rom_vs_truth.py "$out/mixed_drive.analysis.json" "$rec.truth.json"
