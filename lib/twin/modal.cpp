@@ -19,15 +19,9 @@ bool dof_active(const Model& m, std::size_t dof) {
   return true;
 }
 
-}  // namespace
-
-Linearisation linearise(const VehicleParams& params, int gear, double speed_mps, double engine_torque_nm) {
-  Linearisation lin;
-  lin.model.configure(params, gear);
-  lin.x0 = lin.model.quasi_static(speed_mps, engine_torque_nm);
-  StepInputs in;
-  in.cmd_start_nm = engine_torque_nm;
-  in.clutch = ClutchMode::locked;
+// The central finite-difference Jacobian of the force function at lin.x0, with the damper's
+// friction entering by its small-amplitude tangent (see linearise()).
+void jacobian(const VehicleParams& params, const StepInputs& in, Linearisation& lin) {
   // The simulator integrates the damper's friction as a torque it updates between steps by the
   // Dahl law dT/dθ = σ (1 - T/T_max sgn dθ). A small oscillation settles into a loop centred on
   // T = 0 (from any start, the loop's centre decays by e^(-2σa/T_max) per half cycle), where the
@@ -47,7 +41,7 @@ Linearisation linearise(const VehicleParams& params, int gear, double speed_mps,
   const auto n = static_cast<Eigen::Index>(state_count);
   lin.a.resize(n, n);
   lin.e = Eigen::MatrixXd::Zero(n, n);
-  const StateVec& e = lin.model.inertia(ClutchMode::locked);
+  const StateVec& e = lin.model.inertia(lin.clutch);
   StateVec fp, fm;
   for (std::size_t j = 0; j < state_count; ++j) {
     StateVec xp = lin.x0, xm = lin.x0;
@@ -63,6 +57,152 @@ Linearisation linearise(const VehicleParams& params, int gear, double speed_mps,
     }
     lin.e(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(j)) = e[j];
   }
+}
+
+// Pump and turbine torque of the fluid coupling with the engine at we_rad_s and every other state
+// as in x, from the force function itself (so the curves and the overrun law are the simulator's).
+ConverterPoint converter_at(const Model& model, StateVec x, double we_rad_s, double clutch_torque_nm) {
+  x[vel(dof_engine)] = we_rad_s;
+  StepInputs in;
+  in.cmd_start_nm = x[st_engine_torque];
+  in.clutch = ClutchMode::slipping;
+  in.clutch_torque_nm = clutch_torque_nm;
+  StateVec f;
+  ModelProbe probe;
+  model.forces(0.0, x, in, f, &probe);
+  ConverterPoint c;
+  c.engine_rpm = we_rad_s * rpm_per_rad_s;
+  c.turbine_rpm = x[vel(dof_tis)] * rpm_per_rad_s;
+  c.pump_torque_nm = probe.pump_torque_nm;
+  c.turbine_torque_nm = probe.turbine_torque_nm;
+  c.clutch_torque_nm = clutch_torque_nm;
+  return c;
+}
+
+// The engine speed at which the pump absorbs pump_nm with the turbine as in x: the pump torque
+// rises monotonically with engine speed (drive: lower speed ratio, higher capacity and speed;
+// overrun: speed ratio towards 1, capacity towards 0), so bisection finds it. None when even a
+// stopped engine cannot absorb a coast torque that large.
+std::optional<double> engine_speed_for(const Model& model, const StateVec& x, double pump_nm) {
+  const double wt = std::max(x[vel(dof_tis)], 1e-3);
+  double lo = 0.0, hi = wt;
+  if (pump_nm >= 0.0) {
+    lo = wt;
+    hi = 2.0 * wt;
+    for (int i = 0; i < 60 && converter_at(model, x, hi, 0.0).pump_torque_nm < pump_nm; ++i) hi *= 2.0;
+    if (converter_at(model, x, hi, 0.0).pump_torque_nm < pump_nm) return std::nullopt;
+  } else if (converter_at(model, x, 0.0, 0.0).pump_torque_nm > pump_nm) {
+    return std::nullopt;
+  }
+  for (int i = 0; i < 200 && hi - lo > 1e-13 * wt; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (converter_at(model, x, mid, 0.0).pump_torque_nm < pump_nm ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+bool upstream(std::size_t d) {
+  return d == dof_engine || d == dof_piston || d == dof_tis || d == dof_tos || d == dof_prop;
+}
+
+bool matches(const Mode& m, ModeKind kind) {
+  switch (kind) {
+    case ModeKind::shuffle:
+      return upstream(m.dominant);
+    case ModeKind::open_shuffle: {
+      // Energy per group: upstream of the prop shaft's far end, the axles (ring, wheels, the
+      // 4WD front driveline), the vehicle (chassis, body), each pitching assembly.
+      std::array<double, 5> group{};
+      for (std::size_t d = 0; d < dof_count; ++d) {
+        const std::size_t gi = upstream(d)                         ? 0
+                               : d == dof_chassis || d == dof_body ? 2
+                               : d == dof_pp_pitch                 ? 3
+                               : d == dof_axle_pitch               ? 4
+                                                                   : 1;
+        group[gi] += m.energy[d];
+      }
+      return std::max_element(group.begin(), group.end()) == group.begin();
+    }
+    case ModeKind::body:
+      return m.dominant == dof_body;
+    case ModeKind::pp_pitch:
+      return m.dominant == dof_pp_pitch;
+    case ModeKind::diff_pitch:
+      return m.dominant == dof_axle_pitch;
+  }
+  return false;
+}
+
+std::optional<OpenShuffle> open_shuffle(const VehicleParams& params, int gear, double speed_mps, double torque_nm) {
+  const std::optional<Linearisation> lin = linearise_open(params, gear, speed_mps, torque_nm);
+  if (!lin) return std::nullopt;
+  const std::optional<Mode> m = find_mode(modes(*lin), ModeKind::open_shuffle);
+  if (!m) return std::nullopt;
+  return OpenShuffle{*m, lin->converter};
+}
+
+nlohmann::ordered_json shape_json(const Mode& m, const Model& model, bool piston) {
+  nlohmann::ordered_json shape = nlohmann::ordered_json::object();
+  for (std::size_t d = 0; d < dof_count; ++d) {
+    if (dof_active(model, d) && (piston || d != dof_piston)) shape[dof_name(d)] = std::round(m.shape[d] * 1e4) / 1e4;
+  }
+  return shape;
+}
+
+}  // namespace
+
+Linearisation linearise(const VehicleParams& params, int gear, double speed_mps, double engine_torque_nm) {
+  Linearisation lin;
+  lin.model.configure(params, gear);
+  lin.clutch = ClutchMode::locked;
+  lin.x0 = lin.model.quasi_static(speed_mps, engine_torque_nm);
+  lin.converter = converter_at(lin.model, lin.x0, lin.x0[vel(dof_engine)], 0.0);
+  StepInputs in;
+  in.cmd_start_nm = engine_torque_nm;
+  in.clutch = ClutchMode::locked;
+  jacobian(params, in, lin);
+  return lin;
+}
+
+std::optional<Linearisation> linearise_open(const VehicleParams& params, int gear, double speed_mps,
+                                            double engine_torque_nm, double clutch_torque_nm) {
+  if (clutch_torque_nm * (engine_torque_nm - clutch_torque_nm) < 0.0) {
+    throw std::invalid_argument("modal analysis: a slipping lock-up clutch carries part of the engine torque");
+  }
+  Linearisation lin;
+  lin.model.configure(params, gear);
+  lin.clutch = ClutchMode::slipping;
+  const double pump_nm = engine_torque_nm - clutch_torque_nm;
+  // The driveline carries the clutch's torque plus the turbine's (multiplied in drive); the tire
+  // slip that torque needs moves the turbine speed a little, which moves the converter's point:
+  // a fixed-point iteration on the transmission input torque, contracting by the tiny tire slip.
+  double input_nm = engine_torque_nm;
+  std::optional<double> we;
+  for (int i = 0; i < 50; ++i) {
+    lin.x0 = lin.model.quasi_static(speed_mps, input_nm);
+    lin.x0[st_engine_torque] = engine_torque_nm;
+    we = engine_speed_for(lin.model, lin.x0, pump_nm);
+    if (!we) return std::nullopt;
+    lin.converter = converter_at(lin.model, lin.x0, *we, clutch_torque_nm);
+    const double next = clutch_torque_nm + lin.converter.turbine_torque_nm;
+    const bool done = std::abs(next - input_nm) <= 1e-10 * std::max(1.0, std::abs(input_nm));
+    input_nm = next;
+    if (done) break;
+  }
+  lin.x0 = lin.model.quasi_static(speed_mps, input_nm);
+  // The damper carries only the clutch's torque (its static deflection under that torque); the
+  // engine's angle enters no force once the clutch slips.
+  const StateVec under_clutch = lin.model.quasi_static(speed_mps, clutch_torque_nm);
+  lin.x0[dof_piston] = lin.x0[dof_tis] + Model::damper_deflection(under_clutch);
+  lin.x0[dof_engine] = lin.x0[dof_piston];
+  lin.x0[vel(dof_engine)] = *we;
+  lin.x0[st_engine_torque] = engine_torque_nm;
+  lin.converter = converter_at(lin.model, lin.x0, *we, clutch_torque_nm);
+  StepInputs in;
+  in.cmd_start_nm = engine_torque_nm;
+  in.clutch = ClutchMode::slipping;
+  in.clutch_torque_nm = clutch_torque_nm;
+  jacobian(params, in, lin);
   return lin;
 }
 
@@ -82,7 +222,8 @@ std::vector<EigenPair> oscillatory_eigenpairs(const Eigen::MatrixXd& a, const Ei
 }
 
 std::vector<Mode> modes(const Linearisation& lin) {
-  const StateVec& e = lin.model.inertia(ClutchMode::locked);
+  const StateVec& e = lin.model.inertia(lin.clutch);
+  const bool locked = lin.clutch == ClutchMode::locked;
   std::vector<Mode> out;
   for (const EigenPair& pair : oscillatory_eigenpairs(lin.a, lin.e)) {
     const std::complex<double> lam = pair.lambda;
@@ -96,7 +237,7 @@ std::vector<Mode> modes(const Linearisation& lin) {
     for (std::size_t d = 0; d < dof_count; ++d) {
       const std::complex<double> pos = pair.vector[static_cast<Eigen::Index>(d)];
       // A locked clutch gives engine and piston one shared row; count the pair once.
-      const double inertia = d == dof_piston ? 0.0 : e[vel(d)];
+      const double inertia = locked && d == dof_piston ? 0.0 : e[vel(d)];
       m.energy[d] = dof_active(lin.model, d) ? inertia * std::norm(pos) : 0.0;
       total += m.energy[d];
       tis[d] = dof_active(lin.model, d) ? pos * lin.model.tis_ratio(d) : 0.0;
@@ -114,29 +255,11 @@ std::vector<Mode> modes(const Linearisation& lin) {
 }
 
 std::optional<Mode> find_mode(const std::vector<Mode>& all, ModeKind kind) {
-  const auto upstream = [](std::size_t d) {
-    return d == dof_engine || d == dof_piston || d == dof_tis || d == dof_tos || d == dof_prop;
-  };
   const Mode* best = nullptr;
   for (const Mode& m : all) {
-    bool match = false;
-    switch (kind) {
-      case ModeKind::shuffle:
-        match = upstream(m.dominant);
-        break;
-      case ModeKind::body:
-        match = m.dominant == dof_body;
-        break;
-      case ModeKind::pp_pitch:
-        match = m.dominant == dof_pp_pitch;
-        break;
-      case ModeKind::diff_pitch:
-        match = m.dominant == dof_axle_pitch;
-        break;
-    }
-    if (!match) continue;
+    if (!matches(m, kind)) continue;
     // Shuffle: the lowest such mode. Others: the one most concentrated in its DOF.
-    if (kind == ModeKind::shuffle) return m;
+    if (kind == ModeKind::shuffle || kind == ModeKind::open_shuffle) return m;
     if (best == nullptr || m.energy[m.dominant] > best->energy[best->dominant]) best = &m;
   }
   if (best == nullptr) return std::nullopt;
@@ -156,6 +279,8 @@ GearModes gear_modes(const VehicleParams& params, int gear, double speed_mps) {
   if (!ti || !to) throw std::runtime_error("modal analysis: no shuffle mode in gear " + std::to_string(gear));
   g.ti = *ti;
   g.to = *to;
+  g.ti_open = open_shuffle(params, gear, speed_mps, params.linearisation.drive_torque_nm);
+  g.to_open = open_shuffle(params, gear, speed_mps, params.linearisation.coast_torque_nm);
   if (params.effects.body_coupling) {
     if (const auto m = find_mode(drive, ModeKind::body)) g.body_hz = m->damped_freq_hz;
     if (const auto m = find_mode(drive, ModeKind::pp_pitch)) g.pp_pitch_hz = m->damped_freq_hz;
@@ -165,11 +290,19 @@ GearModes gear_modes(const VehicleParams& params, int gear, double speed_mps) {
 }
 
 nlohmann::ordered_json mode_json(const Mode& m, const Model& model) {
-  nlohmann::ordered_json shape = nlohmann::ordered_json::object();
-  for (std::size_t d = 0; d < dof_count; ++d) {
-    if (dof_active(model, d) && d != dof_piston) shape[dof_name(d)] = std::round(m.shape[d] * 1e4) / 1e4;
-  }
-  return {{"freq_hz", m.freq_hz}, {"damped_freq_hz", m.damped_freq_hz}, {"zeta", m.zeta}, {"shape", shape}};
+  return {{"freq_hz", m.freq_hz},
+          {"damped_freq_hz", m.damped_freq_hz},
+          {"zeta", m.zeta},
+          {"shape", shape_json(m, model, false)}};
+}
+
+nlohmann::ordered_json open_mode_json(const std::optional<OpenShuffle>& m, const Model& model) {
+  if (!m) return nullptr;
+  const ConverterPoint& c = m->converter;
+  return {{"freq_hz", m->mode.freq_hz}, {"damped_freq_hz", m->mode.damped_freq_hz},
+          {"zeta", m->mode.zeta},       {"shape", shape_json(m->mode, model, true)},
+          {"engine_rpm", c.engine_rpm}, {"turbine_rpm", c.turbine_rpm},
+          {"slip_rpm", c.slip_rpm()},   {"turbine_torque_nm", c.turbine_torque_nm}};
 }
 
 nlohmann::ordered_json modes_json(const std::map<int, GearModes>& gears, const Model& reference) {
@@ -180,6 +313,8 @@ nlohmann::ordered_json modes_json(const std::map<int, GearModes>& gears, const M
   for (const auto& [gear, g] : gears) {
     out[std::to_string(gear)] = {{"ti", mode_json(g.ti, reference)},
                                  {"to", mode_json(g.to, reference)},
+                                 {"ti_open", open_mode_json(g.ti_open, reference)},
+                                 {"to_open", open_mode_json(g.to_open, reference)},
                                  {"body_hz", opt(g.body_hz)},
                                  {"pp_pitch_hz", opt(g.pp_pitch_hz)},
                                  {"diff_pitch_hz", opt(g.diff_pitch_hz)}};

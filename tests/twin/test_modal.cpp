@@ -157,15 +157,27 @@ TEST_CASE("modes JSON has exactly the issue's layout", "[twin][modal]") {
   for (const auto& [name, g] : j["gears"].items()) {
     std::set<std::string> keys;
     for (const auto& [k2, v] : g.items()) keys.insert(k2);
-    CHECK(keys == std::set<std::string>{"ti", "to", "body_hz", "pp_pitch_hz", "diff_pitch_hz"});
-    for (const char* side : {"ti", "to"}) {
+    CHECK(keys == std::set<std::string>{"ti", "to", "ti_open", "to_open", "body_hz", "pp_pitch_hz", "diff_pitch_hz"});
+    for (const char* side : {"ti", "to", "ti_open", "to_open"}) {
+      INFO(name << " " << side);
+      const bool open = std::string(side).ends_with("_open");
       std::set<std::string> mk;
       for (const auto& [k2, v] : g[side].items()) mk.insert(k2);
-      CHECK(mk == std::set<std::string>{"freq_hz", "damped_freq_hz", "zeta", "shape"});
+      std::set<std::string> want{"freq_hz", "damped_freq_hz", "zeta", "shape"};
+      if (open) want.insert({"engine_rpm", "turbine_rpm", "slip_rpm", "turbine_torque_nm"});
+      CHECK(mk == want);
       CHECK(g[side]["shape"].contains("engine"));
       CHECK(g[side]["shape"].contains("wheel_rl"));
+      // The piston moves on its own only when the clutch is open.
+      CHECK(g[side]["shape"].contains("piston") == open);
     }
     CHECK(g["body_hz"].is_number());
   }
   CHECK(j["gears"]["3"]["ti"]["damped_freq_hz"].get<double>() == Approx(gears[3].ti.damped_freq_hz));
+  REQUIRE(gears[3].to_open);
+  CHECK(j["gears"]["3"]["to_open"]["damped_freq_hz"].get<double>() == Approx(gears[3].to_open->mode.damped_freq_hz));
+  CHECK(j["gears"]["3"]["to_open"]["slip_rpm"].get<double>() < 0.0);  // the turbine overruns on coast
+  // An open point that does not exist is null, not a number.
+  std::map<int, GearModes> slow{{6, gear_modes(p, 6, 10.0 / 3.6)}};
+  CHECK(modes_json(slow, ref)["gears"]["6"]["to_open"].is_null());
 }
