@@ -525,11 +525,19 @@ nlohmann::ordered_json Recorder::truth() const {
     const GearModes m = gear_modes(p, g, v);
     Model model;
     model.configure(p, g);
+    // The lock-up-open shuffle (modal.hpp) beside the locked one; null where it does not exist.
+    const auto open = [](const std::optional<OpenShuffle>& o, bool zeta) {
+      return o ? nlohmann::ordered_json(zeta ? o->mode.zeta : o->mode.damped_freq_hz) : nlohmann::ordered_json(nullptr);
+    };
     gears[std::to_string(g)] = {{"ti_freq_hz", m.ti.damped_freq_hz},
                                 {"to_freq_hz", m.to.damped_freq_hz},
                                 {"ti_zeta", m.ti.zeta},
                                 {"to_zeta", m.to.zeta},
-                                {"lash_deg", model.total_lash_tis_rad() / rad_per_deg}};
+                                {"lash_deg", model.total_lash_tis_rad() / rad_per_deg},
+                                {"ti_open_freq_hz", open(m.ti_open, false)},
+                                {"to_open_freq_hz", open(m.to_open, false)},
+                                {"ti_open_zeta", open(m.ti_open, true)},
+                                {"to_open_zeta", open(m.to_open, true)}};
   }
   nlohmann::ordered_json events = nlohmann::ordered_json::array();
   for (const DriveEvent& e : im.driver.events()) {

@@ -274,9 +274,19 @@ TEST_CASE("the truth file has exactly the issue's layout", "[twin][recording]") 
   for (const auto& [g, v] : t["gears"].items()) {
     std::set<std::string> gk;
     for (const auto& [k, x] : v.items()) gk.insert(k);
-    CHECK(gk == std::set<std::string>{"ti_freq_hz", "to_freq_hz", "ti_zeta", "to_zeta", "lash_deg"});
+    CHECK(gk == std::set<std::string>{"ti_freq_hz", "to_freq_hz", "ti_zeta", "to_zeta", "lash_deg", "ti_open_freq_hz",
+                                      "to_open_freq_hz", "ti_open_zeta", "to_open_zeta"});
+    for (const auto& [k, x] : v.items()) {
+      INFO("gear " << g << " " << k);
+      REQUIRE(x.is_number());
+      CHECK(std::isfinite(x.get<double>()));
+      CHECK(x.get<double>() > 0.0);
+    }
     CHECK(v["to_freq_hz"].get<double>() < v["ti_freq_hz"].get<double>());
     CHECK(v["lash_deg"].get<double>() > 5.0);  // a few degrees at the wheels, times the ratios
+    // Lock-up open: less engine inertia in the mode and the converter's slip damping it.
+    CHECK(v["ti_open_zeta"].get<double>() > v["ti_zeta"].get<double>());
+    CHECK(v["to_open_zeta"].get<double>() > v["to_zeta"].get<double>());
   }
   double prev = -1.0;
   std::set<int> gears_seen;
