@@ -33,8 +33,28 @@ std::string opt_hz(const std::optional<double>& v) {
   return buf;
 }
 
-// The modes are those of the locked torque converter (what the table header and the JSON state).
+// "ti"/"to" are the modes of the locked torque converter (what the table header and the JSON
+// state); "ti_open"/"to_open" those with the lock-up open, the converter slipping.
 constexpr const char* lockup_state = "locked";
+
+// fn, fd, zeta and the converter's slip of an open-converter shuffle, or dashes.
+std::string open_columns(const std::optional<twin::OpenShuffle>& m) {
+  if (!m) return "    -      -      -        -";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%5.2f  %5.2f  %5.3f  %7.1f", m->mode.freq_hz, m->mode.damped_freq_hz, m->mode.zeta,
+                m->converter.slip_rpm());
+  return buf;
+}
+
+void print_open_table(const std::map<int, twin::GearModes>& gears, const twin::VehicleParams& p) {
+  std::printf(
+      "\nlock-up open: the converter slips until its pump absorbs the engine torque (slip = engine - turbine)\n");
+  std::printf("gear  ratio | TI fn    fd     zeta   slip    | TO fn    fd     zeta   slip    (Hz, rpm)\n");
+  for (const auto& [gear, g] : gears) {
+    std::printf("%4d %6.3f | %s | %s\n", gear, p.transmission.ratios[static_cast<std::size_t>(gear - 1)],
+                open_columns(g.ti_open).c_str(), open_columns(g.to_open).c_str());
+  }
+}
 
 void print_modes_table(const std::map<int, twin::GearModes>& gears, const twin::VehicleParams& p) {
   std::printf("linearised at %.0f km/h, lock-up %s; TI at %.0f Nm, TO at %.0f Nm engine torque\n",
@@ -47,9 +67,11 @@ void print_modes_table(const std::map<int, twin::GearModes>& gears, const twin::
                 g.to.freq_hz, g.to.damped_freq_hz, g.to.zeta, opt_hz(g.body_hz).c_str(), opt_hz(g.pp_pitch_hz).c_str(),
                 opt_hz(g.diff_pitch_hz).c_str());
   }
+  print_open_table(gears, p);
 }
 
-// Everything the table shows: the linearisation point, and per gear its ratio beside the modes.
+// Everything the tables show: the linearisation point (the "open" entry describes ti_open and
+// to_open), and per gear its ratio beside the modes.
 nlohmann::ordered_json modes_document(const std::map<int, twin::GearModes>& gears, const twin::VehicleParams& p) {
   twin::Model reference;
   reference.configure(p, 3);
@@ -61,7 +83,8 @@ nlohmann::ordered_json modes_document(const std::map<int, twin::GearModes>& gear
   out["linearisation"] = {{"speed_kph", p.linearisation.speed_kph},
                           {"lockup", lockup_state},
                           {"ti_engine_torque_nm", p.linearisation.drive_torque_nm},
-                          {"to_engine_torque_nm", p.linearisation.coast_torque_nm}};
+                          {"to_engine_torque_nm", p.linearisation.coast_torque_nm},
+                          {"open", {{"lockup", "open"}, {"clutch_torque_nm", 0.0}}}};
   out["gears"] = std::move(modes["gears"]);
   return out;
 }
