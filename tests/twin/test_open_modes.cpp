@@ -103,9 +103,7 @@ std::complex<double> pencil_pole(const std::vector<double>& y, double dt_s, int 
   return best;
 }
 
-std::complex<double> pole_of(const Mode& m) {
-  return {-m.zeta * two_pi * m.freq_hz, two_pi * m.damped_freq_hz};
-}
+std::complex<double> pole_of(const Mode& m) { return {-m.zeta * two_pi * m.freq_hz, two_pi * m.damped_freq_hz}; }
 
 // A torque-step scenario in `gear` at 72 km/h: TO torque to 2 s, then the TI torque (tip-in), or
 // the reverse (tip-out). The lock-up is scheduled only above 150 km/h (`open`), or held locked
@@ -195,8 +193,7 @@ TEST_CASE("a converter with flat curves decouples the engine: the open shuffle i
   }
 }
 
-TEST_CASE("opening the lock-up raises the shuffle towards the engine-free mode and damps it",
-          "[twin][modal][open]") {
+TEST_CASE("opening the lock-up raises the shuffle towards the engine-free mode and damps it", "[twin][modal][open]") {
   // The fluid coupling is a viscous link: the shuffle carries only part of the engine inertia
   // (natural frequency up, but no higher than with no engine inertia at all, to 0.5 %: where the
   // slip is large the two meet and the coupling's damping moves |λ| by 0.1 %) and the slip
@@ -312,9 +309,9 @@ TEST_CASE("an open-converter tip-in or tip-out rings at the open linearisation, 
       const double fd_locked = measured_locked.imag() / two_pi;
       std::printf("%4d %s | %6.3f Hz %5.3f | %6.3f Hz %5.3f | %6.3f Hz | %6.3f Hz\n", gear, tip_in ? "TI" : "TO", fd,
                   zeta, open->mode.damped_freq_hz, open->mode.zeta, fd_locked, locked_control.damped_freq_hz);
-      INFO("open: measured " << fd << " Hz zeta " << zeta << ", linearised " << open->mode.damped_freq_hz
-                             << " Hz zeta " << open->mode.zeta << "; locked linearised " << locked.damped_freq_hz
-                             << " Hz zeta " << locked.zeta);
+      INFO("open: measured " << fd << " Hz zeta " << zeta << ", linearised " << open->mode.damped_freq_hz << " Hz zeta "
+                             << open->mode.zeta << "; locked linearised " << locked.damped_freq_hz << " Hz zeta "
+                             << locked.zeta);
       CHECK(std::abs(fd / open->mode.damped_freq_hz - 1.0) < 0.03);
       CHECK(std::abs(zeta - open->mode.zeta) < 0.05);
       // In the complex plane the measured pole sits by the open pole, far from the locked one
