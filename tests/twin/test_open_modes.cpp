@@ -183,12 +183,12 @@ TEST_CASE("a converter with flat curves decouples the engine: the open shuffle i
     REQUIRE(open);
     const double free_hz = chain_hz(p, gear, false);
     INFO("open " << open->freq_hz << " Hz, chain without the engine " << free_hz << " Hz");
-    CHECK(std::abs(open->freq_hz / free_hz - 1.0) < 0.01);
+    CHECK(std::abs(open->freq_hz / free_hz - 1.0) < 0.005);  // the chain is undamped: 0.02 % here
     // The same chain with the engine on the piston reproduces the locked mode: the chain is right.
     const Mode locked = gear_modes(p, gear).ti;
     const double locked_hz = chain_hz(p, gear, true);
     INFO("locked " << locked.freq_hz << " Hz, chain with the engine " << locked_hz << " Hz");
-    CHECK(std::abs(locked.freq_hz / locked_hz - 1.0) < 0.01);
+    CHECK(std::abs(locked.freq_hz / locked_hz - 1.0) < 0.005);
     CHECK(open->freq_hz > 1.5 * locked.freq_hz);
   }
 }
