@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <numbers>
 
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 #include "detect/text_format.hpp"
 
@@ -485,9 +486,9 @@ struct Loader {
       if (&other == &m || other.is_pseudo) continue;
       if (other.id == m.id && other.extended == m.extended) {
         problem(at, key,
-                text_format("message '{}' (line {}) has the same frame id 0x{} as '{}' (line {}) in {}: "
+                fmt::format("message '{}' (line {}) has the same frame id 0x{:X} as '{}' (line {}) in {}: "
                             "their frames cannot be told apart",
-                            m.name, m.pos.line, hex(m.id), other.name, other.pos.line, out.dbc_given));
+                            m.name, m.pos.line, m.id, other.name, other.pos.line, out.dbc_given));
         return false;
       }
       if (other.name == m.name) {
@@ -507,16 +508,6 @@ struct Loader {
       return false;
     }
     return true;
-  }
-
-  static std::string hex(std::uint32_t id) {
-    static constexpr char digits[] = "0123456789ABCDEF";
-    std::string h;
-    do {
-      h.insert(h.begin(), digits[id & 0xF]);
-      id >>= 4;
-    } while (id != 0);
-    return h;
   }
 
   // Each bound message and signal must exist; units convert; cycles come from the DBC.

@@ -145,11 +145,6 @@ void gear_warnings(const Pipeline& p, const PipelineDiagnostics& d, std::vector<
                           "gear",
                           binding_text(p, Channel::gear), config::max_gears));
   }
-  if (k.gear_out_of_range_rows > 0) {
-    add(out, WarningKind::gear_out_of_range,
-        fmt::format("{} said a value outside 0..{} on {} rows (ignored there)", binding_text(p, Channel::gear),
-                    config::max_gears, k.gear_out_of_range_rows));
-  }
 }
 
 // An enumerated channel's values outside its map; the map in force says what was expected.
@@ -237,8 +232,6 @@ std::string_view to_string(WarningKind kind) noexcept {
       return "unknown_ids";
     case WarningKind::gear_never_reported:
       return "gear_never_reported";
-    case WarningKind::gear_out_of_range:
-      return "gear_out_of_range";
     case WarningKind::unexpected_value:
       return "unexpected_value";
     case WarningKind::tcc_encoding:

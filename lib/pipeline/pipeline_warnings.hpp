@@ -31,7 +31,6 @@ enum class WarningKind : std::uint8_t {
   channel_nonfinite,    // a bound channel carried NaN or infinite values
   unknown_ids,          // most frames have ids the DBC does not know
   gear_never_reported,  // the gear channel never named a driving gear
-  gear_out_of_range,    // the gear channel said values outside 0..max_gears
   unexpected_value,     // an enumerated channel said a value outside its map (dropped)
   tcc_encoding,         // the lock-up state disagrees with the engine-TIS flare: a misread encoding?
   notices_dropped,      // the owner did not drain the notices in time

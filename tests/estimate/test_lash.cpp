@@ -10,57 +10,16 @@
 
 #include "alloc_counter.hpp"
 #include "estimate/lash.hpp"
+#include "lash_loop.hpp"
 #include "twin_signals.hpp"
 
 using namespace dl::estimate;
+using lash_loop::fs;
+using lash_loop::Law;
+using lash_loop::Synthetic;
+using lash_loop::synthetic;
 
 namespace {
-
-constexpr double fs = 500.0;
-
-struct Law {
-  double lash_deg = 12.0, k_drive = 30.0, k_coast = 20.0;  // Nm/deg
-  double pre_nm = -40.0, final_nm = 150.0;
-  double offset_nm = 0.0, torque_noise_nm = 0.0, speed_noise_rpm = 0.0;
-};
-
-struct Synthetic {
-  std::vector<double> up, down, torque;
-  std::size_t trigger = 0;
-};
-
-double torque_of(const Law& l, double d) {
-  const double h = l.lash_deg / 2.0;
-  return d > h ? l.k_drive * (d - h) : (d < -h ? l.k_coast * (d + h) : 0.0);
-}
-
-// d(t): steady in coast contact, then from t = 0.6 s the step response of a second-order system
-// (1.5 Hz, zeta 0.4: a lash crossing of ~0.1 s, as the twin's) to the displacement that carries
-// final_nm in drive contact; the torque follows the contact law. Upstream 3000 rpm plus a ramp; downstream = upstream -
-// d'(t) (rpm = deg/s / 6).
-Synthetic synthetic(const Law& l, std::uint64_t seed = 1) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> n(0.0, 1.0);
-  const double d0 = -l.lash_deg / 2.0 + l.pre_nm / l.k_coast, d1 = l.lash_deg / 2.0 + l.final_nm / l.k_drive;
-  const double w = 2.0 * M_PI * 1.5, sigma = 0.4 * w, wd = std::sqrt(w * w - sigma * sigma);
-  const auto d = [&](double t) {
-    if (t < 0.6) return d0;
-    const double u = t - 0.6;
-    return d1 - (d1 - d0) * std::exp(-sigma * u) * (std::cos(wd * u) + sigma / wd * std::sin(wd * u));
-  };
-  Synthetic s;
-  const std::size_t n_samples = 1500;
-  s.trigger = static_cast<std::size_t>(0.55 * fs);
-  for (std::size_t i = 0; i < n_samples; ++i) {
-    const double t = static_cast<double>(i) / fs, dt = 1e-4;
-    const double rate_deg_s = (d(t + dt) - d(t - dt)) / (2.0 * dt);
-    const double up = 3000.0 + 40.0 * t;
-    s.up.push_back(up + l.speed_noise_rpm * n(rng));
-    s.down.push_back(up - rate_deg_s / 6.0 + l.speed_noise_rpm * n(rng));
-    s.torque.push_back(torque_of(l, d(t)) + l.offset_nm + l.torque_noise_nm * n(rng));
-  }
-  return s;
-}
 
 LashEstimator make() {
   LashEstimator e;

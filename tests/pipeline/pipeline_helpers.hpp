@@ -10,6 +10,7 @@
 #include "can/codec.hpp"
 #include "pipeline/pipeline.hpp"
 #include "pipeline/pipeline_config.hpp"
+#include "pipeline/pipeline_warnings.hpp"
 #include "twin/params.hpp"
 #include "twin/recorder.hpp"
 #include "twin/scenario.hpp"
@@ -118,6 +119,34 @@ inline Match match(const Analysis& a, const nlohmann::ordered_json& truth, doubl
     }
   }
   return m;
+}
+
+// A run as the warnings channel sees it: every notice drained after each push, the run's
+// warnings after finish(); `edit` may change each frame first.
+struct Warned {
+  std::vector<dl::pipeline::FrameNotice> notices;
+  std::vector<dl::pipeline::Warning> warnings;
+};
+
+template <class Edit>
+Warned warned(const std::vector<dl::can::CanFrame>& frames, const dl::pipeline::PipelineConfig& config, Edit edit) {
+  const dl::can::Codec codec(analyzer().dbc);
+  dl::pipeline::Pipeline p(codec, config);
+  Warned out;
+  dl::pipeline::FrameNotice n;
+  dl::pipeline::EventResult e;
+  dl::pipeline::VdvWindowResult w;
+  for (dl::can::CanFrame f : frames) {
+    if (!edit(f)) continue;
+    p.push(f);
+    while (p.pop_notice(n)) out.notices.push_back(n);
+    while (p.pop_event(e) || p.pop_window(w)) {
+    }
+  }
+  p.finish();
+  while (p.pop_notice(n)) out.notices.push_back(n);
+  out.warnings = dl::pipeline::run_warnings(p);
+  return out;
 }
 
 }  // namespace pipeline_test

@@ -53,19 +53,7 @@ std::string events_text(const Analysis& a) {
 
 std::vector<dl::pipeline::Warning> warnings_of(const std::vector<dl::can::CanFrame>& frames,
                                                const dl::pipeline::PipelineConfig& config, bool foreign) {
-  const dl::can::Codec codec(analyzer().dbc);
-  dl::pipeline::Pipeline p(codec, config);
-  dl::pipeline::EventResult e;
-  dl::pipeline::VdvWindowResult w;
-  dl::pipeline::FrameNotice n;
-  for (dl::can::CanFrame f : frames) {
-    if (foreign) foreign_tcc(f);
-    p.push(f);
-    while (p.pop_event(e) || p.pop_window(w) || p.pop_notice(n)) {
-    }
-  }
-  p.finish();
-  return dl::pipeline::run_warnings(p);
+  return warned(frames, config, [&](dl::can::CanFrame& f) { return !foreign || foreign_tcc(f); }).warnings;
 }
 
 }  // namespace

@@ -40,37 +40,10 @@ std::vector<Warning> of_kind(const std::vector<Warning>& all, WarningKind kind) 
 
 bool contains(const std::string& text, const std::string& token) { return text.find(token) != std::string::npos; }
 
-struct Fed {
-  std::vector<FrameNotice> notices;
-  std::vector<Warning> warnings;
-};
-
-// Pushes the frames (each through edit), drains the notices after every push, then finishes.
-template <class Edit>
-Fed feed(const dl::pipeline::PipelineConfig& config, Edit edit) {
-  const dl::can::Codec codec(analyzer().dbc);
-  Pipeline p(codec, config);
-  Fed fed;
-  FrameNotice n;
-  dl::pipeline::EventResult e;
-  dl::pipeline::VdvWindowResult w;
-  for (dl::can::CanFrame f : run().frames) {
-    if (!edit(f)) continue;
-    p.push(f);
-    while (p.pop_notice(n)) fed.notices.push_back(n);
-    while (p.pop_event(e) || p.pop_window(w)) {
-    }
-  }
-  p.finish();
-  while (p.pop_notice(n)) fed.notices.push_back(n);
-  fed.warnings = dl::pipeline::run_warnings(p);
-  return fed;
-}
-
 }  // namespace
 
 TEST_CASE("a clean recording gives no notice and no warning") {
-  const Fed fed = feed(analyzer().pipeline, [](dl::can::CanFrame&) { return true; });
+  const Warned fed = warned(run().frames, analyzer().pipeline, [](dl::can::CanFrame&) { return true; });
   CHECK(fed.notices.empty());
   for (const auto& w : fed.warnings) INFO(w.text);
   CHECK(fed.warnings.empty());
@@ -81,7 +54,7 @@ TEST_CASE("a short bound message: one notice at its first frame, one warning wit
   std::uint64_t ordinal = 0;
   std::uint64_t first = 0;
   std::uint64_t shortened = 0;
-  const Fed fed = feed(analyzer().pipeline, [&](dl::can::CanFrame& f) {
+  const Warned fed = warned(run().frames, analyzer().pipeline, [&](dl::can::CanFrame& f) {
     ++ordinal;
     if (f.id == speeds) {
       f.len = 3;  // TransInputSpeed (bytes 0-1) still fits, TransOutputSpeed (2-3) does not
@@ -110,14 +83,15 @@ TEST_CASE("a short bound message: one notice at its first frame, one warning wit
 
 TEST_CASE("a bound channel absent from the input is named with its consequence; all absent is one warning") {
   const std::uint32_t pedal = id_of("ECM_Pedal");
-  const Fed no_pedal = feed(analyzer().pipeline, [&](const dl::can::CanFrame& f) { return f.id != pedal; });
+  const Warned no_pedal =
+      warned(run().frames, analyzer().pipeline, [&](const dl::can::CanFrame& f) { return f.id != pedal; });
   const auto never = of_kind(no_pedal.warnings, WarningKind::channel_never_seen);
   REQUIRE(never.size() == 1);
   CHECK(contains(never[0].text, "channels.pedal_pct (ECM_Pedal.AccelPedalPosition, id 0x150) never had a sample"));
   CHECK(contains(never[0].text, "no tip-in or tip-out can be triggered"));
 
   // Every id moved off the DBC: no bound channel at all, and the unknown ids with a sample.
-  const Fed none = feed(analyzer().pipeline, [](dl::can::CanFrame& f) {
+  const Warned none = warned(run().frames, analyzer().pipeline, [](dl::can::CanFrame& f) {
     f.id = 0x7F0 + (f.id & 0x7);
     return true;
   });
@@ -130,7 +104,7 @@ TEST_CASE("a bound channel absent from the input is named with its consequence; 
 
 TEST_CASE("a gear channel stuck at 0 is a warning; the gear was inferred from the speeds") {
   const std::uint32_t status = id_of("TCM_Status");
-  const Fed fed = feed(analyzer().pipeline, [&](dl::can::CanFrame& f) {
+  const Warned fed = warned(run().frames, analyzer().pipeline, [&](dl::can::CanFrame& f) {
     if (f.id == status) f.data[0] &= 0xF0;  // GearEngaged: bits 0-3
     return true;
   });
