@@ -99,12 +99,19 @@ double median_of(std::array<double, 16>& v, std::size_t n) noexcept {
   return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+// The settings in their ranges (a non-finite sigma takes the default): one rule for every table.
+RobustStatsConfig clamped(const RobustStatsConfig& c) noexcept {
+  RobustStatsConfig out = c;
+  out.reject_sigma = std::clamp(std::isfinite(c.reject_sigma) ? c.reject_sigma : 2.0, 1.0, 10.0);
+  out.min_count = std::clamp<std::uint32_t>(c.min_count, 3, 16);
+  return out;
+}
+
 }  // namespace
 
 template <std::size_t N>
 bool GatedStats<N>::configure(const RobustStatsConfig& c) noexcept {
-  config_.reject_sigma = std::clamp(std::isfinite(c.reject_sigma) ? c.reject_sigma : 2.0, 1.0, 10.0);
-  config_.min_count = std::clamp<std::uint32_t>(c.min_count, 3, 16);
+  config_ = clamped(c);
   truncation_std_ratio_ = truncated_std_ratio(config_.reject_sigma);
   reset();
   return config_.reject_sigma == c.reject_sigma && config_.min_count == c.min_count;
@@ -267,7 +274,7 @@ std::size_t mad_screen(const double* x, std::size_t n, double k, bool* keep, dou
 
 void ShuffleStats::configure(const RobustStatsConfig& c) noexcept {
   g_.configure(c);
-  screen_k_ = std::clamp(std::isfinite(c.reject_sigma) ? c.reject_sigma : 2.0, 1.0, 10.0);
+  screen_k_ = detail::clamped(c).reject_sigma;
   h_n_ = 0;
   h_next_ = 0;
 }
@@ -303,9 +310,7 @@ ShuffleStatsSummary ShuffleStats::summary() const noexcept {
 // ---- lash: stored values, MAD screen over all, inverse-variance mean ----
 
 void LashStats::configure(const RobustStatsConfig& c) noexcept {
-  config_ = c;
-  config_.reject_sigma = std::clamp(std::isfinite(c.reject_sigma) ? c.reject_sigma : 2.0, 1.0, 10.0);
-  config_.min_count = std::clamp<std::uint32_t>(c.min_count, 3, 16);
+  config_ = detail::clamped(c);
   reset();
 }
 
