@@ -3,7 +3,7 @@
 # once, runs one script from this folder with can_probe and can-utils, and passes on exit 0.
 # A missing qemu, kernel or busybox makes the test fail with the reason (exit 125), never pass.
 add_executable(can_probe can_probe.cpp)
-target_link_libraries(can_probe PRIVATE drivelined_io driveline CLI11::CLI11 driveline_warnings)
+target_link_libraries(can_probe PRIVATE drivelined_core driveline CLI11::CLI11 driveline_warnings)
 set_target_properties(can_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests")
 
 set(DRIVELINE_VM_RUNNER "${CMAKE_CURRENT_SOURCE_DIR}/run-in-vm.sh")
