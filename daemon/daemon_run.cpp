@@ -1,0 +1,266 @@
+// daemon_run.cpp — see daemon_run.hpp for the design note.
+#include "daemon/daemon_run.hpp"
+
+#include <sys/resource.h>
+#include <systemd/sd-daemon.h>
+
+#include <array>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <thread>
+#include <vector>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "can/codec.hpp"
+#include "daemon/daemon_log.hpp"
+#include "daemon/frame_output.hpp"
+#include "daemon/replay_reader.hpp"
+#include "daemon/socketcan_reader.hpp"
+#include "pipeline/pipeline.hpp"
+#include "pipeline/pipeline_json.hpp"
+#include "pipeline/pipeline_warnings.hpp"
+
+namespace dl::daemon {
+namespace {
+
+std::atomic<bool> stop_flag{false};
+std::atomic<bool> reload_flag{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+extern "C" void on_signal(int sig) {
+  if (sig == SIGHUP) {
+    reload_flag.store(true, std::memory_order_relaxed);
+  } else {
+    stop_flag.store(true, std::memory_order_relaxed);
+  }
+}
+
+double wall_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+double cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+std::string metric(const detect::Metric& m, const char* spec) {
+  return m.valid ? fmt::format(fmt::runtime(spec), m.value) : std::string("-");
+}
+
+// One line per event, everything an engineer watching a road test wants at a glance.
+void log_event(const pipeline::EventResult& r, std::int64_t origin_ns) {
+  const detect::Event& e = r.event;
+  std::string shuffle = "shuffle -";
+  if (r.shuffle_run)
+    shuffle = r.shuffle.ok() ? fmt::format("shuffle {:.3f} Hz zeta {:.3f}", r.shuffle.freq_hz, r.shuffle.zeta)
+                             : fmt::format("shuffle {}", estimate::to_string(r.shuffle.status));
+  std::string lash;
+  if (r.lash_run)
+    lash = r.lash.ok() ? fmt::format(", lash {:.2f} +- {:.2f} deg", r.lash.lash_deg, r.lash.lash_sigma_deg)
+                       : fmt::format(", lash {}", estimate::to_string(r.lash.status));
+  spdlog::info("event #{} {} gear {} at {:.3f} s: peak {} Nm, ramp {} Nm/s, tcc {} (decay {}), {}{}, vdv {}, pp {} g",
+               e.id, detect::to_string(e.type), e.gear, static_cast<double>(e.t_ns - origin_ns) * 1e-9,
+               metric(e.peak_torque_nm, "{:.0f}"), metric(e.measured_ramp_nm_s, "{:.0f}"), detect::to_string(e.tcc),
+               detect::to_string(e.decay_lockup), shuffle, lash, r.vdv_valid ? fmt::format("{:.3f}", r.vdv) : "-",
+               metric(e.pp_seat_g, "{:.3f}"));
+}
+
+class Processor {
+ public:
+  Processor(const DaemonConfig& config, const RunOptions& options)
+      : config_(config),
+        options_(options),
+        codec_(config.analyzer.dbc),
+        pipeline_(codec_, config.analyzer.pipeline),
+        ring_(config.input.ring_frames) {
+    limiter_.configure(config.log.warnings_per_min);
+    if (!options.json_path.empty()) events_.reserve(4096);
+    for (const auto& w : pipeline::fallback_warnings(pipeline_)) spdlog::warn("config: {}", w.text);
+    if (!options.output_log.empty() || !config.publish.interface.empty())
+      output_ = std::make_unique<FrameOutput>(options.output_log, config.publish.interface);
+    if (!options.replay_path.empty()) {
+      replay_ = std::make_unique<ReplayReader>(options.replay_path, options.rate_x, ring_);
+      spdlog::info("replaying {} at {}", options.replay_path,
+                   options.rate_x > 0 ? fmt::format("{}x recorded pace", options.rate_x) : "full speed (lossless)");
+    } else {
+      can::SocketCanOptions o;
+      o.interface = config.input.interface;
+      o.batch = config.input.batch;
+      o.receive_buffer_bytes = config.input.receive_buffer_bytes;
+      bus_ = std::make_unique<SocketCanReader>(std::move(o), ring_);
+      spdlog::info("reading {}", config.input.interface);
+    }
+  }
+
+  int run() {
+    sd_notify(0, "READY=1");
+    std::uint64_t watchdog_us = 0;
+    if (sd_watchdog_enabled(0, &watchdog_us) <= 0) watchdog_us = 0;
+    last_health_s_ = wall_s();
+    last_cpu_s_ = cpu_s();
+    double last_watchdog_s = last_health_s_;
+    std::array<can::CanFrame, 256> batch{};
+    while (!stop_flag.load(std::memory_order_relaxed)) {
+      const std::size_t n = ring_.pop_bulk(batch);
+      for (std::size_t i = 0; i < n; ++i) push(batch[i]);
+      const double now = wall_s();
+      if (watchdog_us > 0 && now - last_watchdog_s >= 0.25e-6 * static_cast<double>(watchdog_us)) {
+        sd_notify(0, "WATCHDOG=1");
+        last_watchdog_s = now;
+      }
+      if (now - last_health_s_ >= config_.log.health_period_s) health(now);
+      if (reload_flag.exchange(false, std::memory_order_relaxed)) reload();
+      if (n == 0) {
+        if (replay_ != nullptr && replay_->done() && ring_.read_available() == 0) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+    }
+    sd_notify(0, "STOPPING=1");
+    return shutdown();
+  }
+
+ private:
+  void push(const can::CanFrame& f) noexcept {
+    pipeline_.push(f);
+    data_ns_ = f.timestamp_ns;
+    drain();
+  }
+
+  void drain() {
+    pipeline::EventResult r;
+    while (pipeline_.pop_event(r)) {
+      ++events_seen_;
+      log_event(r, pipeline_.first_frame_ns());
+      if (!options_.json_path.empty()) events_.push_back(r);
+    }
+    pipeline::VdvWindowResult w;
+    while (pipeline_.pop_window(w)) {
+    }
+    pipeline::FrameNotice notice;
+    while (pipeline_.pop_notice(notice)) {
+      const auto kind = static_cast<std::size_t>(pipeline::warning_kind(notice.kind));
+      if (limiter_.allow(kind, wall_s()))
+        spdlog::warn("frame {} at {:.6f} s: {}", notice.frame, static_cast<double>(notice.t_ns) * 1e-9,
+                     pipeline::describe(notice, codec_));
+    }
+  }
+
+  void health(double now) {
+    const pipeline::PipelineDiagnostics d = pipeline_.diagnostics();
+    const double dt = now - last_health_s_;
+    const double cpu = cpu_s();
+    std::uint64_t stale = 0;
+    for (std::size_t i = 0; i < dsp::channel_count; ++i) stale += d.channel[i].stale_outputs;
+    std::uint64_t drops = ring_.dropped();
+    std::string link = "replay";
+    if (bus_ != nullptr) {
+      const ReaderStats s = bus_->stats();
+      drops += s.kernel_drops;
+      link = fmt::format("{} {}, {} reconnects", config_.input.interface, s.link_up ? "up" : "DOWN", s.reconnects);
+    }
+    spdlog::info("health: {:.0f} frames/s, ring {:.1f} % full, drops {}, stale grid values {}, events {}, cpu {:.1f} %, "
+                 "{}",
+                 static_cast<double>(d.frames - last_frames_) / dt,
+                 100.0 * static_cast<double>(ring_.read_available()) / static_cast<double>(ring_.capacity()), drops,
+                 stale - last_stale_, events_seen_, 100.0 * (cpu - last_cpu_s_) / dt, link);
+    for (std::size_t k = 0; k < WarningLimiter::kinds; ++k) {
+      if (const std::uint64_t s = limiter_.take_suppressed(k); s > 0)
+        spdlog::warn("{} more '{}' warnings not shown (log.warnings_per_min)", s,
+                     pipeline::to_string(static_cast<pipeline::WarningKind>(k)));
+    }
+    last_frames_ = d.frames;
+    last_stale_ = stale;
+    last_cpu_s_ = cpu;
+    last_health_s_ = now;
+  }
+
+  void reload() {
+    try {
+      const DaemonConfig fresh = load_daemon_config(options_.config_path);
+      setup_log(fresh.log, fresh.log.json_file);
+      limiter_.configure(fresh.log.warnings_per_min);
+      spdlog::info("reloaded {}: log settings and publish thresholds", options_.config_path);
+    } catch (const config::ConfigError& e) {
+      for (const auto& p : e.problems()) spdlog::error("reload: {}", p);
+      spdlog::error("reload of {} refused; running on with the previous settings", options_.config_path);
+    }
+  }
+
+  int shutdown() {
+    if (replay_ != nullptr) replay_->stop();
+    if (bus_ != nullptr) bus_->stop();
+    // Drain what the reader already queued: nothing it received is lost on a clean stop.
+    std::array<can::CanFrame, 256> batch{};
+    while (const std::size_t n = ring_.pop_bulk(batch)) {
+      for (std::size_t i = 0; i < n; ++i) push(batch[i]);
+    }
+    pipeline_.finish();
+    drain();
+    int rc = 0;
+    for (const auto& w : pipeline::run_warnings(pipeline_)) spdlog::warn("run: {}", w.text);
+    if (output_ != nullptr && !output_->stop()) rc = 1;
+    if (!options_.json_path.empty() && !write_json()) rc = 1;
+    health(wall_s());
+    spdlog::info("stopped after {} frames, {} events", pipeline_.diagnostics().frames, events_seen_);
+    return rc;
+  }
+
+  bool write_json() {
+    nlohmann::ordered_json out;
+    out["events"] = nlohmann::ordered_json::array();
+    for (const auto& e : events_) out["events"].push_back(pipeline::event_json(e, pipeline_.first_frame_ns()));
+    out["rom"] = pipeline::rom_json(pipeline_.rom());
+    out["diagnostics"] = pipeline::diagnostics_json(pipeline_.diagnostics());
+    out["diagnostics"]["ring_drops"] = ring_.dropped();
+    std::ofstream f(options_.json_path);
+    f << out.dump(2) << "\n";
+    f.close();
+    if (!f) spdlog::error("{}: cannot write", options_.json_path);
+    return static_cast<bool>(f);
+  }
+
+  const DaemonConfig& config_;
+  const RunOptions& options_;
+  can::Codec codec_;
+  pipeline::Pipeline pipeline_;
+  FrameRing ring_;
+  std::unique_ptr<FrameOutput> output_;
+  std::unique_ptr<ReplayReader> replay_;
+  std::unique_ptr<SocketCanReader> bus_;
+  WarningLimiter limiter_;
+  std::vector<pipeline::EventResult> events_;
+  std::uint64_t events_seen_ = 0;
+  std::int64_t data_ns_ = 0;
+  double last_health_s_ = 0.0;
+  double last_cpu_s_ = 0.0;
+  std::uint64_t last_frames_ = 0;
+  std::uint64_t last_stale_ = 0;
+};
+
+}  // namespace
+
+void request_stop() noexcept { stop_flag.store(true, std::memory_order_relaxed); }
+void request_reload() noexcept { reload_flag.store(true, std::memory_order_relaxed); }
+
+void install_signal_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  for (const int s : {SIGTERM, SIGINT, SIGHUP}) sigaction(s, &sa, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+}
+
+int run_daemon(const DaemonConfig& config, const RunOptions& options) {
+  stop_flag.store(false);
+  reload_flag.store(false);
+  Processor p(config, options);
+  return p.run();
+}
+
+}  // namespace dl::daemon
