@@ -164,8 +164,9 @@ struct Loader {
       const std::string key = std::string(k.row.key) + "." + name;
       double id = 0.0;
       if (!parse_id(kv.second, id) || id < 0 || id > k.row.max || id != std::round(id)) {
-        problem(kv.second, key, fmt::format("must be an integer id in [0, 0x{:X}] (0x.. hex allowed)",
-                                            static_cast<std::uint32_t>(k.row.max)));
+        problem(kv.second, key,
+                fmt::format("must be an integer id in [0, 0x{:X}] (0x.. hex allowed)",
+                            static_cast<std::uint32_t>(k.row.max)));
         continue;
       }
       k.id(out, name, static_cast<std::uint32_t>(id));

@@ -22,7 +22,7 @@
 namespace dl::daemon {
 
 struct InputSettings {
-  std::string interface = "can0";  // SocketCAN interface read when not replaying
+  std::string interface = "can0";   // SocketCAN interface read when not replaying
   std::size_t ring_frames = 65536;  // reader -> processing ring (a 1 Mbit/s bus fills 8000 frames/s)
   std::size_t batch = 64;           // frames per recvmmsg call
   int receive_buffer_bytes = 0;     // SO_RCVBUF request; 0: the kernel default
@@ -30,20 +30,20 @@ struct InputSettings {
 
 // The publish gate's thresholds and the frames' ids (the ROM DBC gives the defaults).
 struct PublishSettings {
-  std::string interface;        // SocketCAN interface the ROM frames go to; empty: none (a log only)
-  std::string dbc_path;         // the ROM frames' DBC, resolved
-  double period_s = 0.5;        // how often the store is looked at for changes
-  bool events = true;           // one drivability frame per detected event
-  double min_freq_hz = 1.0;     // plausibility gates: a figure outside is never sent
+  std::string interface;     // SocketCAN interface the ROM frames go to; empty: none (a log only)
+  std::string dbc_path;      // the ROM frames' DBC, resolved
+  double period_s = 0.5;     // how often the store is looked at for changes
+  bool events = true;        // one drivability frame per detected event
+  double min_freq_hz = 1.0;  // plausibility gates: a figure outside is never sent
   double max_freq_hz = 15.0;
   double max_lash_deg = 45.0;
   double min_zeta = 0.0;
   double max_zeta = 1.0;
   std::uint64_t min_events = 3;
-  double max_std_rel = 0.05;    // per-event std over the figure
-  double max_ci95_rel = 0.05;   // 95 % half-width over the figure, where the analyzer gives one
-  double step_rel = 0.002;      // resend when the figure moved by more than this fraction
-  double refresh_s = 5.0;       // resend at least this often
+  double max_std_rel = 0.05;   // per-event std over the figure
+  double max_ci95_rel = 0.05;  // 95 % half-width over the figure, where the analyzer gives one
+  double step_rel = 0.002;     // resend when the figure moved by more than this fraction
+  double refresh_s = 5.0;      // resend at least this often
   double max_frames_per_s = 100.0;
   std::map<std::string, std::uint32_t> ids;       // message name -> frame id (remap)
   std::map<std::string, std::uint16_t> data_ids;  // message name -> E2E data id

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include "can/codec.hpp"
@@ -39,9 +40,7 @@ extern "C" void on_signal(int sig) {
   }
 }
 
-double wall_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+double wall_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 double cpu_s() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
@@ -71,6 +70,29 @@ void log_event(const pipeline::EventResult& r, std::int64_t origin_ns) {
                metric(e.pp_seat_g, "{:.3f}"));
 }
 
+std::string side(const char* name, const rom::ShuffleParams& s) {
+  if (!s.valid) return fmt::format("{} -", name);
+  const std::string ci =
+      s.freq_ci95_hz.valid ? fmt::format(" [{:.3f}, {:.3f}]", s.freq_ci95_hz.lo, s.freq_ci95_hz.hi) : "";
+  return fmt::format("{} {:.3f} Hz{} zeta {:.3f} n {}{}", name, s.freq_hz, ci, s.zeta, s.n,
+                     s.converged ? "" : " (not converged)");
+}
+
+// The ROM as it stands, one line per gear and lock-up state (the summary at exit).
+void log_rom(const rom::RomSnapshot& rom) {
+  for (int g = 1; g <= config::max_gears; ++g) {
+    const rom::GearParams& p = rom.of(g);
+    if (!p.any()) continue;
+    std::string lash = "lash -";
+    if (p.lash.valid)
+      lash = fmt::format("lash {:.2f} deg [{:.2f}, {:.2f}] n {}{}", p.lash.lash_deg, p.lash.lash_ci95_deg.lo,
+                         p.lash.lash_ci95_deg.hi, p.lash.n, p.lash.converged ? "" : " (not converged)");
+    spdlog::info("rom gear {} locked: {} | {} | {}", g, side("TI", p.ti), side("TO", p.to), lash);
+    if (p.ti_open.valid || p.to_open.valid)
+      spdlog::info("rom gear {} open:   {} | {}", g, side("TI", p.ti_open), side("TO", p.to_open));
+  }
+}
+
 class Processor {
  public:
   Processor(const DaemonConfig& config, const RunOptions& options)
@@ -84,9 +106,9 @@ class Processor {
     for (const auto& w : pipeline::fallback_warnings(pipeline_)) spdlog::warn("config: {}", w.text);
     if (!options.output_log.empty() || !config.publish.interface.empty())
       output_ = std::make_unique<FrameOutput>(options.output_log, config.publish.interface);
-    if (!options.replay_path.empty()) {
-      replay_ = std::make_unique<ReplayReader>(options.replay_path, options.rate_x, ring_);
-      spdlog::info("replaying {} at {}", options.replay_path,
+    if (!options.replay.empty()) {
+      replay_ = std::make_unique<ReplayReader>(options.replay, options.rate_x, ring_);
+      spdlog::info("replaying {} at {}", fmt::join(options.replay, ", "),
                    options.rate_x > 0 ? fmt::format("{}x recorded pace", options.rate_x) : "full speed (lossless)");
     } else {
       can::SocketCanOptions o;
@@ -164,11 +186,12 @@ class Processor {
       drops += s.kernel_drops;
       link = fmt::format("{} {}, {} reconnects", config_.input.interface, s.link_up ? "up" : "DOWN", s.reconnects);
     }
-    spdlog::info("health: {:.0f} frames/s, ring {:.1f} % full, drops {}, stale grid values {}, events {}, cpu {:.1f} %, "
-                 "{}",
-                 static_cast<double>(d.frames - last_frames_) / dt,
-                 100.0 * static_cast<double>(ring_.read_available()) / static_cast<double>(ring_.capacity()), drops,
-                 stale - last_stale_, events_seen_, 100.0 * (cpu - last_cpu_s_) / dt, link);
+    spdlog::info(
+        "health: {:.0f} frames/s, ring {:.1f} % full, drops {}, stale grid values {}, events {}, cpu {:.1f} %, "
+        "{}",
+        static_cast<double>(d.frames - last_frames_) / dt,
+        100.0 * static_cast<double>(ring_.read_available()) / static_cast<double>(ring_.capacity()), drops,
+        stale - last_stale_, events_seen_, 100.0 * (cpu - last_cpu_s_) / dt, link);
     for (std::size_t k = 0; k < WarningLimiter::kinds; ++k) {
       if (const std::uint64_t s = limiter_.take_suppressed(k); s > 0)
         spdlog::warn("{} more '{}' warnings not shown (log.warnings_per_min)", s,
@@ -207,6 +230,7 @@ class Processor {
     if (output_ != nullptr && !output_->stop()) rc = 1;
     if (!options_.json_path.empty() && !write_json()) rc = 1;
     health(wall_s());
+    log_rom(pipeline_.rom());
     spdlog::info("stopped after {} frames, {} events", pipeline_.diagnostics().frames, events_seen_);
     return rc;
   }

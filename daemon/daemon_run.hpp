@@ -17,18 +17,19 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "daemon/daemon_config.hpp"
 
 namespace dl::daemon {
 
 struct RunOptions {
-  std::string config_path;  // for SIGHUP reloads
-  std::string replay_path;  // empty: read input.interface
-  double rate_x = 1.0;      // replay pace; 0 = as fast as possible (lossless)
-  std::string output_log;   // candump log of the published frames; empty: none
-  std::string json_path;    // at exit: events, ROM and diagnostics as `driveline analyze --json`
-  bool persist = true;      // false: neither load nor write the state file
+  std::string config_path;          // for SIGHUP reloads
+  std::vector<std::string> replay;  // logs played back to back; empty: read input.interface
+  double rate_x = 1.0;              // replay pace; 0 = as fast as possible (lossless)
+  std::string output_log;           // candump log of the published frames; empty: none
+  std::string json_path;            // at exit: events, ROM and diagnostics as `driveline analyze --json`
+  bool persist = true;              // false: neither load nor write the state file
 };
 
 // Set from signal handlers (async-signal-safe: lock-free atomics only).

@@ -41,7 +41,8 @@ int main(int argc, char** argv) {
   app.add_option("--config", opt.config_path, "daemon YAML (names the analyzer file; input, publish, state, log)")
       ->required()
       ->check(CLI::ExistingFile);
-  app.add_option("--replay", opt.replay_path, "read this candump log (.xz/.gz too) instead of the bus")
+  app.add_option("--replay", opt.replay,
+                 "read these candump logs (.xz/.gz too), back to back, instead of the bus (repeatable)")
       ->check(CLI::ExistingFile);
   app.add_option("--rate", rate, "replay pace: a multiple of the recorded one (1.0), or max (lossless, full speed)")
       ->capture_default_str();

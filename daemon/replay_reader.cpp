@@ -16,9 +16,11 @@ namespace {
 constexpr std::uint64_t malformed_shown = 20;
 }
 
-ReplayReader::ReplayReader(const std::string& path, double rate_x, FrameRing& ring)
-    : path_(path), rate_x_(rate_x), ring_(ring) {
-  if (path != "-" && !std::ifstream(path).good()) throw std::runtime_error(path + ": cannot open the replay log");
+ReplayReader::ReplayReader(std::vector<std::string> paths, double rate_x, FrameRing& ring)
+    : paths_(std::move(paths)), rate_x_(rate_x), ring_(ring) {
+  for (const auto& p : paths_) {
+    if (!std::ifstream(p).good()) throw std::runtime_error(p + ": cannot open the replay log");
+  }
   thread_ = std::jthread([this](const std::stop_token& stop) { run(stop); });
 }
 
@@ -31,43 +33,56 @@ void ReplayReader::stop() noexcept {
   }
 }
 
-void ReplayReader::run(const std::stop_token& stop) noexcept {
+bool ReplayReader::play(const std::string& path, const std::stop_token& stop, std::int64_t& shift_ns) noexcept {
+  using clock = std::chrono::steady_clock;
+  std::int64_t last_ns = 0;
+  bool any = false;
   try {
-    can::CandumpReader reader(path_);
-    reader.on_diagnostic([this](const can::LogDiagnostic& d) {
+    can::CandumpReader reader(path);
+    reader.on_diagnostic([this, &path](const can::LogDiagnostic& d) {
       const std::uint64_t n = malformed_.load(std::memory_order_relaxed) + 1;
       malformed_.store(n, std::memory_order_relaxed);
       if (n <= malformed_shown) spdlog::warn("replay: {}", d.to_string());
-      if (n == malformed_shown) spdlog::warn("replay: {}: further malformed lines only counted", path_);
+      if (n == malformed_shown) spdlog::warn("replay: {}: further malformed lines only counted", path);
     });
-    using clock = std::chrono::steady_clock;
-    const auto start = clock::now();
-    std::int64_t first_ns = 0;
-    bool first = true;
+    const std::uint64_t before = frames_read_.load(std::memory_order_relaxed);
     can::CanFrame frame;
     while (!stop.stop_requested() && reader.next(frame)) {
-      frames_read_.store(reader.frame_count(), std::memory_order_relaxed);
+      frames_read_.store(before + reader.frame_count(), std::memory_order_relaxed);
       lines_.store(reader.line_number(), std::memory_order_relaxed);
-      if (first) {
-        first_ns = frame.timestamp_ns;
-        first = false;
+      if (!any && !first_) shift_ns = last_end_ns_ + 1'000'000'000 - frame.timestamp_ns;
+      any = true;
+      frame.timestamp_ns += shift_ns;
+      last_ns = frame.timestamp_ns;
+      if (first_) {
+        first_ns_ = frame.timestamp_ns;
+        start_ = clock::now();
+        first_ = false;
       }
       if (rate_x_ > 0.0) {
-        const auto due = start + std::chrono::nanoseconds(static_cast<std::int64_t>(
-                                     static_cast<double>(frame.timestamp_ns - first_ns) / rate_x_));
-        // Sleep in short steps so a stop request is seen within 50 ms even across a long gap.
+        const auto due = start_ + std::chrono::nanoseconds(static_cast<std::int64_t>(
+                                      static_cast<double>(frame.timestamp_ns - first_ns_) / rate_x_));
+        // Short steps, so a stop request is seen within 50 ms even across a long pause.
         while (!stop.stop_requested() && clock::now() < due)
           std::this_thread::sleep_until(std::min(due, clock::now() + std::chrono::milliseconds(50)));
         ring_.try_push(frame);  // a full ring drops, as a bus would
       } else {
-        while (!stop.stop_requested() && ring_.write_available() == 0) std::this_thread::sleep_for(std::chrono::microseconds(50));
+        while (!stop.stop_requested() && ring_.write_available() == 0)
+          std::this_thread::sleep_for(std::chrono::microseconds(50));
         ring_.try_push(frame);
       }
     }
-    lines_.store(reader.line_number(), std::memory_order_relaxed);
-    frames_read_.store(reader.frame_count(), std::memory_order_relaxed);
   } catch (const std::exception& e) {
-    spdlog::error("replay: {}: {}", path_, e.what());
+    spdlog::error("replay: {}: {}", path, e.what());
+  }
+  if (any) last_end_ns_ = last_ns;
+  return !stop.stop_requested();
+}
+
+void ReplayReader::run(const std::stop_token& stop) noexcept {
+  std::int64_t shift_ns = 0;
+  for (const auto& p : paths_) {
+    if (!play(p, stop, shift_ns)) break;
   }
   done_.store(true, std::memory_order_release);
 }

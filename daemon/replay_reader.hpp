@@ -8,12 +8,16 @@
 // the events and ROM of `driveline analyze` over the same log. Frames keep their recorded
 // timestamps (the pipeline's time base is the data's). Malformed lines are counted and the first
 // few reported through the log; the log's end or a read error ends the thread (done()).
+// Several logs play back to back: each later one is shifted in time to start a second after the
+// one before it ended, so the pipeline's clock never runs backwards (it sees a 1 s pause).
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "daemon/frame_ring.hpp"
 
@@ -30,7 +34,7 @@ struct ReplayStats {
 class ReplayReader {
  public:
   // Opens the log (throws std::runtime_error naming it when it cannot) and starts the thread.
-  ReplayReader(const std::string& path, double rate_x, FrameRing& ring);
+  ReplayReader(std::vector<std::string> paths, double rate_x, FrameRing& ring);
   ~ReplayReader();  // stops and joins
   ReplayReader(const ReplayReader&) = delete;
   ReplayReader& operator=(const ReplayReader&) = delete;
@@ -40,12 +44,17 @@ class ReplayReader {
   void stop() noexcept;
   [[nodiscard]] ReplayStats stats() const noexcept;
   [[nodiscard]] bool done() const noexcept { return done_.load(std::memory_order_acquire); }
-  [[nodiscard]] const std::string& path() const noexcept { return path_; }
 
  private:
   void run(const std::stop_token& stop) noexcept;
+  // Plays one log; returns false when stopped. shift_ns moves its frames in time.
+  bool play(const std::string& path, const std::stop_token& stop, std::int64_t& shift_ns) noexcept;
 
-  std::string path_;
+  std::vector<std::string> paths_;
+  std::chrono::steady_clock::time_point start_{};
+  std::int64_t first_ns_ = 0;
+  bool first_ = true;
+  std::int64_t last_end_ns_ = 0;
   double rate_x_;
   FrameRing& ring_;
   std::atomic<std::uint64_t> frames_read_{0}, malformed_{0}, lines_{0};

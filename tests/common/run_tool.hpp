@@ -1,6 +1,6 @@
 // run_tool.hpp — run the `driveline` binary as a person runs it, for the CLI tests: arguments,
 // optional standard input from a shell command, exit code, standard output and error.
-// Needs the driveline_cli target built into DRIVELINE_BIN_DIR.
+// Needs the driveline_cli (and, for the daemon's tests, drivelined) targets built into DRIVELINE_BIN_DIR.
 #pragma once
 
 #include <catch2/catch.hpp>
@@ -34,10 +34,10 @@ inline std::string temp_path(const std::string& name) {
 }
 
 // `input` (optional) is a shell command whose output becomes standard input.
-inline Run driveline(const std::string& args, const std::string& input = "") {
-  const std::string bin = std::string(DRIVELINE_BIN_DIR) + "/driveline";
+inline Run tool(const std::string& name, const std::string& args, const std::string& input = "") {
+  const std::string bin = std::string(DRIVELINE_BIN_DIR) + "/" + name;
   // A missing binary is a failure that says what to build, not a skipped test.
-  INFO("build the driveline_cli target first: " << bin);
+  INFO("build the " << name << " target first: " << bin);
   REQUIRE(std::filesystem::exists(bin));
   const std::string out = temp_path("run.out");
   const std::string err = temp_path("run.err");
@@ -50,6 +50,11 @@ inline Run driveline(const std::string& args, const std::string& input = "") {
   std::filesystem::remove(out);
   std::filesystem::remove(err);
   return r;
+}
+
+inline Run driveline(const std::string& args, const std::string& input = "") { return tool("driveline", args, input); }
+inline Run drivelined(const std::string& args, const std::string& input = "") {
+  return tool("drivelined", args, input);
 }
 
 }  // namespace run_tool

@@ -1,0 +1,183 @@
+// test_daemon_cli.cpp — drivelined run as an engineer runs it: its configuration checks, a
+// lossless replay giving `driveline analyze`'s events and ROM byte for byte, a paced replay
+// stopped by SIGTERM, a malformed log. Needs the drivelined and driveline_cli targets.
+#include <catch2/catch.hpp>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "run_tool.hpp"
+
+extern char** environ;
+
+namespace {
+
+using json = nlohmann::ordered_json;
+using run_tool::read_file;
+using run_tool::Run;
+using run_tool::temp_path;
+
+const std::string source_dir = DRIVELINE_SOURCE_DIR;
+const std::string daemon_config = source_dir + "/config/drivelined.yaml";
+
+void write(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+}
+
+// A daemon file in a temporary folder naming the bundled analyzer file.
+std::string config_with(const std::string& body) {
+  const std::string path = temp_path("drivelined.yaml");
+  write(path, "analyzer: " + source_dir + "/config/analyzer.yaml\n" + body);
+  return path;
+}
+
+json events_and_rom(const std::string& path) {
+  const json j = json::parse(read_file(path));
+  return json{{"events", j["events"]}, {"rom", j["rom"]}};
+}
+
+}  // namespace
+
+TEST_CASE("the bundled daemon configuration is valid") {
+  const Run r = run_tool::drivelined("--config " + daemon_config + " --check-config");
+  INFO(r.err);
+  CHECK(r.exit_code == 0);
+  CHECK(r.out.find("configuration valid") != std::string::npos);
+}
+
+TEST_CASE("configuration errors exit 2 naming the file, line and key") {
+  struct Case {
+    std::string body;
+    std::string says;
+  };
+  const std::vector<Case> cases{
+      {"publish:\n  bogus: 1\n", "drivelined.yaml:3: publish.bogus: unknown key"},
+      {"publish:\n  max_freq_hz: 500\n", "drivelined.yaml:3: publish.max_freq_hz: 500 is outside [0, 100] Hz"},
+      {"log:\n  level: loud\n", "log.level: 'loud' is not one of trace|debug|info|warn|error"},
+      {"state:\n  period_s: abc\n", "state.period_s: must be a number"},
+      {"input:\n  ring_frames: 1000.5\n", "input.ring_frames: "},
+      {"publish:\n  ids: {DL_RomShuffle: 0x200000000}\n", "publish.ids.DL_RomShuffle: must be an integer id"},
+      {"publish:\n  min_freq_hz: 9\n  max_freq_hz: 8\n", "publish.min_freq_hz: must be below publish.max_freq_hz"},
+      {"telemetry: {}\n", "drivelined.yaml:2: telemetry: unknown section"},
+      {"log:\n  level: info\n  level: warn\n", "duplicate key 'log.level'"},
+  };
+  for (const Case& c : cases) {
+    const std::string path = config_with(c.body);
+    const Run r = run_tool::drivelined("--config " + path + " --check-config");
+    INFO(c.body << r.err);
+    CHECK(r.exit_code == 2);
+    CHECK(r.err.find(c.says) != std::string::npos);
+  }
+  // The analyzer file's own problems name that file.
+  const std::string bad_analyzer = temp_path("analyzer_bad.yaml");
+  write(bad_analyzer, "dbc: nowhere.dbc\n");
+  const std::string path = temp_path("drivelined.yaml");
+  write(path, "analyzer: " + bad_analyzer + "\n");
+  const Run r = run_tool::drivelined("--config " + path + " --check-config");
+  CHECK(r.exit_code == 2);
+  CHECK(r.err.find("analyzer_bad.yaml") != std::string::npos);
+  write(path, "input: {}\n");
+  CHECK(run_tool::drivelined("--config " + path + " --check-config").err.find("analyzer: missing") !=
+        std::string::npos);
+  CHECK(run_tool::drivelined("--config " + daemon_config + " --replay x --rate fast").exit_code != 0);
+  CHECK(run_tool::drivelined("--config " + daemon_config + " --rate 0 --check-config").exit_code == 2);
+}
+
+TEST_CASE("a lossless replay gives analyze's events and ROM byte for byte") {
+  for (const std::string name : {"mixed_drive", "rough_g4_73"}) {
+    const std::string log = source_dir + "/data/recordings/" + name + ".log.xz";
+    const std::string a = temp_path(name + ".analyze.json");
+    const std::string d = temp_path(name + ".daemon.json");
+    REQUIRE(run_tool::driveline("analyze --config " + source_dir + "/config/analyzer.yaml --log " + log +
+                                " --json " + a + " -q")
+                .exit_code == 0);
+    const Run r =
+        run_tool::drivelined("--config " + daemon_config + " --no-state --replay " + log + " --rate max --json " + d);
+    INFO(name << "\n" << r.err.substr(0, 2000));
+    REQUIRE(r.exit_code == 0);
+    const json ja = events_and_rom(a);
+    const json jd = events_and_rom(d);
+    CHECK(ja["events"].size() >= 10);
+    CHECK(jd.dump(2) == ja.dump(2));
+    // One log line per event, and the closing count.
+    std::size_t event_lines = 0;
+    for (std::size_t at = r.err.find(" event #"); at != std::string::npos; at = r.err.find(" event #", at + 1))
+      ++event_lines;
+    CHECK(event_lines == ja["events"].size());
+    CHECK(r.err.find("stopped after") != std::string::npos);
+    std::filesystem::remove(a);
+    std::filesystem::remove(d);
+  }
+}
+
+TEST_CASE("SIGTERM during a paced replay drains, and exits 0 within 2 s") {
+  const std::string bin = std::string(DRIVELINE_BIN_DIR) + "/drivelined";
+  const std::string log = source_dir + "/data/recordings/mixed_drive.log.xz";
+  const std::string err = temp_path("sigterm.err");
+  const std::string json_out = temp_path("sigterm.json");
+  std::vector<std::string> args{bin,     "--config", daemon_config, "--no-state", "--replay", log, "--rate",
+                                "1.0", "--json",   json_out};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = 0;
+  REQUIRE(posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), environ) == 0);
+  posix_spawn_file_actions_destroy(&fa);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  REQUIRE(kill(pid, SIGTERM) == 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  int status = 0;
+  pid_t done = 0;
+  while ((done = waitpid(pid, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5))
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (done == 0) {
+    kill(pid, SIGKILL);
+    waitpid(pid, &status, 0);
+  }
+  const std::string text = read_file(err);
+  INFO(text.substr(0, 2000) << "\nstopped in " << took_s << " s");
+  REQUIRE(done == pid);
+  CHECK(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 0);
+  CHECK(took_s < 2.0);
+  CHECK(text.find("stopped after") != std::string::npos);
+  // It stopped early (the recording is 150 s long) and still wrote what it had.
+  const json j = json::parse(read_file(json_out));
+  CHECK(j["diagnostics"]["frames"].get<std::uint64_t>() < 150000);
+  std::filesystem::remove(err);
+  std::filesystem::remove(json_out);
+}
+
+TEST_CASE("a malformed replay log is reported by line and the rest is analysed") {
+  const std::string plain = temp_path("malformed.log");
+  REQUIRE(std::system(("xz -dc " + source_dir + "/data/recordings/mixed_drive.log.xz | head -60000 > " + plain +
+                       " && echo 'garbage line' >> " + plain + " && xz -dc " + source_dir +
+                       "/data/recordings/mixed_drive.log.xz | tail -n +60001 >> " + plain)
+                          .c_str()) == 0);
+  const std::string out = temp_path("malformed.json");
+  const Run r = run_tool::drivelined("--config " + daemon_config + " --no-state --replay " + plain +
+                                     " --rate max --json " + out);
+  INFO(r.err.substr(0, 3000));
+  CHECK(r.exit_code == 0);
+  CHECK(r.err.find("malformed.log:60001:") != std::string::npos);
+  CHECK(json::parse(read_file(out))["events"].size() >= 10);
+  std::filesystem::remove(plain);
+  std::filesystem::remove(out);
+}
