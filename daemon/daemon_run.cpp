@@ -93,14 +93,25 @@ void log_rom(const rom::RomSnapshot& rom) {
   }
 }
 
+pipeline::PipelineConfig with_deferred_fits(pipeline::PipelineConfig c) {
+  c.deferred_fits = 8;  // events seconds apart, fits milliseconds long: 8 in flight is ample
+  return c;
+}
+
 class Processor {
  public:
   Processor(const DaemonConfig& config, const RunOptions& options)
       : config_(config),
         options_(options),
         codec_(config.analyzer.dbc),
-        pipeline_(codec_, config.analyzer.pipeline),
+        pipeline_(codec_, with_deferred_fits(config.analyzer.pipeline)),
         ring_(config.input.ring_frames) {
+    // The fits (1-7 ms an event) run here, never on the frame path (pipeline.hpp, deferred_fits).
+    fitter_ = std::jthread([this](const std::stop_token& stop) {
+      while (!stop.stop_requested()) {
+        if (!pipeline_.run_deferred_fit()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+    });
     limiter_.configure(config.log.warnings_per_min);
     if (!options.json_path.empty()) events_.reserve(4096);
     for (const auto& w : pipeline::fallback_warnings(pipeline_)) spdlog::warn("config: {}", w.text);
@@ -155,6 +166,7 @@ class Processor {
   }
 
   void drain() {
+    pipeline_.poll();
     pipeline::EventResult r;
     while (pipeline_.pop_event(r)) {
       ++events_seen_;
@@ -224,6 +236,12 @@ class Processor {
       for (std::size_t i = 0; i < n; ++i) push(batch[i]);
     }
     pipeline_.finish();
+    while (pipeline_.fits_pending()) {
+      pipeline_.poll();
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    fitter_.request_stop();
+    fitter_.join();
     drain();
     int rc = 0;
     for (const auto& w : pipeline::run_warnings(pipeline_)) spdlog::warn("run: {}", w.text);
@@ -257,6 +275,7 @@ class Processor {
   std::unique_ptr<FrameOutput> output_;
   std::unique_ptr<ReplayReader> replay_;
   std::unique_ptr<SocketCanReader> bus_;
+  std::jthread fitter_;  // last of the threads: stopped first, it uses pipeline_
   WarningLimiter limiter_;
   std::vector<pipeline::EventResult> events_;
   std::uint64_t events_seen_ = 0;

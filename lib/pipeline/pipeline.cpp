@@ -101,6 +101,12 @@ Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : conf
   notices_.reserve(64);
   events_.reserve(config_.event_queue);
   windows_.reserve(config_.window_queue);
+  if (config_.deferred_fits > 0) {
+    slots_.resize(config_.deferred_fits);
+    for (FitSlot& slot : slots_) slot.samples.assign(detect::window_signal_count * detector_.window_samples(), 0.0);
+    jobs_ = std::make_unique<rt::SpscRing<std::uint32_t>>(config_.deferred_fits);
+    done_ = std::make_unique<rt::SpscRing<std::uint32_t>>(config_.deferred_fits);
+  }
 }
 
 void Pipeline::bind(const can::Codec& codec) {
@@ -143,6 +149,7 @@ void Pipeline::bind(const can::Codec& codec) {
 // ---- frames ----
 
 void Pipeline::push(const can::CanFrame& frame) noexcept {
+  if (done_) apply_done();
   ++diag_.frames;
   if (diag_.frames == 1) first_frame_ns_ = frame.timestamp_ns;
   switch (clock_.step(frame.timestamp_ns)) {
@@ -396,9 +403,74 @@ void Pipeline::handle_event() noexcept {
   EventResult r;
   r.event = detector_.event();
   const detect::EventWindow& w = detector_.window();
-  run_shuffle(w, r);
-  run_lash(w, r);
-  peak_hold(r);
+  peak_hold(r);  // now: the recent VDV windows move on while a deferred fit runs
+  if (slots_.empty()) {
+    const FitFlags f = fit(w, r);
+    apply(r, w, f);
+    return;
+  }
+  defer(r, w);
+}
+
+// Copies the window into the next slot and queues it. Results must be applied in event order,
+// so when every slot is busy the frame path waits for the oldest (counted: a fit thread that
+// cannot keep up with events seconds apart is a fault worth seeing, losing the event is not).
+void Pipeline::defer(const EventResult& r, const detect::EventWindow& w) noexcept {
+  apply_done();
+  if (submitted_ - applied_ == slots_.size()) {
+    ++diag_.fit_waits;
+    while (submitted_ - applied_ == slots_.size()) apply_done();
+  }
+  const auto index = static_cast<std::uint32_t>(submitted_ % slots_.size());
+  FitSlot& slot = slots_[index];
+  slot.result = r;
+  slot.window = w;
+  const std::size_t capacity = detector_.window_samples();
+  for (std::size_t k = 0; k < detect::window_signal_count; ++k) {
+    const std::span<const double> src = w.signal[k];
+    const std::size_t n = std::min(src.size(), capacity);
+    double* dst = slot.samples.data() + k * capacity;
+    std::copy_n(src.data(), n, dst);
+    slot.window.signal[k] = std::span<const double>(dst, n);
+  }
+  ++submitted_;
+  ++diag_.fits_deferred;
+  jobs_->try_push(index);  // cannot be full: at most slots_.size() are in flight
+}
+
+bool Pipeline::run_deferred_fit() noexcept {
+  std::uint32_t index = 0;
+  if (!jobs_ || !jobs_->try_pop(index)) return false;
+  FitSlot& slot = slots_[index];
+  slot.flags = fit(slot.window, slot.result);
+  done_->try_push(index);
+  return true;
+}
+
+void Pipeline::apply_done() noexcept {
+  std::uint32_t index = 0;
+  while (done_ && done_->try_pop(index)) {
+    FitSlot& slot = slots_[index];
+    apply(slot.result, slot.window, slot.flags);
+    ++applied_;
+  }
+}
+
+void Pipeline::poll() noexcept { apply_done(); }
+
+Pipeline::FitFlags Pipeline::fit(const detect::EventWindow& w, EventResult& r) noexcept {
+  FitFlags f;
+  run_shuffle(w, r, f);
+  run_lash(w, r, f);
+  return f;
+}
+
+// The owner's side of an event: counters, the ROM store, the observer, the output ring.
+void Pipeline::apply(EventResult& r, const detect::EventWindow& w, const FitFlags& f) noexcept {
+  if (f.shuffle_skipped) ++diag_.shuffle_skipped;
+  if (f.lash_skipped) ++diag_.lash_skipped;
+  if (r.shuffle_run) ++diag_.shuffle_status[std::min<std::size_t>(static_cast<std::size_t>(r.shuffle.status), 15)];
+  if (r.lash_run) ++diag_.lash_status[std::min<std::size_t>(static_cast<std::size_t>(r.lash.status), 15)];
   const int gear = r.event.gear;
   if (r.event.type == detect::EventType::sb) {
     if (r.shuffle.ok()) ++diag_.sb_not_in_rom;
@@ -425,10 +497,10 @@ void Pipeline::handle_event() noexcept {
   if (!events_.push(r)) ++diag_.events_dropped;
 }
 
-void Pipeline::run_shuffle(const detect::EventWindow& w, EventResult& r) noexcept {
+void Pipeline::run_shuffle(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept {
   const WindowSignal s = shuffle_window_signal(config_.shuffle_signal);
   if (!w.clean(s) || w.trigger >= w.size) {
-    ++diag_.shuffle_skipped;
+    f.shuffle_skipped = true;
     return;
   }
   // The free decay starts once the torque has settled and the lock-up clutch closed again (a
@@ -437,16 +509,15 @@ void Pipeline::run_shuffle(const detect::EventWindow& w, EventResult& r) noexcep
   r.shuffle = config_.shuffle_onset_from_detector && w.onset >= w.trigger ? shuffle_.estimate(x, w.onset - w.trigger)
                                                                           : shuffle_.estimate(x);
   r.shuffle_run = true;
-  ++diag_.shuffle_status[std::min<std::size_t>(static_cast<std::size_t>(r.shuffle.status), 15)];
 }
 
-void Pipeline::run_lash(const detect::EventWindow& w, EventResult& r) noexcept {
+void Pipeline::run_lash(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept {
   if (!config_.lash_enabled || r.event.type != detect::EventType::ti) return;
   const WindowSignal down =
       config_.lash_downstream == LashDownstream::wheel ? WindowSignal::wheel_rpm : WindowSignal::diff_rpm;
   const double ratio = config_.detector.ratios.gear_ratio(r.event.gear);
   if (!w.clean(WindowSignal::tis_rpm) || !w.clean(down) || !w.clean(WindowSignal::prop_torque_nm) || !(ratio > 0.0)) {
-    ++diag_.lash_skipped;
+    f.lash_skipped = true;
     return;
   }
   // The prop-shaft torque reflected to the TIS plane, so the stiffness is TIS-plane too.
@@ -459,7 +530,6 @@ void Pipeline::run_lash(const detect::EventWindow& w, EventResult& r) noexcept {
   lw.trigger = w.trigger;
   r.lash = lash_.estimate(lw);
   r.lash_run = true;
-  ++diag_.lash_status[std::min<std::size_t>(static_cast<std::size_t>(r.lash.status), 15)];
 }
 
 void Pipeline::peak_hold(EventResult& r) const noexcept {

@@ -25,6 +25,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -42,6 +43,7 @@
 #include "pipeline/channel_values.hpp"
 #include "pipeline/frame_clock.hpp"
 #include "rom/rom_store.hpp"
+#include "rt/spsc_ring.hpp"
 
 namespace dl::pipeline {
 
@@ -83,6 +85,11 @@ struct PipelineConfig {
   FrameClockConfig clock{};
   std::size_t event_queue = 256;
   std::size_t window_queue = 1024;
+  // Where the shuffle and lash fits run (1-7 ms per event). 0: inside push()/finish(), on the
+  // frame path (driveline analyze). N > 0: the event's window is copied into one of N slots and
+  // fitted by run_deferred_fit() on another thread; push()/poll() apply the results in event
+  // order, so the events and the ROM are the same as inline (the daemon: no frame waits on a fit).
+  std::size_t deferred_fits = 0;
 };
 
 // One analysed event: the detector's metrics and the estimators' results.
@@ -145,6 +152,8 @@ struct PipelineDiagnostics {
   std::uint64_t vdv_invalid_windows = 0;
   std::uint64_t events_dropped = 0;  // output ring full
   std::uint64_t windows_dropped = 0;
+  std::uint64_t fits_deferred = 0;    // events whose fits ran on the fit thread
+  std::uint64_t fit_waits = 0;        // events that found every fit slot busy and waited for one
   std::uint64_t dlc_mismatches = 0;   // frames of bound messages whose length differs from the DBC's
   std::uint64_t notices_dropped = 0;  // frame notices the owner did not drain in time
   std::array<UnexpectedValues, dsp::channel_count> unexpected{};  // enumerated channels only
@@ -228,8 +237,17 @@ class Pipeline {
   Pipeline& operator=(const Pipeline&) = delete;
 
   void push(const can::CanFrame& frame) noexcept;
-  // End of input: releases the remaining grid rows and settles the last events.
+  // End of input: releases the remaining grid rows and settles the last events (with deferred
+  // fits: queues them; poll() until fits_pending() is false to have them all).
   void finish() noexcept;
+
+  // Deferred fits (config.deferred_fits > 0). run_deferred_fit() is the fit thread's: it fits
+  // one queued event (false: none queued); it is the only member another thread may call, and
+  // only one thread may call it. poll() applies the finished fits in event order (push() does
+  // too); fits_pending() says whether any event is still being fitted.
+  bool run_deferred_fit() noexcept;
+  void poll() noexcept;
+  [[nodiscard]] bool fits_pending() const noexcept { return submitted_ != applied_; }
 
   void set_event_window_observer(EventWindowObserver observer, void* context) noexcept {
     observer_ = observer;
@@ -279,9 +297,24 @@ class Pipeline {
   void process_row(const dsp::GridRow& row) noexcept;
   void fill_detector_row(const dsp::GridRow& row) noexcept;
   void run_vdv(const dsp::GridRow& row) noexcept;
+  struct FitFlags {
+    bool shuffle_skipped = false;  // signal absent or invalid in the window
+    bool lash_skipped = false;
+  };
+  // An event waiting for, or done with, its fits on the fit thread: a copy of its window.
+  struct FitSlot {
+    EventResult result{};
+    detect::EventWindow window{};
+    std::vector<double> samples;  // window_signal_count x window_samples, the window's spans point here
+    FitFlags flags{};
+  };
   void handle_event() noexcept;
-  void run_shuffle(const detect::EventWindow& w, EventResult& r) noexcept;
-  void run_lash(const detect::EventWindow& w, EventResult& r) noexcept;
+  void defer(const EventResult& r, const detect::EventWindow& w) noexcept;
+  void apply(EventResult& r, const detect::EventWindow& w, const FitFlags& f) noexcept;
+  void apply_done() noexcept;
+  [[nodiscard]] FitFlags fit(const detect::EventWindow& w, EventResult& r) noexcept;
+  void run_shuffle(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept;
+  void run_lash(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept;
   void peak_hold(EventResult& r) const noexcept;
 
   PipelineConfig config_;
@@ -332,6 +365,12 @@ class Pipeline {
   OutputRing<EventResult> events_;
   OutputRing<VdvWindowResult> windows_;
   PipelineDiagnostics diag_{};
+
+  std::vector<FitSlot> slots_;                         // empty: fits run inline
+  std::unique_ptr<rt::SpscRing<std::uint32_t>> jobs_;  // owner -> fit thread: slot indices
+  std::unique_ptr<rt::SpscRing<std::uint32_t>> done_;  // fit thread -> owner
+  std::uint64_t submitted_ = 0;                        // owner only
+  std::uint64_t applied_ = 0;
 };
 
 }  // namespace dl::pipeline

@@ -169,6 +169,7 @@ ordered_json diagnostics_json(const PipelineDiagnostics& d) {
   j["vdv"] = {{"windows", d.vdv_windows}, {"invalid_windows", d.vdv_invalid_windows}};
   j["dlc_mismatches"] = d.dlc_mismatches;
   j["dropped"] = {{"events", d.events_dropped}, {"windows", d.windows_dropped}, {"notices", d.notices_dropped}};
+  j["fits"] = {{"deferred", d.fits_deferred}, {"waits", d.fit_waits}};
   return j;
 }
 

@@ -32,7 +32,7 @@ const std::map<std::string, std::set<std::string>>& allowed() {
       {"detect", {"dsp", "config"}},
       {"estimate", {"dsp", "detect", "config"}},
       {"rom", {"estimate", "config"}},
-      {"pipeline", {"can", "dsp", "detect", "estimate", "rom", "config"}},
+      {"pipeline", {"can", "rt", "dsp", "detect", "estimate", "rom", "config"}},  // rt: the deferred fits' rings
       {"twin", {"can", "dsp", "detect", "config"}},
       {"explain", {"can", "dsp", "detect", "estimate", "rom", "pipeline", "twin", "config"}},
   };

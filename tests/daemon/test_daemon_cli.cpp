@@ -101,8 +101,8 @@ TEST_CASE("a lossless replay gives analyze's events and ROM byte for byte") {
     const std::string log = source_dir + "/data/recordings/" + name + ".log.xz";
     const std::string a = temp_path(name + ".analyze.json");
     const std::string d = temp_path(name + ".daemon.json");
-    REQUIRE(run_tool::driveline("analyze --config " + source_dir + "/config/analyzer.yaml --log " + log +
-                                " --json " + a + " -q")
+    REQUIRE(run_tool::driveline("analyze --config " + source_dir + "/config/analyzer.yaml --log " + log + " --json " +
+                                a + " -q")
                 .exit_code == 0);
     const Run r =
         run_tool::drivelined("--config " + daemon_config + " --no-state --replay " + log + " --rate max --json " + d);
@@ -128,8 +128,8 @@ TEST_CASE("SIGTERM during a paced replay drains, and exits 0 within 2 s") {
   const std::string log = source_dir + "/data/recordings/mixed_drive.log.xz";
   const std::string err = temp_path("sigterm.err");
   const std::string json_out = temp_path("sigterm.json");
-  std::vector<std::string> args{bin,     "--config", daemon_config, "--no-state", "--replay", log, "--rate",
-                                "1.0", "--json",   json_out};
+  std::vector<std::string> args{bin, "--config", daemon_config, "--no-state", "--replay",
+                                log, "--rate",   "1.0",         "--json",     json_out};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -144,7 +144,8 @@ TEST_CASE("SIGTERM during a paced replay drains, and exits 0 within 2 s") {
   const auto t0 = std::chrono::steady_clock::now();
   int status = 0;
   pid_t done = 0;
-  while ((done = waitpid(pid, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5))
+  while ((done = waitpid(pid, &status, WNOHANG)) == 0 &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5))
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (done == 0) {
@@ -172,8 +173,8 @@ TEST_CASE("a malformed replay log is reported by line and the rest is analysed")
                        "/data/recordings/mixed_drive.log.xz | tail -n +60001 >> " + plain)
                           .c_str()) == 0);
   const std::string out = temp_path("malformed.json");
-  const Run r = run_tool::drivelined("--config " + daemon_config + " --no-state --replay " + plain +
-                                     " --rate max --json " + out);
+  const Run r =
+      run_tool::drivelined("--config " + daemon_config + " --no-state --replay " + plain + " --rate max --json " + out);
   INFO(r.err.substr(0, 3000));
   CHECK(r.exit_code == 0);
   CHECK(r.err.find("malformed.log:60001:") != std::string::npos);
