@@ -36,6 +36,7 @@ driveline_test(estimate)
 driveline_test(pipeline driveline_counting_new)
 driveline_test(twin driveline_counting_new)
 driveline_test(cli)
+driveline_test(rom driveline_counting_new)
 driveline_test(daemon drivelined_core driveline_counting_new)
 
 # Tests that boot a Debian kernel under qemu for a real SocketCAN stack (see tests/vm/README.md).
