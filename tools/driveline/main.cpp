@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   dl::cli::register_twin_commands(app);
   dl::cli::register_analyze_commands(app);
   dl::cli::register_sweep_commands(app);
+  dl::cli::register_rom_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
