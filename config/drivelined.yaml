@@ -19,12 +19,13 @@ publish:
   min_zeta: 0.0
   max_zeta: 1.0
   min_events: 3                  # events a figure needs
-  max_std_rel: 0.05              # per-event std / figure
-  max_ci95_rel: 0.05             # 95 % interval half-width / figure (where the analyzer gives one)
-  step_rel: 0.002                # resend a figure that moved more than this fraction
-  refresh_s: 5.0                 # and at least this often
-  max_frames_per_s: 100          # rate limit over all ROM frames
-  # ids: {DL_RomShuffle: 0x6D0}  # remap a message's frame id (a collision with the vehicle's)
+  max_std_rel: 0.3               # per-event std / figure
+  max_ci95_rel: 0.1              # 95 % interval half-width / figure (where the analyzer gives one)
+  require_converged: true        # only figures the analyzer calls converged
+  step_rel: 0.01                 # resend a figure that moved more than this fraction
+  refresh_s: 1.0                 # and at least this often (a listener that starts late waits no longer)
+  max_frames_per_s: 20           # ROM frames in any 1 s window (a lash item is two frames)
+  # ids: {DL_RomShuffleTi: 0x6E0}   # remap a frame id (one the vehicle DBC uses is refused)
 
 state:
   path: drivelined.state         # relative: under $STATE_DIRECTORY (systemd), else beside this file

@@ -10,6 +10,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "can/can_frame.hpp"
+#include "can/dbc.hpp"
 #include "config/text.hpp"
 #include "config/yaml_node.hpp"
 
@@ -73,27 +74,30 @@ const std::vector<Key>& keys() {
     num("publish.events", "", 0, 1, Kind::flag, "one drivability frame per detected event",
         [](DaemonConfig& c, double v) { c.publish.events = v != 0.0; });
     num("publish.min_freq_hz", "Hz", 0, 100, Kind::real, "plausibility: lowest shuffle frequency sent",
-        [](DaemonConfig& c, double v) { c.publish.min_freq_hz = v; });
+        [](DaemonConfig& c, double v) { c.publish.gate.min_freq_hz = v; });
     num("publish.max_freq_hz", "Hz", 0, 100, Kind::real, "plausibility: highest shuffle frequency sent",
-        [](DaemonConfig& c, double v) { c.publish.max_freq_hz = v; });
+        [](DaemonConfig& c, double v) { c.publish.gate.max_freq_hz = v; });
     num("publish.max_lash_deg", "deg", 0, 360, Kind::real, "plausibility: largest lash sent (TIS plane)",
-        [](DaemonConfig& c, double v) { c.publish.max_lash_deg = v; });
+        [](DaemonConfig& c, double v) { c.publish.gate.max_lash_deg = v; });
     num("publish.min_zeta", "1", 0, 1, Kind::real, "plausibility: smallest damping ratio sent",
-        [](DaemonConfig& c, double v) { c.publish.min_zeta = v; });
+        [](DaemonConfig& c, double v) { c.publish.gate.min_zeta = v; });
     num("publish.max_zeta", "1", 0, 1, Kind::real, "plausibility: largest damping ratio sent",
-        [](DaemonConfig& c, double v) { c.publish.max_zeta = v; });
+        [](DaemonConfig& c, double v) { c.publish.gate.max_zeta = v; });
     num("publish.min_events", "events", 1, 1e6, Kind::integer, "events a figure needs before it is sent",
-        [](DaemonConfig& c, double v) { c.publish.min_events = static_cast<std::uint64_t>(v); });
+        [](DaemonConfig& c, double v) { c.publish.gate.min_events = static_cast<std::uint64_t>(v); });
     num("publish.max_std_rel", "1", 0, 10, Kind::real, "largest per-event std over the figure",
-        [](DaemonConfig& c, double v) { c.publish.max_std_rel = v; });
+        [](DaemonConfig& c, double v) { c.publish.gate.max_std_rel = v; });
     num("publish.max_ci95_rel", "1", 0, 10, Kind::real, "largest 95 % half-width over the figure",
-        [](DaemonConfig& c, double v) { c.publish.max_ci95_rel = v; });
+        [](DaemonConfig& c, double v) { c.publish.gate.max_ci95_rel = v; });
     num("publish.step_rel", "1", 0, 1, Kind::real, "a figure is resent when it moved by more than this fraction",
-        [](DaemonConfig& c, double v) { c.publish.step_rel = v; });
+        [](DaemonConfig& c, double v) { c.publish.gate.step_rel = v; });
     num("publish.refresh_s", "s", 0.1, 3600, Kind::real, "a figure is resent at least this often",
-        [](DaemonConfig& c, double v) { c.publish.refresh_s = v; });
-    num("publish.max_frames_per_s", "1/s", 1, 10000, Kind::real, "rate limit over all ROM frames",
-        [](DaemonConfig& c, double v) { c.publish.max_frames_per_s = v; });
+        [](DaemonConfig& c, double v) { c.publish.gate.refresh_s = v; });
+    num("publish.require_converged", "", 0, 1, Kind::flag,
+        "only figures whose 95 % interval the analyzer calls converged",
+        [](DaemonConfig& c, double v) { c.publish.gate.require_converged = v != 0.0; });
+    num("publish.max_frames_per_s", "1/s", 2, 10000, Kind::integer, "ROM frames in any 1 s window (a lash item is two)",
+        [](DaemonConfig& c, double v) { c.publish.gate.max_frames_per_s = static_cast<std::uint32_t>(v); });
     k.push_back({{"publish.ids", "", 0, can::max_extended_id, "message name -> frame id, overriding the ROM DBC's"},
                  Kind::id_map,
                  {},
@@ -209,12 +213,51 @@ struct Loader {
       }
     }
     if (!root["analyzer"]) problem(root, "analyzer", "missing: the analyzer file to run");
-    if (out.publish.min_freq_hz >= out.publish.max_freq_hz)
+    if (out.publish.gate.min_freq_hz >= out.publish.gate.max_freq_hz)
       problem(root, "publish.min_freq_hz", "must be below publish.max_freq_hz");
-    if (out.publish.min_zeta > out.publish.max_zeta)
+    if (out.publish.gate.min_zeta > out.publish.gate.max_zeta)
       problem(root, "publish.min_zeta", "must not exceed publish.max_zeta");
   }
 };
+
+// The ROM DBC parses, every remap names one of its messages, and no ROM frame id is one the
+// vehicle's DBC uses (the controller would read our frame as a vehicle signal, or we ours back).
+void check_rom_dbc(Loader& l, const YAML::Node& root) {
+  const can::DbcParseResult parsed = can::parse_dbc_file(l.out.publish.dbc_path);
+  if (!parsed.ok()) {
+    for (const auto& d : parsed.diagnostics) l.problems.push_back(d.to_string());
+    if (l.problems.empty()) l.problems.push_back(l.out.publish.dbc_path + ": cannot read the ROM DBC");
+    throw config::ConfigError(std::move(l.problems));
+  }
+  l.out.publish.dbc = *parsed.database;
+  const YAML::Node publish = root["publish"];
+  std::map<std::string, std::uint32_t> final_ids;
+  for (const auto& m : l.out.publish.dbc.messages) final_ids[m.name] = m.id;
+  for (const auto& map : {"ids", "data_ids"}) {
+    const std::map<std::string, std::uint32_t> given =
+        std::string(map) == "ids"
+            ? l.out.publish.ids
+            : std::map<std::string, std::uint32_t>(l.out.publish.data_ids.begin(), l.out.publish.data_ids.end());
+    for (const auto& [name, id] : given) {
+      if (final_ids.count(name) == 0) {
+        l.problem(publish[map][name], fmt::format("publish.{}.{}", map, name),
+                  fmt::format("no message of that name in {}", l.out.publish.dbc_path));
+      } else if (std::string(map) == "ids") {
+        final_ids[name] = id;
+      }
+    }
+  }
+  for (const auto& [name, id] : final_ids) {
+    for (const auto& v : l.out.analyzer.dbc.messages) {
+      if (v.id != id) continue;
+      l.problems.push_back(
+          fmt::format("{}: publish: the ROM frame {} has id 0x{:X}, which the vehicle DBC's {} "
+                      "uses too; remap it with publish.ids.{}",
+                      l.origin, name, id, v.name, name));
+    }
+  }
+  if (!l.problems.empty()) throw config::ConfigError(std::move(l.problems));
+}
 
 std::string state_path(const DaemonConfig& c, const std::filesystem::path& dir) {
   if (c.state.path.empty() || std::filesystem::path(c.state.path).is_absolute()) return c.state.path;
@@ -256,6 +299,7 @@ DaemonConfig load_daemon_config_text(const std::string& text, const std::string&
   if (!l.problems.empty()) throw config::ConfigError(std::move(l.problems));
   l.out.state.path = state_path(l.out, l.dir);
   l.out.analyzer = pipeline::load_analyzer_config(l.out.analyzer_path);  // its own file:line problems
+  check_rom_dbc(l, root);
   return std::move(l.out);
 }
 

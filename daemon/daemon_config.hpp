@@ -16,8 +16,10 @@
 #include <span>
 #include <string>
 
+#include "can/dbc.hpp"
 #include "config/param_table.hpp"
 #include "pipeline/pipeline_config.hpp"
+#include "rom/publish_gate.hpp"
 
 namespace dl::daemon {
 
@@ -28,25 +30,17 @@ struct InputSettings {
   int receive_buffer_bytes = 0;     // SO_RCVBUF request; 0: the kernel default
 };
 
-// The publish gate's thresholds and the frames' ids (the ROM DBC gives the defaults).
+// What goes onto the bus: the gate's thresholds (rom/publish_gate.hpp, the same defaults) and the
+// frames' ids (the ROM DBC gives the defaults; a remap names the message).
 struct PublishSettings {
-  std::string interface;     // SocketCAN interface the ROM frames go to; empty: none (a log only)
-  std::string dbc_path;      // the ROM frames' DBC, resolved
-  double period_s = 0.5;     // how often the store is looked at for changes
-  bool events = true;        // one drivability frame per detected event
-  double min_freq_hz = 1.0;  // plausibility gates: a figure outside is never sent
-  double max_freq_hz = 15.0;
-  double max_lash_deg = 45.0;
-  double min_zeta = 0.0;
-  double max_zeta = 1.0;
-  std::uint64_t min_events = 3;
-  double max_std_rel = 0.05;   // per-event std over the figure
-  double max_ci95_rel = 0.05;  // 95 % half-width over the figure, where the analyzer gives one
-  double step_rel = 0.002;     // resend when the figure moved by more than this fraction
-  double refresh_s = 5.0;      // resend at least this often
-  double max_frames_per_s = 100.0;
-  std::map<std::string, std::uint32_t> ids;       // message name -> frame id (remap)
+  std::string interface;  // SocketCAN interface the ROM frames go to; empty: none (a log only)
+  std::string dbc_path;   // the ROM frames' DBC, resolved
+  double period_s = 0.5;  // how often (data time) the store is looked at for changes
+  bool events = true;     // one drivability frame per detected event
+  rom::PublishGateConfig gate{};
+  std::map<std::string, std::uint32_t> ids;       // message name -> frame id
   std::map<std::string, std::uint16_t> data_ids;  // message name -> E2E data id
+  can::Database dbc;                              // parsed at load
 };
 
 struct StateSettings {

@@ -20,6 +20,7 @@
 #include "daemon/daemon_log.hpp"
 #include "daemon/frame_output.hpp"
 #include "daemon/replay_reader.hpp"
+#include "daemon/rom_publisher.hpp"
 #include "daemon/socketcan_reader.hpp"
 #include "pipeline/pipeline.hpp"
 #include "pipeline/pipeline_json.hpp"
@@ -115,8 +116,15 @@ class Processor {
     limiter_.configure(config.log.warnings_per_min);
     if (!options.json_path.empty()) events_.reserve(4096);
     for (const auto& w : pipeline::fallback_warnings(pipeline_)) spdlog::warn("config: {}", w.text);
-    if (!options.output_log.empty() || !config.publish.interface.empty())
+    if (!options.output_log.empty() || !config.publish.interface.empty()) {
       output_ = std::make_unique<FrameOutput>(options.output_log, config.publish.interface);
+      publisher_ = std::make_unique<RomPublisher>(config.publish, *output_);
+      spdlog::info("publishing ROM frames ({}) to {}{}{}", config.publish.dbc_path, config.publish.interface,
+                   config.publish.interface.empty() || options.output_log.empty() ? "" : " and ", options.output_log);
+    } else {
+      spdlog::warn("publishing nowhere: no publish.interface and no --output-log");
+    }
+    period_ns_ = static_cast<std::int64_t>(config.publish.period_s * 1e9);
     if (!options.replay.empty()) {
       replay_ = std::make_unique<ReplayReader>(options.replay, options.rate_x, ring_);
       spdlog::info("replaying {} at {}", fmt::join(options.replay, ", "),
@@ -163,6 +171,10 @@ class Processor {
     pipeline_.push(f);
     data_ns_ = f.timestamp_ns;
     drain();
+    if (publisher_ != nullptr && data_ns_ - last_publish_ns_ >= period_ns_) {
+      publisher_->tick(pipeline_.rom(), data_ns_);
+      last_publish_ns_ = data_ns_;
+    }
   }
 
   void drain() {
@@ -171,6 +183,7 @@ class Processor {
     while (pipeline_.pop_event(r)) {
       ++events_seen_;
       log_event(r, pipeline_.first_frame_ns());
+      if (publisher_ != nullptr) publisher_->event(r, data_ns_);
       if (!options_.json_path.empty()) events_.push_back(r);
     }
     pipeline::VdvWindowResult w;
@@ -220,7 +233,10 @@ class Processor {
       const DaemonConfig fresh = load_daemon_config(options_.config_path);
       setup_log(fresh.log, fresh.log.json_file);
       limiter_.configure(fresh.log.warnings_per_min);
+      if (publisher_ != nullptr) publisher_->reconfigure(fresh.publish.gate);
       spdlog::info("reloaded {}: log settings and publish thresholds", options_.config_path);
+    } catch (const std::invalid_argument& e) {
+      spdlog::error("reload of {} refused: {}; running on with the previous settings", options_.config_path, e.what());
     } catch (const config::ConfigError& e) {
       for (const auto& p : e.problems()) spdlog::error("reload: {}", p);
       spdlog::error("reload of {} refused; running on with the previous settings", options_.config_path);
@@ -243,6 +259,7 @@ class Processor {
     fitter_.request_stop();
     fitter_.join();
     drain();
+    if (publisher_ != nullptr) publisher_->tick(pipeline_.rom(), data_ns_);  // the final word
     int rc = 0;
     for (const auto& w : pipeline::run_warnings(pipeline_)) spdlog::warn("run: {}", w.text);
     if (output_ != nullptr && !output_->stop()) rc = 1;
@@ -273,6 +290,9 @@ class Processor {
   pipeline::Pipeline pipeline_;
   FrameRing ring_;
   std::unique_ptr<FrameOutput> output_;
+  std::unique_ptr<RomPublisher> publisher_;  // after output_: it pushes into it
+  std::int64_t period_ns_ = 0;
+  std::int64_t last_publish_ns_ = 0;
   std::unique_ptr<ReplayReader> replay_;
   std::unique_ptr<SocketCanReader> bus_;
   std::jthread fitter_;  // last of the threads: stopped first, it uses pipeline_

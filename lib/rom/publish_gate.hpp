@@ -98,6 +98,7 @@ class PublishGate {
     return item.kind == ItemKind::lash ? 2 : 1;
   }
   [[nodiscard]] static GateItem item_at(std::size_t slot) noexcept;
+  [[nodiscard]] static std::size_t slot_of(const GateItem& item) noexcept;  // item_at's inverse
 
   [[nodiscard]] std::size_t pending() const noexcept;                                // due, waiting for the rate limit
   [[nodiscard]] std::uint64_t deferred_count() const noexcept { return deferred_; }  // deferrals so far
@@ -116,7 +117,6 @@ class PublishGate {
     std::array<double, 3> sent{};  // the figures last sent (freq, zeta | lash, k_drive, k_coast)
   };
 
-  static std::size_t slot_of(const GateItem& item) noexcept;
   [[nodiscard]] WithholdDetail check(const RomSnapshot& s, const GateItem& item) const noexcept;
   [[nodiscard]] bool changed(const ItemState& st, const std::array<double, 3>& now) const noexcept;
   void mark_due(const RomSnapshot& s, std::size_t slot, std::int64_t now_ns) noexcept;

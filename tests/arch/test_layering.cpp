@@ -31,7 +31,7 @@ const std::map<std::string, std::set<std::string>>& allowed() {
       {"dsp", {"config"}},
       {"detect", {"dsp", "config"}},
       {"estimate", {"dsp", "detect", "config"}},
-      {"rom", {"can", "estimate", "config"}},  // can: the ROM frames' codec and E2E
+      {"rom", {"can", "estimate", "config"}},                                     // can: the ROM frames' codec and E2E
       {"pipeline", {"can", "rt", "dsp", "detect", "estimate", "rom", "config"}},  // rt: the deferred fits' rings
       {"twin", {"can", "dsp", "detect", "config"}},
       {"explain", {"can", "dsp", "detect", "estimate", "rom", "pipeline", "twin", "config"}},

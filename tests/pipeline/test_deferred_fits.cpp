@@ -78,7 +78,8 @@ nlohmann::ordered_json events_json(const std::vector<EventResult>& events, std::
 }  // namespace
 
 TEST_CASE("deferred fits give the inline pipeline's events and ROM") {
-  const pipeline_test::Analysis inline_run = pipeline_test::analyse(recording().frames, pipeline_test::analyzer().pipeline);
+  const pipeline_test::Analysis inline_run =
+      pipeline_test::analyse(recording().frames, pipeline_test::analyzer().pipeline);
   REQUIRE(inline_run.events.size() >= 6);
   const Deferred d = run_deferred(8, std::chrono::milliseconds(0));
   CHECK(d.diagnostics.fits_deferred == inline_run.events.size());
@@ -92,7 +93,8 @@ TEST_CASE("deferred fits give the inline pipeline's events and ROM") {
 }
 
 TEST_CASE("a fit thread that falls behind makes the frame path wait, counted, and loses no event") {
-  const pipeline_test::Analysis inline_run = pipeline_test::analyse(recording().frames, pipeline_test::analyzer().pipeline);
+  const pipeline_test::Analysis inline_run =
+      pipeline_test::analyse(recording().frames, pipeline_test::analyzer().pipeline);
   // One slot and a fit thread far slower than the events (each fit 400 ms late): the next event's
   // window finds the slot busy.
   const Deferred d = run_deferred(1, std::chrono::milliseconds(400));
