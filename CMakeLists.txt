@@ -39,6 +39,9 @@ if(DRIVELINE_FUZZ)
 endif()
 add_subdirectory(tools)
 add_subdirectory(daemon)
+# cmake --install and cpack -G DEB (README "Install").
+include(cmake/install.cmake)
+include(cmake/package.cmake)
 
 if(DRIVELINE_BENCH)
   find_package(benchmark REQUIRED)
