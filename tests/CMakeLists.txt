@@ -38,6 +38,9 @@ driveline_test(twin driveline_counting_new)
 driveline_test(cli)
 driveline_test(daemon drivelined_core driveline_counting_new)
 
+# Install tree, systemd units and the .deb (shell tests; labels packaging and package).
+add_subdirectory(packaging)
+
 # Tests that boot a Debian kernel under qemu for a real SocketCAN stack (see tests/vm/README.md).
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/vm/CMakeLists.txt")
   add_subdirectory(vm)

@@ -13,6 +13,8 @@ packages=(
   python3 python3-numpy python3-scipy python3-mpmath python3-yaml python3-matplotlib
   # CAN interoperability and the SocketCAN VM harness
   xz-utils gzip can-utils qemu-system-x86 linux-image-amd64 busybox-static kmod cpio
+  # packaging: systemd-analyze verify, dpkg-shlibdeps (cpack's Depends), the kill and ip the units run
+  systemd dpkg-dev iproute2 procps
 )
 
 missing=()

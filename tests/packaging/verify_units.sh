@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# verify_units.sh ROOT UNIT...: `systemd-analyze verify --root=ROOT` on ROOT/lib/systemd/system/UNIT.
+# Passes only on exit 0 *and* no output: systemd 252 exits 0 on an unknown key or a value it
+# cannot parse ("ignoring"), which would otherwise let a typo in a hardening line through.
+# ROOT is a scratch install of drivelined alone; what the target system brings is copied in
+# first where missing: systemd's own units (sysinit.target, ...), /bin/kill (procps, Depends)
+# and /sbin/ip (iproute2, Recommends), because verify checks every Exec*= binary under ROOT.
+set -euo pipefail
+root=$1; shift
+unitdir=/lib/systemd/system
+command -v systemd-analyze >/dev/null || { echo "verify_units: systemd-analyze not installed (package systemd)"; exit 1; }
+[ -e "$unitdir/sysinit.target" ] || { echo "verify_units: no $unitdir/sysinit.target on this host to stand in"; exit 1; }
+mkdir -p "$root$unitdir" "$root/bin" "$root/sbin"
+cp -rn "$unitdir/." "$root$unitdir/"
+[ -e "$root/bin/kill" ] || cp /bin/kill "$root/bin/kill"
+[ -e "$root/sbin/ip" ] || cp /sbin/ip "$root/sbin/ip"
+status=0
+for unit in "$@"; do
+  [ -f "$root$unitdir/$unit" ] || { echo "verify_units: $root$unitdir/$unit missing"; status=1; continue; }
+  # A template is verified as an instance, the way it runs.
+  name=$unit
+  case $unit in *@.service) name=${unit%@.service}@0.service; ln -sfn "$unit" "$root$unitdir/$name" ;; esac
+  if out=$(cd / && systemd-analyze verify --root="$root" "$unitdir/$name" 2>&1) && [ -z "$out" ]; then
+    echo "verify_units: $unit ok"
+  else
+    echo "verify_units: $unit FAILED"; echo "$out"; status=1
+  fi
+done
+exit $status
