@@ -1,6 +1,6 @@
 # Packaging tests (shell): the install tree, both systemd units under `systemd-analyze verify`,
 # and the .deb. Label `packaging` for the first two (2.5 s together); `package` for the .deb test,
-# which runs cpack and dpkg (15-20 s on 2 cores), so CI can choose it: `ctest -L '^package$'` or
+# which runs cpack and dpkg (16 s on 2 idle cores, 58 s beside an LTO build), so CI can choose it: `ctest -L '^package$'` or
 # `-LE '^package$'` (a label is a regular expression: bare `-L package` also matches packaging).
 set(_here "${CMAKE_CURRENT_SOURCE_DIR}")
 set(_work "${CMAKE_CURRENT_BINARY_DIR}")
@@ -18,4 +18,4 @@ set_tests_properties("packaging: verify rejects a unit with a deliberate error" 
 add_test(NAME "packaging: the .deb installs into a scratch root and runs"
   COMMAND "${_here}/test_deb.sh" "${CMAKE_BINARY_DIR}" "${_work}/deb" "${PROJECT_VERSION}")
 set_tests_properties("packaging: the .deb installs into a scratch root and runs" PROPERTIES
-  LABELS package TIMEOUT 600)
+  LABELS package TIMEOUT 600 RESOURCE_LOCK packaging_stage)

@@ -6,7 +6,7 @@ set -euo pipefail
 root=$1
 here=$(dirname "$0")
 unit=$root/lib/systemd/system/drivelined.service
-"$here/verify_units.sh" "$root" drivelined.service >/dev/null || { echo "the unmutated unit fails"; exit 1; }
+"$here/verify_units.sh" --max-exposure 20 "$root" drivelined.service >/dev/null || { echo "the unmutated unit fails"; exit 1; }
 mutants=(
   's/^WatchdogSec=/WatchdogSecs=/'                                   # misspelled key
   's/^Type=notify/Type=notfy/'                                       # bad value
@@ -24,5 +24,12 @@ for m in "${mutants[@]}"; do
     echo "rejected: $m"
   fi
 done
+# Hardening dropped: verify has nothing to say, the exposure bound must catch it.
+grep -v -E '^(Protect|Private|Restrict|CapabilityBoundingSet|SystemCall|NoNewPrivileges)' "$unit" >"${unit%.service}-mutant.service"
+if "$here/verify_units.sh" --max-exposure 20 "$root" drivelined-mutant.service >/dev/null; then
+  echo "verify_units passed a unit without its hardening"; fail=1
+else
+  echo "rejected: hardening removed"
+fi
 rm -f "${unit%.service}-mutant.service"
 exit $fail

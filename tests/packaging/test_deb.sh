@@ -62,7 +62,8 @@ status=$(dpkg-query --admindir="$root/var/lib/dpkg" -W -f '${Status}' drivelined
 out=$("$root/usr/bin/drivelined" --version 2>&1) || true
 [ "$out" = "drivelined $version" ] || bad "installed drivelined --version: $out"
 "$root/usr/bin/driveline" --help >/dev/null || bad "installed driveline --help"
-"$here/verify_units.sh" "$root" drivelined.service vcan@.service || bad "installed units fail verify"
+"$here/verify_units.sh" --max-exposure 20 "$root" drivelined.service || bad "installed drivelined.service fails verify"
+"$here/verify_units.sh" "$root" vcan@.service || bad "installed vcan@.service fails verify"
 
 dpkg "${dpkg_opts[@]}" -r drivelined >"$work/dpkg-r.log" 2>&1 || { cat "$work/dpkg-r.log"; bad "dpkg -r failed"; }
 [ ! -e "$root/usr/bin/drivelined" ] || bad "dpkg -r left /usr/bin/drivelined"

@@ -26,5 +26,6 @@ for cfg in "$root"/etc/drivelined/*.yaml; do
   done < <(sed -n -E 's/^[[:space:]]*(dbc|analyzer|[a-z_]*_dbc):[[:space:]]*([^[:space:]#]+).*/\1 \2/p' "$cfg")
 done
 "$root/usr/bin/drivelined" --version | grep -q '^drivelined [0-9]' || { echo "test_install: drivelined --version"; fail=1; }
-"$here/verify_units.sh" "$root" drivelined.service vcan@.service || fail=1
+"$here/verify_units.sh" --max-exposure 20 "$root" drivelined.service || fail=1
+"$here/verify_units.sh" "$root" vcan@.service || fail=1  # root with CAP_NET_ADMIN: exposed by design
 exit $fail
