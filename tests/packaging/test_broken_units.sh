@@ -5,20 +5,20 @@
 set -euo pipefail
 root=$1
 here=$(dirname "$0")
-unit=$root/lib/systemd/system/drivelined.service
-"$here/verify_units.sh" --max-exposure 20 "$root" drivelined.service >/dev/null || { echo "the unmutated unit fails"; exit 1; }
+unit=$root$DL_UNITDIR/drivelined.service
+"$here/verify_units.sh" --max-exposure 20 "$root" "$DL_UNITDIR/drivelined.service" >/dev/null || { echo "the unmutated unit fails"; exit 1; }
 mutants=(
   's/^WatchdogSec=/WatchdogSecs=/'                                   # misspelled key
   's/^Type=notify/Type=notfy/'                                       # bad value
   's/^RestrictAddressFamilies=AF_CAN/RestrictAddressFamilies=AF_CANN/'
   's/^SystemCallFilter=@system-service/SystemCallFilter=@system-servic/'
-  's|^ExecStart=/usr/bin/drivelined|ExecStart=/usr/bin/drivelined-missing|'  # binary absent
+  "s|^ExecStart=$DL_BINDIR/drivelined|ExecStart=$DL_BINDIR/drivelined-missing|"  # binary absent
 )
 fail=0
 for m in "${mutants[@]}"; do
   sed "$m" "$unit" > "${unit%.service}-mutant.service"
   cmp -s "$unit" "${unit%.service}-mutant.service" && { echo "mutation $m changed nothing"; fail=1; }
-  if "$here/verify_units.sh" "$root" drivelined-mutant.service >/dev/null; then
+  if "$here/verify_units.sh" "$root" "$DL_UNITDIR/drivelined-mutant.service" >/dev/null; then
     echo "verify_units passed a broken unit: $m"; fail=1
   else
     echo "rejected: $m"
@@ -26,7 +26,7 @@ for m in "${mutants[@]}"; do
 done
 # Hardening dropped: verify has nothing to say, the exposure bound must catch it.
 grep -v -E '^(Protect|Private|Restrict|CapabilityBoundingSet|SystemCall|NoNewPrivileges)' "$unit" >"${unit%.service}-mutant.service"
-if "$here/verify_units.sh" --max-exposure 20 "$root" drivelined-mutant.service >/dev/null; then
+if "$here/verify_units.sh" --max-exposure 20 "$root" "$DL_UNITDIR/drivelined-mutant.service" >/dev/null; then
   echo "verify_units passed a unit without its hardening"; fail=1
 else
   echo "rejected: hardening removed"

@@ -44,12 +44,12 @@ done
 dpkg-deb --ctrl-tarfile "$deb" | tar -t | sed 's|^\./||' | sort >"$work/control-members"
 for m in conffiles postinst prerm postrm; do grep -qx "$m" "$work/control-members" || bad "control member $m missing"; done
 conffiles=$(dpkg-deb -I "$deb" conffiles) || true
-for c in /etc/drivelined/analyzer.yaml /etc/drivelined/vehicle.yaml; do
+for c in "$DL_CONFDIR/analyzer.yaml" "$DL_CONFDIR/vehicle.yaml"; do
   grep -qx "$c" <<<"$conffiles" || bad "$c not a conffile"
 done
-# Every file shipped under /etc must be a conffile, and every conffile shipped.
-dpkg-deb -c "$deb" | awk '{print $NF}' | sed 's|^\.||' | grep '^/etc/.*[^/]$' | sort >"$work/etc-files"
-sort <<<"$conffiles" | diff -u - "$work/etc-files" || bad "conffiles differ from the files under /etc"
+# Every file shipped under the config folder must be a conffile, and every conffile shipped.
+dpkg-deb -c "$deb" | awk '{print $NF}' | sed 's|^\.||' | grep "^$DL_CONFDIR/.*[^/]\$" | sort >"$work/etc-files"
+sort <<<"$conffiles" | diff -u - "$work/etc-files" || bad "conffiles differ from the files under $DL_CONFDIR"
 
 root=$work/root
 mkdir -p "$root/var/lib/dpkg/info" "$root/var/lib/dpkg/updates"
@@ -59,17 +59,17 @@ dpkg_opts=(--root="$root" --force-script-chrootless --force-depends --log=/dev/n
 dpkg "${dpkg_opts[@]}" -i "$deb" >"$work/dpkg-i.log" 2>&1 || { cat "$work/dpkg-i.log"; bad "dpkg -i failed"; }
 status=$(dpkg-query --admindir="$root/var/lib/dpkg" -W -f '${Status}' drivelined 2>&1) || true
 [ "$status" = "install ok installed" ] || bad "dpkg status after -i: $status"
-out=$("$root/usr/bin/drivelined" --version 2>&1) || true
+out=$("$root$DL_BINDIR/drivelined" --version 2>&1) || true
 [ "$out" = "drivelined $version" ] || bad "installed drivelined --version: $out"
-"$root/usr/bin/driveline" --help >/dev/null || bad "installed driveline --help"
-"$here/verify_units.sh" --max-exposure 20 "$root" drivelined.service || bad "installed drivelined.service fails verify"
-"$here/verify_units.sh" "$root" vcan@.service || bad "installed vcan@.service fails verify"
+"$root$DL_BINDIR/driveline" --help >/dev/null || bad "installed driveline --help"
+"$here/verify_units.sh" --max-exposure 20 "$root" "$DL_UNITDIR/drivelined.service" || bad "installed drivelined.service fails verify"
+"$here/verify_units.sh" "$root" "$DL_UNITDIR/vcan@.service" || bad "installed vcan@.service fails verify"
 
 dpkg "${dpkg_opts[@]}" -r drivelined >"$work/dpkg-r.log" 2>&1 || { cat "$work/dpkg-r.log"; bad "dpkg -r failed"; }
-[ ! -e "$root/usr/bin/drivelined" ] || bad "dpkg -r left /usr/bin/drivelined"
-[ -f "$root/etc/drivelined/analyzer.yaml" ] || bad "dpkg -r removed a conffile"
+[ ! -e "$root$DL_BINDIR/drivelined" ] || bad "dpkg -r left $DL_BINDIR/drivelined"
+[ -f "$root$DL_CONFDIR/analyzer.yaml" ] || bad "dpkg -r removed a conffile"
 dpkg "${dpkg_opts[@]}" --purge drivelined >"$work/dpkg-p.log" 2>&1 || { cat "$work/dpkg-p.log"; bad "dpkg --purge failed"; }
-[ ! -e "$root/etc/drivelined/analyzer.yaml" ] || bad "dpkg --purge left the conffiles"
+[ ! -e "$root$DL_CONFDIR/analyzer.yaml" ] || bad "dpkg --purge left the conffiles"
 
 echo "test_deb: $(( $(date +%s) - start )) s in all"
 exit $fail
