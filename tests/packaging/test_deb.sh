@@ -33,7 +33,13 @@ for bin in "$build/bin/drivelined" "$build/bin/driveline"; do
     [ -n "$path" ] || { bad "$lib: not in the ld cache"; continue; }
     pkg=$(dpkg -S "$(readlink -f "$path")" 2>/dev/null | head -1 | cut -d: -f1) || true
     [ -n "$pkg" ] || pkg=$(dpkg -S "$path" | head -1 | cut -d: -f1)
-    case ", $depends, " in *", $pkg "*|*", $pkg,"*) ;; *) bad "$(basename "$bin") needs $lib ($pkg), not in Depends" ;; esac
+    # The shlibs file may name a virtual package the owner provides (libspdlog1.10 provides
+    # libspdlog1.10-fmt9): either satisfies the dependency.
+    found=no
+    for name in "$pkg" $(dpkg-query -W -f='${Provides}' "$pkg" 2>/dev/null | tr ',' ' ' | sed 's/([^)]*)//g'); do
+      case ", $depends, " in *", $name "*|*", $name,"*) found=yes ;; esac
+    done
+    [ "$found" = yes ] || bad "$(basename "$bin") needs $lib ($pkg), not in Depends"
   done
 done
 # Named too, so an empty NEEDED list cannot pass. libspdlog and libsystemd0 join through the
