@@ -45,6 +45,11 @@ estimate::AddResult RomStore::add_lash(int gear, double lash_deg, double sigma_d
   return r;
 }
 
+estimate::AddResult RomStore::add(const RomEntry& e) noexcept {
+  if (e.kind == EntryKind::shuffle) return add_shuffle(e.gear, e.event, e.freq_hz, e.zeta, e.amplitude, e.lockup);
+  return add_lash(e.gear, e.lash_deg, e.sigma_deg, e.k_drive_nm_per_deg, e.k_coast_nm_per_deg);
+}
+
 RomSnapshot RomStore::snapshot() const noexcept {
   RomSnapshot out;
   for (int g = 1; g <= config::max_gears; ++g) {

@@ -14,6 +14,7 @@
 
 #include "config/gears.hpp"
 #include "estimate/stats.hpp"
+#include "rom/rom_entry.hpp"
 
 namespace dl::rom {
 
@@ -70,6 +71,8 @@ class RomStore {
                                   estimate::Lockup lockup = estimate::Lockup::locked) noexcept;
   estimate::AddResult add_lash(int gear, double lash_deg, double sigma_deg, double k_drive_nm_per_deg,
                                double k_coast_nm_per_deg) noexcept;
+  // One offer as the state journal keeps it (rom_entry.hpp): the add of its kind.
+  estimate::AddResult add(const RomEntry& e) noexcept;
   [[nodiscard]] RomSnapshot snapshot() const noexcept;
   [[nodiscard]] const estimate::EstimateTables& tables() const noexcept { return tables_; }
 
