@@ -392,6 +392,16 @@ void Pipeline::run_vdv(const dsp::GridRow& row) noexcept {
 
 // ---- events ----
 
+std::size_t Pipeline::restore_rom(std::span<const rom::RomEntry> entries) noexcept {
+  if (diag_.frames != 0) return 0;
+  std::size_t taken = 0;
+  for (const rom::RomEntry& e : entries) {
+    const estimate::AddResult r = rom_.add(e);
+    if (r == estimate::AddResult::accepted || r == estimate::AddResult::pending) ++taken;
+  }
+  return taken;
+}
+
 void Pipeline::handle_event() noexcept {
   EventResult r;
   r.event = detector_.event();
@@ -408,15 +418,18 @@ void Pipeline::handle_event() noexcept {
     const estimate::Lockup lockup =
         r.event.decay_lockup == detect::LockupState::open ? estimate::Lockup::open : estimate::Lockup::locked;
     r.in_rom_shuffle = true;
-    r.rom_shuffle = rom_.add_shuffle(gear, kind, r.shuffle.freq_hz, r.shuffle.zeta, r.shuffle.amplitude, lockup);
+    r.rom_shuffle_entry =
+        rom::shuffle_entry(gear, kind, lockup, r.shuffle.freq_hz, r.shuffle.zeta, r.shuffle.amplitude);
+    r.rom_shuffle = rom_.add(r.rom_shuffle_entry);
     if (r.rom_shuffle == estimate::AddResult::accepted) ++diag_.rom_shuffle_accepted;
     if (r.rom_shuffle == estimate::AddResult::rejected) ++diag_.rom_shuffle_rejected;
     if (r.rom_shuffle == estimate::AddResult::pending) ++diag_.rom_shuffle_pending;
   }
   if (r.lash.ok()) {
     r.in_rom_lash = true;
-    r.rom_lash = rom_.add_lash(gear, r.lash.lash_deg, r.lash.lash_sigma_deg, r.lash.k_drive_nm_per_deg,
-                               r.lash.k_coast_nm_per_deg);
+    r.rom_lash_entry = rom::lash_entry(gear, r.lash.lash_deg, r.lash.lash_sigma_deg, r.lash.k_drive_nm_per_deg,
+                                       r.lash.k_coast_nm_per_deg);
+    r.rom_lash = rom_.add(r.rom_lash_entry);
     if (r.rom_lash == estimate::AddResult::accepted) ++diag_.rom_lash_accepted;
     if (r.rom_lash == estimate::AddResult::rejected) ++diag_.rom_lash_rejected;
     if (r.rom_lash == estimate::AddResult::pending) ++diag_.rom_lash_pending;

@@ -96,6 +96,10 @@ struct EventResult {
   estimate::AddResult rom_lash = estimate::AddResult::nonfinite;
   bool in_rom_shuffle = false;  // offered to the store at all
   bool in_rom_lash = false;
+  // What was offered (valid when in_rom_shuffle / in_rom_lash): the daemon journals these for
+  // its state file and gives them back through Pipeline::restore_rom after a restart.
+  rom::RomEntry rom_shuffle_entry{};
+  rom::RomEntry rom_lash_entry{};
   bool vdv_valid = false;
   double vdv = 0.0;    // peak of the windows overlapping the event, m/s^1.75
   double twvdv = 0.0;  // same for TWVDV (the configured form)
@@ -240,6 +244,13 @@ class Pipeline {
   bool pop_window(VdvWindowResult& out) noexcept { return windows_.pop(out); }
 
   [[nodiscard]] rom::RomSnapshot rom() const noexcept { return rom_.snapshot(); }
+  // Adds entries a previous run offered (its EventResults' rom_*_entry, in their order) to the
+  // store, so it continues from what that run learned. Only before the first push(): later the
+  // live events already shaped the statistics, whose result depends on order, so nothing is
+  // added and 0 returned. Returns how many the store took (accepted or pending in its warm-up;
+  // the rest were out of range, non-finite or outliers). Not counted in diagnostics(), which
+  // describe this run's frames.
+  std::size_t restore_rom(std::span<const rom::RomEntry> entries) noexcept;
   [[nodiscard]] PipelineDiagnostics diagnostics() const noexcept;
   [[nodiscard]] const PipelineConfig& config() const noexcept { return config_; }
   [[nodiscard]] bool present(dsp::Channel c) const noexcept { return config_.bank.present[dsp::index(c)]; }
