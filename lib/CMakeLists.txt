@@ -40,7 +40,8 @@ driveline_stage(rt PUBLIC Boost::headers)
 driveline_stage(dsp PUBLIC Eigen3::Eigen)
 driveline_stage(detect PUBLIC driveline_dsp driveline_config)  # config: max_gears
 driveline_stage(estimate PUBLIC driveline_dsp driveline_config PRIVATE PkgConfig::FFTW3)  # FFTW: the offline FRF only
-driveline_stage(rom PUBLIC driveline_estimate)
+# rom: zlib's crc32 and fmt for the state file's text (rom_state.cpp), in no header.
+driveline_stage(rom PUBLIC driveline_estimate PRIVATE ZLIB::ZLIB fmt::fmt)
 driveline_stage(pipeline PUBLIC driveline_can driveline_detect driveline_estimate driveline_rom driveline_config
                 PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 driveline_stage(twin PUBLIC driveline_can driveline_dsp driveline_config Eigen3::Eigen nlohmann_json::nlohmann_json)
