@@ -160,10 +160,14 @@ StateWrite write_state_file(const std::string& path, std::string_view text) noex
 
 const char* to_string(StateLoadStatus s) noexcept {
   switch (s) {
-    case StateLoadStatus::missing: return "missing";
-    case StateLoadStatus::loaded: return "loaded";
-    case StateLoadStatus::set_aside: return "set_aside";
-    case StateLoadStatus::unreadable: return "unreadable";
+    case StateLoadStatus::missing:
+      return "missing";
+    case StateLoadStatus::loaded:
+      return "loaded";
+    case StateLoadStatus::set_aside:
+      return "set_aside";
+    case StateLoadStatus::unreadable:
+      return "unreadable";
   }
   return "unknown";
 }

@@ -56,7 +56,8 @@ TEST_CASE("rom journal: a full bucket overwrites its oldest, counted; other buck
   std::vector<RomEntry> want;
   for (std::size_t i = 0; i < in.size(); ++i) {
     std::size_t later = 0;
-    for (std::size_t k = i + 1; k < in.size(); ++k) later += RomJournal::bucket_of(in[k]) == RomJournal::bucket_of(in[i]);
+    for (std::size_t k = i + 1; k < in.size(); ++k)
+      later += RomJournal::bucket_of(in[k]) == RomJournal::bucket_of(in[i]);
     const std::size_t cap = in[i].kind == dl::rom::EntryKind::lash ? 2 : 4;
     if (later < cap) want.push_back(in[i]);
   }

@@ -54,15 +54,15 @@ std::vector<RomEntry> awkward_entries(std::size_t n, unsigned seed) {
 }
 
 bool same_bits(const RomEntry& a, const RomEntry& b) {
-  const double xa[] = {a.freq_hz, a.zeta, a.amplitude, a.lash_deg, a.sigma_deg, a.k_drive_nm_per_deg, a.k_coast_nm_per_deg};
-  const double xb[] = {b.freq_hz, b.zeta, b.amplitude, b.lash_deg, b.sigma_deg, b.k_drive_nm_per_deg, b.k_coast_nm_per_deg};
+  const double xa[] = {a.freq_hz,           a.zeta, a.amplitude, a.lash_deg, a.sigma_deg, a.k_drive_nm_per_deg,
+                       a.k_coast_nm_per_deg};
+  const double xb[] = {b.freq_hz,           b.zeta, b.amplitude, b.lash_deg, b.sigma_deg, b.k_drive_nm_per_deg,
+                       b.k_coast_nm_per_deg};
   return a.kind == b.kind && a.gear == b.gear && a.event == b.event && a.lockup == b.lockup &&
          std::memcmp(xa, xb, sizeof xa) == 0;
 }
 
-std::string real_file() {
-  return dl::rom::format_rom_state({1700000000, fp}, awkward_entries(40, 11));
-}
+std::string real_file() { return dl::rom::format_rom_state({1700000000, fp}, awkward_entries(40, 11)); }
 
 // Rewrites the checksum line so a deliberate content edit passes the CRC and reaches the field
 // checks (the independent CRC is zlib's, the format's own choice).
@@ -121,7 +121,8 @@ TEST_CASE("rom state: every failure class names origin:line and what is wrong", 
     REQUIRE(at != std::string::npos);
     return s.replace(at, from.size(), to);
   };
-  const std::string entry_line = body.substr(body.find("\nshuffle ") + 1, body.find('\n', body.find("\nshuffle ") + 1) - body.find("\nshuffle "));
+  const std::string entry_line =
+      body.substr(body.find("\nshuffle ") + 1, body.find('\n', body.find("\nshuffle ") + 1) - body.find("\nshuffle "));
   const std::vector<Case> cases{
       {"", fp, StateError::bad_magic, 1, "not a drivelined state file"},
       {"gear: 3\nfoo\n", fp, StateError::bad_magic, 1, "not a drivelined state file"},

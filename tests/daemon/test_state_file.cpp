@@ -60,7 +60,9 @@ std::vector<RomEntry> prefix(std::size_t n) {
   return out;
 }
 
-std::string state_text(std::int64_t written, std::size_t n) { return dl::rom::format_rom_state({written, fp}, prefix(n)); }
+std::string state_text(std::int64_t written, std::size_t n) {
+  return dl::rom::format_rom_state({written, fp}, prefix(n));
+}
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -78,7 +80,8 @@ TEST_CASE("state file: written atomically, loaded back exactly, no temp left", "
   const std::string path = dir.file("rom.state");
   CHECK(dl::daemon::load_state_file(path, fp).status == StateLoadStatus::missing);
   for (const std::size_t n : {0U, 5U, 300U, 2U}) {
-    const dl::daemon::StateWrite w = dl::daemon::write_state_file(path, state_text(1700000000 + static_cast<std::int64_t>(n), n));
+    const dl::daemon::StateWrite w =
+        dl::daemon::write_state_file(path, state_text(1700000000 + static_cast<std::int64_t>(n), n));
     INFO(w.error);
     REQUIRE(w.ok);
     const dl::daemon::StateLoad l = dl::daemon::load_state_file(path, fp);
@@ -102,8 +105,7 @@ TEST_CASE("state file: a write that cannot happen says where and why", "[daemon]
   CHECK_FALSE(fs::exists(dl::daemon::state_temp_path(dir.file("rom.state"))));
 }
 
-TEST_CASE("state file: a corrupt or foreign file is set aside with its reason, kept, never loaded",
-          "[daemon][state]") {
+TEST_CASE("state file: a corrupt or foreign file is set aside with its reason, kept, never loaded", "[daemon][state]") {
   const TempDir dir;
   const std::string path = dir.file("rom.state");
   std::string bad = state_text(1700000000, 20);

@@ -32,8 +32,10 @@ std::string sealed(std::string_view body) {
 }
 
 bool same(const dl::rom::RomEntry& a, const dl::rom::RomEntry& b) {
-  const double xa[] = {a.freq_hz, a.zeta, a.amplitude, a.lash_deg, a.sigma_deg, a.k_drive_nm_per_deg, a.k_coast_nm_per_deg};
-  const double xb[] = {b.freq_hz, b.zeta, b.amplitude, b.lash_deg, b.sigma_deg, b.k_drive_nm_per_deg, b.k_coast_nm_per_deg};
+  const double xa[] = {a.freq_hz,           a.zeta, a.amplitude, a.lash_deg, a.sigma_deg, a.k_drive_nm_per_deg,
+                       a.k_coast_nm_per_deg};
+  const double xb[] = {b.freq_hz,           b.zeta, b.amplitude, b.lash_deg, b.sigma_deg, b.k_drive_nm_per_deg,
+                       b.k_coast_nm_per_deg};
   return a.kind == b.kind && a.gear == b.gear && a.event == b.event && a.lockup == b.lockup &&
          std::memcmp(xa, xb, sizeof xa) == 0;
 }
@@ -52,7 +54,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   check(r.message.empty() && r.header.fingerprint == fingerprint);
   for (const auto& e : r.entries) check(dl::rom::persistable(e));
-  const dl::rom::RomStateParse again = dl::rom::parse_rom_state(dl::rom::format_rom_state(r.header, r.entries), "fuzz", fingerprint);
+  const dl::rom::RomStateParse again =
+      dl::rom::parse_rom_state(dl::rom::format_rom_state(r.header, r.entries), "fuzz", fingerprint);
   check(again.ok() && again.entries.size() == r.entries.size());
   for (std::size_t i = 0; i < r.entries.size(); ++i) check(same(again.entries[i], r.entries[i]));
   return 0;
