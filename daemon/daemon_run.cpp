@@ -22,6 +22,7 @@
 #include "daemon/replay_reader.hpp"
 #include "daemon/rom_publisher.hpp"
 #include "daemon/socketcan_reader.hpp"
+#include "daemon/state_keeper.hpp"
 #include "pipeline/pipeline.hpp"
 #include "pipeline/pipeline_json.hpp"
 #include "pipeline/pipeline_warnings.hpp"
@@ -114,6 +115,14 @@ class Processor {
       }
     });
     limiter_.configure(config.log.warnings_per_min);
+    if (options.persist && !config.state.path.empty()) {
+      state_ = std::make_unique<StateKeeper>(config.state.path,
+                                             vehicle_fingerprint(config.analyzer.pipeline.detector.ratios));
+      const std::vector<rom::RomEntry> entries = state_->load();
+      const std::size_t taken = pipeline_.restore_rom(entries);
+      if (!entries.empty()) spdlog::info("state: {} of {} entries taken into the ROM", taken, entries.size());
+      if (!entries.empty()) log_rom(pipeline_.rom());
+    }
     if (!options.json_path.empty()) events_.reserve(4096);
     for (const auto& w : pipeline::fallback_warnings(pipeline_)) spdlog::warn("config: {}", w.text);
     if (!options.output_log.empty() || !config.publish.interface.empty()) {
@@ -145,6 +154,7 @@ class Processor {
     if (sd_watchdog_enabled(0, &watchdog_us) <= 0) watchdog_us = 0;
     last_health_s_ = wall_s();
     last_cpu_s_ = cpu_s();
+    last_save_s_ = last_health_s_;
     double last_watchdog_s = last_health_s_;
     std::array<can::CanFrame, 256> batch{};
     while (!stop_flag.load(std::memory_order_relaxed)) {
@@ -156,6 +166,10 @@ class Processor {
         last_watchdog_s = now;
       }
       if (now - last_health_s_ >= config_.log.health_period_s) health(now);
+      if (state_ != nullptr && now - last_save_s_ >= config_.state.period_s) {
+        state_->snapshot();
+        last_save_s_ = now;
+      }
       if (reload_flag.exchange(false, std::memory_order_relaxed)) reload();
       if (n == 0) {
         if (replay_ != nullptr && replay_->done() && ring_.read_available() == 0) break;
@@ -183,6 +197,10 @@ class Processor {
     while (pipeline_.pop_event(r)) {
       ++events_seen_;
       log_event(r, pipeline_.first_frame_ns());
+      if (state_ != nullptr) {
+        if (r.in_rom_shuffle) state_->append(r.rom_shuffle_entry);
+        if (r.in_rom_lash) state_->append(r.rom_lash_entry);
+      }
       if (publisher_ != nullptr) publisher_->event(r, data_ns_);
       if (!options_.json_path.empty()) events_.push_back(r);
     }
@@ -263,6 +281,13 @@ class Processor {
     int rc = 0;
     for (const auto& w : pipeline::run_warnings(pipeline_)) spdlog::warn("run: {}", w.text);
     if (output_ != nullptr && !output_->stop()) rc = 1;
+    if (state_ != nullptr) {
+      if (state_->save_now()) {
+        spdlog::info("state: {} written", state_->path());
+      } else {
+        rc = 1;
+      }
+    }
     if (!options_.json_path.empty() && !write_json()) rc = 1;
     health(wall_s());
     log_rom(pipeline_.rom());
@@ -295,6 +320,7 @@ class Processor {
   std::int64_t last_publish_ns_ = 0;
   std::unique_ptr<ReplayReader> replay_;
   std::unique_ptr<SocketCanReader> bus_;
+  std::unique_ptr<StateKeeper> state_;
   std::jthread fitter_;  // last of the threads: stopped first, it uses pipeline_
   WarningLimiter limiter_;
   std::vector<pipeline::EventResult> events_;
@@ -302,6 +328,7 @@ class Processor {
   std::int64_t data_ns_ = 0;
   double last_health_s_ = 0.0;
   double last_cpu_s_ = 0.0;
+  double last_save_s_ = 0.0;
   std::uint64_t last_frames_ = 0;
   std::uint64_t last_stale_ = 0;
 };

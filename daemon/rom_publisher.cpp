@@ -77,13 +77,13 @@ void RomPublisher::send(const rom::PublishItem& p, const rom::RomSnapshot& rom, 
   const auto level = now == logged_[slot] ? spdlog::level::debug : spdlog::level::info;
   logged_[slot] = now;
   if (p.item.kind == rom::ItemKind::lash) {
-    spdlog::log(level, "publish gear {} lash {:.2f} deg [{:.2f}, {:.2f}] n {}, k drive/coast {:.1f}/{:.1f} Nm/deg", p.item.gear,
-                 g.lash.lash_deg, g.lash.lash_ci95_deg.lo, g.lash.lash_ci95_deg.hi, g.lash.n, g.lash.k_drive_nm_per_deg,
-                 g.lash.k_coast_nm_per_deg);
+    spdlog::log(level, "publish gear {} lash {:.2f} deg [{:.2f}, {:.2f}] n {}, k drive/coast {:.1f}/{:.1f} Nm/deg",
+                p.item.gear, g.lash.lash_deg, g.lash.lash_ci95_deg.lo, g.lash.lash_ci95_deg.hi, g.lash.n,
+                g.lash.k_drive_nm_per_deg, g.lash.k_coast_nm_per_deg);
   } else {
     const rom::ShuffleParams& s = shuffle_of(g, p.item);
-    spdlog::log(level, "publish gear {} {}{} {:.3f} Hz [{:.3f}, {:.3f}] zeta {:.3f} n {}", p.item.gear, kind, state, s.freq_hz,
-                 s.freq_ci95_hz.lo, s.freq_ci95_hz.hi, s.zeta, s.n);
+    spdlog::log(level, "publish gear {} {}{} {:.3f} Hz [{:.3f}, {:.3f}] zeta {:.3f} n {}", p.item.gear, kind, state,
+                s.freq_hz, s.freq_ci95_hz.lo, s.freq_ci95_hz.hi, s.zeta, s.n);
   }
 }
 
