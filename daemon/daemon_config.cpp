@@ -112,7 +112,7 @@ const std::vector<Key>& keys() {
                  }});
     str("state.path", Kind::text, "ROM state file; relative: under $STATE_DIRECTORY, else beside this file",
         [](DaemonConfig& c, const std::string& v) { c.state.path = v; });
-    num("state.period_s", "s", 1, 86400, Kind::real, "how often the state is written (and at shutdown)",
+    num("state.period_s", "s", 0.05, 86400, Kind::real, "how often the state is written (and at shutdown)",
         [](DaemonConfig& c, double v) { c.state.period_s = v; });
     str("log.level", Kind::level, "trace | debug | info | warn | error",
         [](DaemonConfig& c, const std::string& v) { c.log.level = v; });

@@ -160,11 +160,14 @@ class Processor {
     while (!stop_flag.load(std::memory_order_relaxed)) {
       const std::size_t n = ring_.pop_bulk(batch);
       for (std::size_t i = 0; i < n; ++i) push(batch[i]);
+      if (n > 0 && options_.slow_consumer_us > 0)
+        std::this_thread::sleep_for(std::chrono::microseconds(options_.slow_consumer_us));
       const double now = wall_s();
       if (watchdog_us > 0 && now - last_watchdog_s >= 0.25e-6 * static_cast<double>(watchdog_us)) {
         sd_notify(0, "WATCHDOG=1");
         last_watchdog_s = now;
       }
+      if (now - last_watch_s_ >= 0.1) watch_input(now);
       if (now - last_health_s_ >= config_.log.health_period_s) health(now);
       if (state_ != nullptr && now - last_save_s_ >= config_.state.period_s) {
         state_->snapshot();
@@ -213,6 +216,30 @@ class Processor {
       if (limiter_.allow(kind, wall_s()))
         spdlog::warn("frame {} at {:.6f} s: {}", notice.frame, static_cast<double>(notice.t_ns) * 1e-9,
                      pipeline::describe(notice, codec_));
+    }
+  }
+
+  // Link losses, reconnects and drops, told as they happen (drops at most once a second).
+  void watch_input(double now) {
+    last_watch_s_ = now;
+    std::uint64_t drops = ring_.dropped();
+    if (bus_ != nullptr) {
+      const ReaderStats s = bus_->stats();
+      if (s.link_downs > seen_.link_downs)
+        spdlog::warn("input {}: link down ({} so far); frames are lost until it returns", config_.input.interface,
+                     s.link_downs);
+      if (s.reconnects > seen_.reconnects)
+        spdlog::info("input {}: link back up ({} reconnects so far)", config_.input.interface, s.reconnects);
+      drops += s.kernel_drops;
+      seen_ = s;
+    }
+    if (drops > seen_drops_ && now - last_drop_log_s_ >= 1.0) {
+      spdlog::warn(
+          "input: {} frames dropped since the last report ({} in all): the processing thread fell behind "
+          "(ring {} frames) or the kernel queue overflowed",
+          drops - seen_drops_, drops, ring_.capacity());
+      seen_drops_ = drops;
+      last_drop_log_s_ = now;
     }
   }
 
@@ -329,6 +356,10 @@ class Processor {
   double last_health_s_ = 0.0;
   double last_cpu_s_ = 0.0;
   double last_save_s_ = 0.0;
+  double last_watch_s_ = 0.0;
+  double last_drop_log_s_ = -1e9;
+  std::uint64_t seen_drops_ = 0;
+  ReaderStats seen_{};
   std::uint64_t last_frames_ = 0;
   std::uint64_t last_stale_ = 0;
 };

@@ -30,6 +30,7 @@ struct RunOptions {
   std::string output_log;           // candump log of the published frames; empty: none
   std::string json_path;            // at exit: events, ROM and diagnostics as `driveline analyze --json`
   bool persist = true;              // false: neither load nor write the state file
+  int slow_consumer_us = 0;         // test aid: the processing thread sleeps this long per batch (forces drops)
 };
 
 // Set from signal handlers (async-signal-safe: lock-free atomics only).

@@ -49,6 +49,10 @@ int main(int argc, char** argv) {
   app.add_option("--output-log", opt.output_log, "also write the published frames into this candump log");
   app.add_option("--json", opt.json_path, "at exit write events, ROM and diagnostics as `driveline analyze --json`");
   app.add_flag("--no-state", no_state, "neither load nor write the state file");
+  app.add_option("--slow-consumer-us", opt.slow_consumer_us,
+                 "test aid: sleep this long after every batch the processing thread takes (forces ring drops)")
+      ->check(CLI::Range(0, 1000000))
+      ->group("Testing");
   app.add_flag("--check-config", check_only, "validate the configuration and exit (0 good, 2 bad)");
   CLI11_PARSE(app, argc, argv);
   if (!parse_rate(rate, opt.rate_x)) {

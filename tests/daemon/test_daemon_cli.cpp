@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -40,7 +41,10 @@ void write(const std::string& path, const std::string& text) {
 // A daemon file in a temporary folder naming the bundled analyzer file.
 std::string config_with(const std::string& body) {
   const std::string path = temp_path("drivelined.yaml");
-  write(path, "analyzer: " + source_dir + "/config/analyzer.yaml\n" + body);
+  // The ROM DBC's default path is relative to the file: name it, unless the body has a publish section.
+  const std::string rom_dbc =
+      body.find("publish:") == std::string::npos ? "publish: {dbc: " + source_dir + "/dbc/drivelined_rom.dbc}\n" : "";
+  write(path, "analyzer: " + source_dir + "/config/analyzer.yaml\n" + rom_dbc + body);
   return path;
 }
 
@@ -68,10 +72,12 @@ TEST_CASE("configuration errors exit 2 naming the file, line and key") {
       {"publish:\n  max_freq_hz: 500\n", "drivelined.yaml:3: publish.max_freq_hz: 500 is outside [0, 100] Hz"},
       {"log:\n  level: loud\n", "log.level: 'loud' is not one of trace|debug|info|warn|error"},
       {"state:\n  period_s: abc\n", "state.period_s: must be a number"},
+      {"publish:\n  dbc: nowhere.dbc\n", "nowhere.dbc"},
+      {"publish:\n  dbc: " + source_dir + "/dbc/vehicle.dbc\n", "drivelined"},
       {"input:\n  ring_frames: 1000.5\n", "input.ring_frames: "},
       {"publish:\n  ids: {DL_RomShuffle: 0x200000000}\n", "publish.ids.DL_RomShuffle: must be an integer id"},
       {"publish:\n  min_freq_hz: 9\n  max_freq_hz: 8\n", "publish.min_freq_hz: must be below publish.max_freq_hz"},
-      {"telemetry: {}\n", "drivelined.yaml:2: telemetry: unknown section"},
+      {"telemetry: {}\n", "drivelined.yaml:3: telemetry: unknown section"},
       {"log:\n  level: info\n  level: warn\n", "duplicate key 'log.level'"},
   };
   for (const Case& c : cases) {
@@ -181,4 +187,111 @@ TEST_CASE("a malformed replay log is reported by line and the rest is analysed")
   CHECK(json::parse(read_file(out))["events"].size() >= 10);
   std::filesystem::remove(plain);
   std::filesystem::remove(out);
+}
+
+TEST_CASE("a processing thread that falls behind drops frames, counted and logged, and runs on") {
+  const std::string path = config_with("input:\n  ring_frames: 1024\n");
+  const std::string out = temp_path("slow.json");
+  // 20x the recorded pace is ~30 000 frames/s; 256 frames a batch and 20 ms a batch is 12 800/s.
+  const Run r =
+      run_tool::drivelined("--config " + path + " --no-state --replay " + source_dir +
+                           "/data/recordings/road_g4_73.log.xz --rate 20 --slow-consumer-us 20000 --json " + out);
+  INFO(r.err.substr(0, 3000));
+  CHECK(r.exit_code == 0);
+  CHECK(r.err.find("frames dropped since the last report") != std::string::npos);
+  CHECK(r.err.find("stopped after") != std::string::npos);
+  const json j = json::parse(read_file(out));
+  const auto drops = j["diagnostics"]["ring_drops"].get<std::uint64_t>();
+  const auto frames = j["diagnostics"]["frames"].get<std::uint64_t>();
+  CHECK(drops > 1000);
+  CHECK(frames > 1000);
+  // Every frame of the log is either processed or counted as dropped.
+  const std::string count = temp_path("slow.count");
+  REQUIRE(std::system(("xz -dc " + source_dir + "/data/recordings/road_g4_73.log.xz | wc -l > " + count).c_str()) == 0);
+  CHECK(frames + drops == std::stoull(read_file(count)));
+  std::filesystem::remove(count);
+  std::filesystem::remove(out);
+}
+
+TEST_CASE("SIGKILL at random moments, restarted 50 times: the state always loads, never torn") {
+  const std::string dir = temp_path("killdir");
+  std::filesystem::create_directories(dir);
+  const std::string state = dir + "/rom.state";
+  const std::string path = config_with("state:\n  path: " + state + "\n  period_s: 0.05\n");
+  const std::string bin = std::string(DRIVELINE_BIN_DIR) + "/drivelined";
+  const std::string log = source_dir + "/data/recordings/road_g4_73.log.xz";
+  const std::string err = dir + "/err.txt";
+  std::srand(12345);
+  std::size_t last_entries = 0;
+  int loads = 0;
+  int killed_mid_run = 0;
+  for (int run = 0; run < 50; ++run) {
+    std::vector<std::string> args{bin, "--config", path, "--replay", log, "--rate", "max"};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    pid_t pid = 0;
+    REQUIRE(posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), environ) == 0);
+    posix_spawn_file_actions_destroy(&fa);
+    // A replay as fast as possible takes about 0.3 s: most kills land mid-run, some after a clean exit.
+    std::this_thread::sleep_for(std::chrono::milliseconds(20 + std::rand() % 300));
+    kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    const std::string text = read_file(err);
+    INFO("run " << run << "\n" << text.substr(0, 1500));
+    CHECK(text.find("moved aside") == std::string::npos);
+    CHECK(text.find(" error ") == std::string::npos);  // no unreadable state, no failed write
+    if (text.find("state: loaded") != std::string::npos) ++loads;
+    if (text.find("stopped after") == std::string::npos) ++killed_mid_run;
+    // The file on disk: absent before the first save, else whole and valid.
+    if (!std::filesystem::exists(state)) continue;
+    const std::string content = read_file(state);
+    const std::size_t at = content.find("\nentries ");
+    REQUIRE(at != std::string::npos);
+    CHECK(content.find("\ncrc32 ") != std::string::npos);
+    CHECK(content.back() == '\n');
+    const std::size_t entries = std::stoul(content.substr(at + 9));
+    CHECK(entries >= last_entries);  // what was learned is never lost, only the last period
+    last_entries = entries;
+  }
+  // Most runs found a state from the one before (the first run or two may die before a save).
+  CHECK(loads >= 40);
+  std::printf("SIGKILL test: %d of 50 runs killed before their clean exit\n", killed_mid_run);
+  CHECK(killed_mid_run >= 25);
+  CHECK(last_entries > 0);
+  // A final clean run loads it, and writes it at exit.
+  const Run r = run_tool::drivelined("--config " + path + " --replay " + log + " --rate max");
+  CHECK(r.exit_code == 0);
+  CHECK(r.err.find("state: loaded") != std::string::npos);
+  CHECK(r.err.find("written") != std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a corrupt state file is set aside with a log line and never trusted") {
+  const std::string dir = temp_path("corruptdir");
+  std::filesystem::create_directories(dir);
+  const std::string state = dir + "/rom.state";
+  const std::string path = config_with("state:\n  path: " + state + "\n");
+  const std::string log = source_dir + "/data/recordings/road_g4_73.log.xz";
+  REQUIRE(run_tool::drivelined("--config " + path + " --replay " + log + " --rate max").exit_code == 0);
+  std::string content = read_file(state);
+  REQUIRE(content.size() > 100);
+  content[content.size() / 2] ^= 0x01;  // one flipped bit in an entry
+  write(state, content);
+  const Run r = run_tool::drivelined("--config " + path + " --replay " + log + " --rate max");
+  INFO(r.err.substr(0, 2000));
+  CHECK(r.exit_code == 0);
+  CHECK(r.err.find("checksum mismatch") != std::string::npos);
+  CHECK(r.err.find("moved aside") != std::string::npos);
+  CHECK(r.err.find("starting with an empty ROM") != std::string::npos);
+  CHECK(r.err.find("state: loaded") == std::string::npos);
+  std::size_t aside = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().filename().string().find("rom.state.bad-") == 0) ++aside;
+  CHECK(aside == 1);
+  std::filesystem::remove_all(dir);
 }

@@ -37,12 +37,13 @@ Published replay(const std::string& name) {
   p.log = temp_path(name + ".rom.log");
   const std::string analysis = temp_path(name + ".daemon.json");
   const std::string decoded = temp_path(name + ".decoded.json");
-  const run_tool::Run d = run_tool::drivelined("--config " + source_dir + "/config/drivelined.yaml --no-state --replay " +
-                                               base + ".log.xz --rate max --output-log " + p.log + " --json " + analysis);
+  const run_tool::Run d =
+      run_tool::drivelined("--config " + source_dir + "/config/drivelined.yaml --no-state --replay " + base +
+                           ".log.xz --rate max --output-log " + p.log + " --json " + analysis);
   INFO(d.err.substr(0, 2000));
   REQUIRE(d.exit_code == 0);
-  const run_tool::Run r = run_tool::driveline("rom decode --dbc " + source_dir + "/dbc/drivelined_rom.dbc --log " + p.log +
-                                              " --json " + decoded);
+  const run_tool::Run r = run_tool::driveline("rom decode --dbc " + source_dir + "/dbc/drivelined_rom.dbc --log " +
+                                              p.log + " --json " + decoded);
   INFO(r.out << r.err);
   REQUIRE(r.exit_code == 0);  // exit 1 on any CRC error
   p.decoded = json::parse(read_file(decoded));
@@ -126,7 +127,8 @@ TEST_CASE("drivelined end to end on the rough-sensor set: what is published is w
   CHECK(published >= 2);
 }
 
-TEST_CASE("drivelined end to end on the mixed drive: one event a gear and kind publishes no ROM, every event a "
-          "drivability frame") {
+TEST_CASE(
+    "drivelined end to end on the mixed drive: one event a gear and kind publishes no ROM, every event a "
+    "drivability frame") {
   CHECK(check_recording("mixed_drive") == 0);
 }
