@@ -19,6 +19,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "daemon/state_file.hpp"
+#include "daemon/state_keeper.hpp"
+#include "pipeline/pipeline_config.hpp"
 #include "run_tool.hpp"
 
 extern char** environ;
@@ -221,6 +224,13 @@ TEST_CASE("SIGKILL at random moments, restarted 50 times: the state always loads
   const std::string bin = std::string(DRIVELINE_BIN_DIR) + "/drivelined";
   const std::string log = source_dir + "/data/recordings/road_g4_73.log.xz";
   const std::string err = dir + "/err.txt";
+  // Kill within the time a whole run takes on this machine now (it varies with load).
+  const auto t0 = std::chrono::steady_clock::now();
+  REQUIRE(run_tool::drivelined("--config " + path + " --no-state --replay " + log + " --rate max").exit_code == 0);
+  const auto run_ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - t0).count();
+  const std::string fingerprint = dl::daemon::vehicle_fingerprint(
+      dl::pipeline::load_analyzer_config(source_dir + "/config/analyzer.yaml").pipeline.detector.ratios);
   std::srand(12345);
   std::size_t last_entries = 0;
   int loads = 0;
@@ -236,8 +246,7 @@ TEST_CASE("SIGKILL at random moments, restarted 50 times: the state always loads
     pid_t pid = 0;
     REQUIRE(posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), environ) == 0);
     posix_spawn_file_actions_destroy(&fa);
-    // A replay as fast as possible takes about 0.3 s: most kills land mid-run, some after a clean exit.
-    std::this_thread::sleep_for(std::chrono::milliseconds(20 + std::rand() % 300));
+    std::this_thread::sleep_for(std::chrono::milliseconds(10 + std::rand() % std::max<long>(1, run_ms)));
     kill(pid, SIGKILL);
     int status = 0;
     waitpid(pid, &status, 0);
@@ -245,9 +254,12 @@ TEST_CASE("SIGKILL at random moments, restarted 50 times: the state always loads
     INFO("run " << run << "\n" << text.substr(0, 1500));
     CHECK(text.find("moved aside") == std::string::npos);
     CHECK(text.find(" error ") == std::string::npos);  // no unreadable state, no failed write
-    if (text.find("state: loaded") != std::string::npos) ++loads;
     if (text.find("stopped after") == std::string::npos) ++killed_mid_run;
-    // The file on disk: absent before the first save, else whole and valid.
+    // The file on disk: absent before the first save, else whole and valid, as the daemon loads it.
+    const dl::daemon::StateLoad loaded = dl::daemon::load_state_file(state, fingerprint);
+    CHECK((loaded.status == dl::daemon::StateLoadStatus::loaded ||
+           loaded.status == dl::daemon::StateLoadStatus::missing));
+    if (loaded.status == dl::daemon::StateLoadStatus::loaded) ++loads;
     if (!std::filesystem::exists(state)) continue;
     const std::string content = read_file(state);
     const std::size_t at = content.find("\nentries ");
@@ -258,8 +270,8 @@ TEST_CASE("SIGKILL at random moments, restarted 50 times: the state always loads
     CHECK(entries >= last_entries);  // what was learned is never lost, only the last period
     last_entries = entries;
   }
-  // Most runs found a state from the one before (the first run or two may die before a save).
-  CHECK(loads >= 40);
+  // A state was there after most runs (the first run or two may die before a save).
+  CHECK(loads >= 45);
   std::printf("SIGKILL test: %d of 50 runs killed before their clean exit\n", killed_mid_run);
   CHECK(killed_mid_run >= 25);
   CHECK(last_entries > 0);
