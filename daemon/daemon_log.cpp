@@ -34,14 +34,14 @@ constexpr std::size_t queue_lines = 8192;
 
 }  // namespace
 
-void setup_log(const LogSettings& settings, const std::string& json_path) {
+void setup_log(const LogSettings& settings, const std::string& json_path, bool to_stderr) {
   if (!spdlog::thread_pool()) spdlog::init_thread_pool(queue_lines, 1);
   std::vector<spdlog::sink_ptr> sinks;
   const char* journal = std::getenv("JOURNAL_STREAM");
-  if (journal != nullptr && *journal != '\0') {
+  if (to_stderr && journal != nullptr && *journal != '\0') {
     sinks.push_back(std::make_shared<spdlog::sinks::systemd_sink_mt>("drivelined"));
     sinks.back()->set_pattern("%v");
-  } else {
+  } else if (to_stderr) {
     sinks.push_back(std::make_shared<spdlog::sinks::stderr_sink_mt>());
     sinks.back()->set_pattern("%Y-%m-%d %H:%M:%S.%e %-5l %v");
   }

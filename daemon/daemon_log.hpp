@@ -20,7 +20,8 @@
 namespace dl::daemon {
 
 // Installs the default logger from `settings` (call once at start, and again on SIGHUP).
-void setup_log(const LogSettings& settings, const std::string& json_path);
+// to_stderr false: the JSON-lines file only (tests).
+void setup_log(const LogSettings& settings, const std::string& json_path, bool to_stderr = true);
 // Lines the async queue overwrote before they were written.
 [[nodiscard]] std::uint64_t dropped_lines() noexcept;
 void flush_log() noexcept;

@@ -50,26 +50,39 @@ double cpu_s() {
          1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
-std::string metric(const detect::Metric& m, const char* spec) {
-  return m.valid ? fmt::format(fmt::runtime(spec), m.value) : std::string("-");
+// A short text formatted into a fixed buffer: the per-event lines allocate nothing (a longer text
+// is cut, never grown).
+struct Text {
+  std::array<char, 96> c{};
+  std::size_t n = 0;
+  [[nodiscard]] std::string_view view() const noexcept { return {c.data(), n}; }
+};
+template <class... A>
+Text text(fmt::format_string<A...> f, A&&... a) {
+  Text t;
+  t.n = std::min(fmt::format_to_n(t.c.data(), t.c.size(), f, std::forward<A>(a)...).size, t.c.size());
+  return t;
 }
+
+Text metric0(const detect::Metric& m) { return m.valid ? text("{:.0f}", m.value) : text("-"); }
+Text metric3(const detect::Metric& m) { return m.valid ? text("{:.3f}", m.value) : text("-"); }
 
 // One line per event, everything an engineer watching a road test wants at a glance.
 void log_event(const pipeline::EventResult& r, std::int64_t origin_ns) {
   const detect::Event& e = r.event;
-  std::string shuffle = "shuffle -";
+  Text shuffle = text("shuffle -");
   if (r.shuffle_run)
-    shuffle = r.shuffle.ok() ? fmt::format("shuffle {:.3f} Hz zeta {:.3f}", r.shuffle.freq_hz, r.shuffle.zeta)
-                             : fmt::format("shuffle {}", estimate::to_string(r.shuffle.status));
-  std::string lash;
+    shuffle = r.shuffle.ok() ? text("shuffle {:.3f} Hz zeta {:.3f}", r.shuffle.freq_hz, r.shuffle.zeta)
+                             : text("shuffle {}", estimate::to_string(r.shuffle.status));
+  Text lash;
   if (r.lash_run)
-    lash = r.lash.ok() ? fmt::format(", lash {:.2f} +- {:.2f} deg", r.lash.lash_deg, r.lash.lash_sigma_deg)
-                       : fmt::format(", lash {}", estimate::to_string(r.lash.status));
+    lash = r.lash.ok() ? text(", lash {:.2f} +- {:.2f} deg", r.lash.lash_deg, r.lash.lash_sigma_deg)
+                       : text(", lash {}", estimate::to_string(r.lash.status));
   spdlog::info("event #{} {} gear {} at {:.3f} s: peak {} Nm, ramp {} Nm/s, tcc {} (decay {}), {}{}, vdv {}, pp {} g",
                e.id, detect::to_string(e.type), e.gear, static_cast<double>(e.t_ns - origin_ns) * 1e-9,
-               metric(e.peak_torque_nm, "{:.0f}"), metric(e.measured_ramp_nm_s, "{:.0f}"), detect::to_string(e.tcc),
-               detect::to_string(e.decay_lockup), shuffle, lash, r.vdv_valid ? fmt::format("{:.3f}", r.vdv) : "-",
-               metric(e.pp_seat_g, "{:.3f}"));
+               metric0(e.peak_torque_nm).view(), metric0(e.measured_ramp_nm_s).view(), detect::to_string(e.tcc),
+               detect::to_string(e.decay_lockup), shuffle.view(), lash.view(),
+               r.vdv_valid ? text("{:.3f}", r.vdv).view() : std::string_view("-"), metric3(e.pp_seat_g).view());
 }
 
 std::string side(const char* name, const rom::ShuffleParams& s) {
@@ -157,6 +170,7 @@ class Processor {
     last_save_s_ = last_health_s_;
     double last_watchdog_s = last_health_s_;
     std::array<can::CanFrame, 256> batch{};
+    if (options_.loop_started) options_.loop_started();
     while (!stop_flag.load(std::memory_order_relaxed)) {
       const std::size_t n = ring_.pop_bulk(batch);
       for (std::size_t i = 0; i < n; ++i) push(batch[i]);
@@ -179,6 +193,7 @@ class Processor {
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
       }
     }
+    if (options_.loop_ended) options_.loop_ended();
     sd_notify(0, "STOPPING=1");
     return shutdown();
   }
@@ -250,18 +265,22 @@ class Processor {
     std::uint64_t stale = 0;
     for (std::size_t i = 0; i < dsp::channel_count; ++i) stale += d.channel[i].stale_outputs;
     std::uint64_t drops = ring_.dropped();
-    std::string link = "replay";
+    Text link = text("replay");
     if (bus_ != nullptr) {
       const ReaderStats s = bus_->stats();
       drops += s.kernel_drops;
-      link = fmt::format("{} {}, {} reconnects", config_.input.interface, s.link_up ? "up" : "DOWN", s.reconnects);
+      link = text("{} {}, {} reconnects", config_.input.interface, s.link_up ? "up" : "DOWN", s.reconnects);
     }
+    const Text published = publisher_ == nullptr
+                               ? Text{}
+                               : text(", published {} ROM + {} event frames", publisher_->stats().rom_frames,
+                                      publisher_->stats().event_frames);
     spdlog::info(
         "health: {:.0f} frames/s, ring {:.1f} % full, drops {}, stale grid values {}, events {}, cpu {:.1f} %, "
-        "{}",
+        "{}{}",
         static_cast<double>(d.frames - last_frames_) / dt,
         100.0 * static_cast<double>(ring_.read_available()) / static_cast<double>(ring_.capacity()), drops,
-        stale - last_stale_, events_seen_, 100.0 * (cpu - last_cpu_s_) / dt, link);
+        stale - last_stale_, events_seen_, 100.0 * (cpu - last_cpu_s_) / dt, link.view(), published.view());
     for (std::size_t k = 0; k < WarningLimiter::kinds; ++k) {
       if (const std::uint64_t s = limiter_.take_suppressed(k); s > 0)
         spdlog::warn("{} more '{}' warnings not shown (log.warnings_per_min)", s,

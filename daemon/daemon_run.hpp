@@ -15,6 +15,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -30,7 +31,11 @@ struct RunOptions {
   std::string output_log;           // candump log of the published frames; empty: none
   std::string json_path;            // at exit: events, ROM and diagnostics as `driveline analyze --json`
   bool persist = true;              // false: neither load nor write the state file
-  int slow_consumer_us = 0;         // test aid: the processing thread sleeps this long per batch (forces drops)
+  // Test hooks, called on the processing thread right before its loop and right after it (an
+  // allocation-counting test arms itself there).
+  std::function<void()> loop_started;
+  std::function<void()> loop_ended;
+  int slow_consumer_us = 0;  // test aid: the processing thread sleeps this long per batch (forces drops)
 };
 
 // Set from signal handlers (async-signal-safe: lock-free atomics only).

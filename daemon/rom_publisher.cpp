@@ -96,10 +96,10 @@ void RomPublisher::log_reasons() noexcept {
     last_reason_[slot] = d.reason;
     reason_logged_[slot] = true;
     if (d.reason == rom::Withheld::none || d.reason == rom::Withheld::no_estimate) continue;
-    try {
-      spdlog::info("{}", rom::PublishGate::describe(item, d));
-    } catch (...) {  // a line that cannot be formatted is not worth a stop
-    }
+    // Not PublishGate::describe (a std::string): this runs on the processing thread.
+    spdlog::info("gear {} {}{} withheld: {} ({} vs limit {})", item.gear,
+                 item.kind == rom::ItemKind::lash ? "lash" : (item.kind == rom::ItemKind::ti ? "TI" : "TO"),
+                 item.open ? " open" : "", rom::to_string(d.reason), d.value, d.limit);
   }
 }
 

@@ -8,14 +8,17 @@
 namespace {
 std::atomic<bool> g_armed{false};
 std::atomic<std::size_t> g_count{0};
+thread_local bool t_armed = false;
+
+bool counted() noexcept { return g_armed.load(std::memory_order_relaxed) || t_armed; }
 
 void* allocate(std::size_t n) noexcept {
-  if (g_armed.load(std::memory_order_relaxed)) g_count.fetch_add(1, std::memory_order_relaxed);
+  if (counted()) g_count.fetch_add(1, std::memory_order_relaxed);
   return std::malloc(n == 0 ? 1 : n);
 }
 
 void* allocate_aligned(std::size_t n, std::align_val_t al) noexcept {
-  if (g_armed.load(std::memory_order_relaxed)) g_count.fetch_add(1, std::memory_order_relaxed);
+  if (counted()) g_count.fetch_add(1, std::memory_order_relaxed);
   const auto a = static_cast<std::size_t>(al);
   const std::size_t rounded = ((n == 0 ? 1 : n) + a - 1) / a * a;  // aligned_alloc wants a multiple
   return std::aligned_alloc(a, rounded);
@@ -30,6 +33,10 @@ void* or_throw(void* p) {
 void counting_new::arm(bool on) noexcept {
   if (on) g_count.store(0, std::memory_order_relaxed);
   g_armed.store(on, std::memory_order_relaxed);
+}
+void counting_new::arm_this_thread(bool on) noexcept {
+  if (on) g_count.store(0, std::memory_order_relaxed);
+  t_armed = on;
 }
 std::size_t counting_new::count() noexcept { return g_count.load(std::memory_order_relaxed); }
 

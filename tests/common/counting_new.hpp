@@ -10,5 +10,8 @@
 
 namespace counting_new {
 void arm(bool on) noexcept;  // arming resets the count; only armed allocations are counted
+// Counts only the calling thread's allocations (a daemon's processing thread among others);
+// arming resets the count too.
+void arm_this_thread(bool on) noexcept;
 [[nodiscard]] std::size_t count() noexcept;
 }  // namespace counting_new
