@@ -294,11 +294,14 @@ class Processor {
 
   void reload() {
     try {
+      // Off the frame path only in the sense that a signal asked for it: a few ms of file reading.
+      spdlog::info("SIGHUP: reloading {}", options_.config_path);
       const DaemonConfig fresh = load_daemon_config(options_.config_path);
-      setup_log(fresh.log, fresh.log.json_file);
-      limiter_.configure(fresh.log.warnings_per_min);
       if (publisher_ != nullptr) publisher_->reconfigure(fresh.publish.gate);
-      spdlog::info("reloaded {}: log settings and publish thresholds", options_.config_path);
+      limiter_.configure(fresh.log.warnings_per_min);
+      setup_log(fresh.log, fresh.log.json_file);
+      spdlog::warn("reloaded {}: log level {}, publish thresholds (the ROM, state and input are kept)",
+                   options_.config_path, fresh.log.level);
     } catch (const std::invalid_argument& e) {
       spdlog::error("reload of {} refused: {}; running on with the previous settings", options_.config_path, e.what());
     } catch (const config::ConfigError& e) {

@@ -307,3 +307,51 @@ TEST_CASE("a corrupt state file is set aside with a log line and never trusted")
   CHECK(aside == 1);
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("SIGHUP reloads the log level and thresholds, refuses a bad file, and keeps what was learned") {
+  const std::string path = config_with("log:\n  level: info\n");
+  const std::string bin = std::string(DRIVELINE_BIN_DIR) + "/drivelined";
+  const std::string err = temp_path("hup.err");
+  const std::string json_out = temp_path("hup.json");
+  std::vector<std::string> args{
+      bin,      "--config", path,     "--no-state", "--replay", source_dir + "/data/recordings/road_g4_73.log.xz",
+      "--rate", "10",       "--json", json_out};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = 0;
+  REQUIRE(posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), environ) == 0);
+  posix_spawn_file_actions_destroy(&fa);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  const std::string good = read_file(path);
+  std::string bad = good;
+  bad.replace(bad.find("level: info"), 11, "level: loud");  // not a level: refused
+  write(path, bad);
+  kill(pid, SIGHUP);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  std::string fixed = good;
+  fixed.replace(fixed.find("level: info"), 11, "level: warn");
+  write(path, fixed);
+  kill(pid, SIGHUP);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  const std::string text = read_file(err);
+  INFO(text.substr(0, 3000));
+  CHECK(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 0);
+  CHECK(text.find("log.level: 'loud' is not one of") != std::string::npos);
+  CHECK(text.find("refused; running on with the previous settings") != std::string::npos);
+  const std::size_t reloaded = text.find("log level warn");
+  REQUIRE(reloaded != std::string::npos);
+  // After the reload at warn, no more event lines; before it there were some.
+  CHECK(text.find(" event #") < reloaded);
+  CHECK(text.find(" event #", reloaded) == std::string::npos);
+  // Nothing was lost: every event of the recording is in the results.
+  const json j = json::parse(read_file(json_out));
+  CHECK(j["events"].size() >= 9);
+  std::filesystem::remove(err);
+  std::filesystem::remove(json_out);
+}
