@@ -49,6 +49,8 @@ int main(int argc, char** argv) {
   app.add_option("--output-log", opt.output_log, "also write the published frames into this candump log");
   app.add_option("--json", opt.json_path, "at exit write events, ROM and diagnostics as `driveline analyze --json`");
   app.add_flag("--no-state", no_state, "neither load nor write the state file");
+  std::string state_path;
+  app.add_option("--state", state_path, "the state file (instead of the configuration's state.path)");
   app.add_option("--slow-consumer-us", opt.slow_consumer_us,
                  "test aid: sleep this long after every batch the processing thread takes (forces ring drops)")
       ->check(CLI::Range(0, 1000000))
@@ -68,6 +70,7 @@ int main(int argc, char** argv) {
     for (const auto& p : e.problems()) std::fprintf(stderr, "%s\n", p.c_str());
     return exit_config;
   }
+  if (!state_path.empty()) config.state.path = state_path;
   if (check_only) {
     std::printf("%s: configuration valid (analyzer %s)\n", opt.config_path.c_str(), config.analyzer_path.c_str());
     return 0;
