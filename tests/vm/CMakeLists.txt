@@ -35,6 +35,15 @@ driveline_vm_test(link vm_link.sh)
 driveline_vm_test(canplayer vm_canplayer.sh)
 driveline_vm_test(replay vm_replay.sh "${CMAKE_SOURCE_DIR}/data/recordings/road_g3_56.log.xz")
 
+# drivelined end to end on vcan0 (issue 9 "Real SocketCAN end-to-end"): canplayer replays a
+# recording at recorded pace, the daemon publishes on vcan0, candump captures the ROM frames; vcan0
+# goes down for 2 s mid-run (at 14 s, clear of the TI/TO windows); SIGTERM at the end. The host
+# half decodes the capture and checks it against the truth: vm_daemon_host.sh. About 60 s.
+add_test(NAME "vm: daemon"
+  COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/vm_daemon_host.sh" "${CMAKE_SOURCE_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/vm-daemon"
+    "$<TARGET_FILE:drivelined>" "$<TARGET_FILE:driveline_cli>" road_g4_73 14 ti,to)
+set_tests_properties("vm: daemon" PROPERTIES LABELS vm TIMEOUT 240 RESOURCE_LOCK qemu_vm)
+
 # The harness must fail, loudly, when it cannot boot: here with a kernel that does not exist.
 add_test(NAME "vm: harness refuses a missing kernel"
   COMMAND "${DRIVELINE_VM_RUNNER}" --kernel /nonexistent/vmlinuz --workdir "${CMAKE_CURRENT_BINARY_DIR}/vm-nokernel" -- true)
