@@ -41,7 +41,7 @@ driveline_vm_test(replay vm_replay.sh "${CMAKE_SOURCE_DIR}/data/recordings/road_
 # half decodes the capture and checks it against the truth: vm_daemon_host.sh. About 60 s.
 add_test(NAME "vm: daemon"
   COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/vm_daemon_host.sh" "${CMAKE_SOURCE_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/vm-daemon"
-    "$<TARGET_FILE:drivelined>" "$<TARGET_FILE:driveline_cli>" road_g4_73 14 ti,to)
+    "$<TARGET_FILE:drivelined>" "$<TARGET_FILE:driveline_cli>" road_g4_73 14 to)
 set_tests_properties("vm: daemon" PROPERTIES LABELS vm TIMEOUT 240 RESOURCE_LOCK qemu_vm)
 
 # The harness must fail, loudly, when it cannot boot: here with a kernel that does not exist.
