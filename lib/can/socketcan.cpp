@@ -481,7 +481,14 @@ LinkResult CanLink::send(const CanFrame& frame) noexcept {
     ++link_.sends_while_down;
     return {0, event, IoStatus::link_down, ENETDOWN};
   }
-  const IoResult r = socket_->send(frame);
+  IoResult r = socket_->send(frame);
+  // A socket that only sends never saw the outage: the kernel left its ENETDOWN pending, and the
+  // first send after the link came back reports it. The interface is up: clear it, send again.
+  if (r.status == IoStatus::link_down && socket_->link_up()) {
+    ++link_.stale_errors;
+    socket_->take_pending_error();
+    r = socket_->send(frame);
+  }
   if (r.status == IoStatus::link_down || r.status == IoStatus::no_device) return {0, lose(r), r.status, r.error};
   return {r.frames, event, r.status, r.error};
 }

@@ -186,6 +186,7 @@ struct LinkCounters {
   std::uint64_t reopen_attempts = 0;   // new sockets tried after ENODEV
   std::uint64_t reopen_failures = 0;   // of which failed (interface still missing, ...)
   std::uint64_t sends_while_down = 0;  // frames refused because the link was down
+  std::uint64_t stale_errors = 0;      // a send met the ENETDOWN of a loss that had already ended
   int last_errno = 0;                  // of the last loss or failed re-open
 };
 

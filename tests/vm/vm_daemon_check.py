@@ -7,10 +7,10 @@ figures that must have been published, e.g. "ti,to,lash"; any other published fi
 too. Tolerances: shuffle frequency 2 % (issue 9's VM test), lash 10 % (the analyzer's 2WD lash
 target).
 
-Lost frames: the only loss allowed is one frame per message, the first one sent after vcan0 came
-back (the in-VM script marks that moment with a frame of id MARKER_ID, which candump captures
-between the ROM frames). The kernel leaves ENETDOWN pending on the publisher's socket during the
-outage and the first send afterwards reports it (README.md). Prints one line per check; exits 1
+Lost frames: none (the alive counters run without a gap), not even the first one sent after
+vcan0 came back (the in-VM script marks that moment with a frame of id MARKER_ID, which candump
+captures between the ROM frames): the kernel leaves ENETDOWN pending on the publisher's socket
+during the outage, and CanLink::send clears it and sends again. Prints one line per check; exits 1
 on any failure."""
 import json
 import re
@@ -69,18 +69,18 @@ for name, c in rom["messages"].items():
     check(c["crc_errors"] == 0 and c["bad_frames"] == 0,
           f"{name}: {c['frames']} frames, {c['crc_errors']} CRC errors, {c['bad_frames']} bad")
     check(c["sequence_errors"] == 0, f"{name}: {c['sequence_errors']} sequence errors")
+    # The publisher clears the ENETDOWN the outage left pending on its socket (CanLink::send): no
+    # frame is lost, not even the first after vcan0 came back.
     n, e = lost.get(c["id"], 0), explained.get(c["id"], 0)
-    check(n == e, f"{name}: {n} frames lost, {e} of them the first sent after vcan0 came back")
+    check(n == 0, f"{name}: {n} frames lost, {e} of them the first sent after vcan0 came back")
 check(rom["other_frames"] == 1, f"the link-up marker (id 0x{MARKER_ID:X}) captured once: {rom['other_frames']}")
 
 stopped = re.findall(r"stopped after (\d+) frames, (\d+) events", log)
 check(len(stopped) == 1, "the daemon logged its stop line once")
 if stopped:
     events = int(stopped[0][1])
-    gone = explained.get(0x6D4, 0)
-    check(rom["events_received"] + gone == events,
-          f"drivability frames received {rom['events_received']} + {gone} lost at the link-up == "
-          f"events the daemon detected {events}")
+    check(rom["events_received"] == events,
+          f"drivability frames received {rom['events_received']} == events the daemon detected {events}")
 
 for gear, t in truth["gears"].items():
     g = rom["gears"].get(gear)

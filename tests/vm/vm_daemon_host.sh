@@ -39,9 +39,9 @@ echo "VM part: exit $vm_rc after ${SECONDS} s"
 log=$work/out/drivelined.log
 echo "== drivelined log (health, link, publish, stop lines)"
 grep -E "health|publish|reading|stopped|error|critical|warn" "$log"
-# The daemon logs the link state in its health line only ("vcan0 DOWN, 0 reconnects").
-grep -q "health: .* vcan0 DOWN" "$log" || fail "no health line saw vcan0 DOWN"
-grep -q "health: .* vcan0 up, [1-9][0-9]* reconnects" "$log" || fail "no health line saw vcan0 up again, reconnected"
+# The daemon logs the link's loss and return as they happen.
+grep -q "input vcan0: link down" "$log" || fail "no log line saw vcan0 go down"
+grep -q "input vcan0: link back up" "$log" || fail "no log line saw vcan0 come back"
 grep -qE "critical|error" "$log" && fail "the daemon logged an error"
 
 echo "== driveline rom decode"
