@@ -3,7 +3,7 @@
 // published frames decoded by `driveline rom decode` as a controller would, and held against
 // the recording's truth with the analyzer's accuracy targets (shuffle frequency 2 %, damping
 // 25 %, lash 10 %). Also: what the analyzer calls publishable (converged, >= min_events) is
-// published, with the analyzer's value to the frame's resolution, and nothing else is; every CRC
+// published, within the gate's step of the analyzer's final value, and nothing else is; every CRC
 // and counter checks; one drivability frame per event. Needs drivelined and driveline_cli.
 #include <catch2/catch.hpp>
 
@@ -87,7 +87,10 @@ int check_recording(const std::string& name) {
         CHECK(std::abs(g["zeta"].get<double>() - t[side + "_zeta"].get<double>()) <=
               0.25 * t[side + "_zeta"].get<double>());
         REQUIRE(analyzer_says);
-        CHECK(std::abs(f - rom[side]["freq_hz"].get<double>()) <= 0.0005 + 1e-9);  // 0.001 Hz resolution
+        // The gate resends a figure that moved by more than step_rel (1 %) or each refresh_s of
+        // data time; the fits are applied on their own thread's schedule, so the last figure sent
+        // is the final one to within that step (and the 0.001 Hz resolution), not always exactly.
+        CHECK(std::abs(f - rom[side]["freq_hz"].get<double>()) <= 0.01 * f + 0.0005);
       } else if (analyzer_says) {
         const auto& ci = rom[side]["freq_ci95_hz"];
         const double rel = (ci[1].get<double>() - ci[0].get<double>()) / 2.0 / rom[side]["freq_hz"].get<double>();
@@ -103,7 +106,8 @@ int check_recording(const std::string& name) {
       INFO("published " << lash["lash_deg"] << " deg, truth " << truth_deg);
       CHECK(std::abs(lash["lash_deg"].get<double>() - truth_deg) <= 0.10 * truth_deg);
       REQUIRE(rom.contains("lash_deg"));
-      CHECK(std::abs(lash["lash_deg"].get<double>() - rom["lash_deg"].get<double>()) <= 0.005 + 1e-9);
+      CHECK(std::abs(lash["lash_deg"].get<double>() - rom["lash_deg"].get<double>()) <=
+            0.01 * rom["lash_deg"].get<double>() + 0.005);
     }
   }
   std::filesystem::remove(p.log);
