@@ -23,6 +23,8 @@
 //
 // Run (release preset; stderr carries the daemon's log lines):
 //   build/release/bin/drivelined_bench 2>/tmp/drivelined_bench.log
+#include <pthread.h>
+#include <sched.h>
 #include <semaphore.h>
 #include <sys/resource.h>
 
@@ -32,6 +34,7 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -105,16 +108,27 @@ Recording load_recording(const std::string& path) {
 }
 
 enum class Wake : std::uint8_t {
-  sleep_1ms,  // the daemon today: an empty ring sleeps 1 ms
+  sleep,      // the daemon today: an empty ring sleeps 1 ms (idle_us)
   semaphore,  // what-if: the producer wakes a waiting consumer (timeout 1 ms)
 };
 
 struct RunSettings {
   std::size_t deferred_fits = 8;
-  Wake wake = Wake::sleep_1ms;
+  Wake wake = Wake::sleep;
   std::uint64_t frames = 480'000;
   double rate_hz = 8000.0;  // 0: as fast as the ring takes them (throughput)
+  int idle_us = 1000;       // Wake::sleep: the daemon's 1 ms
+  bool fifo = false;        // every thread SCHED_FIFO 10, as a CPUSchedulingPolicy=fifo drop-in would
 };
+
+// SCHED_FIFO for the calling thread; false (and said once) when the system refuses it.
+bool go_fifo() noexcept {
+  sched_param p{};
+  p.sched_priority = 10;
+  const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p);
+  if (rc != 0) std::fprintf(stderr, "drivelined_bench: SCHED_FIFO refused: %s\n", std::strerror(rc));
+  return rc == 0;
+}
 
 // What each frame went through, for the slow-frame histogram.
 enum FrameFlag : std::uint8_t {
@@ -310,8 +324,8 @@ class DaemonLoop {
 
   void idle(Waker& waker) noexcept {
     const std::int64_t t = now_ns();
-    if (settings_.wake == Wake::sleep_1ms) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    if (settings_.wake == Wake::sleep) {
+      std::this_thread::sleep_for(std::chrono::microseconds(settings_.idle_us));
     } else {
       waker.wait_1ms([this] { return ring_.read_available() == 0; });
     }
@@ -359,6 +373,7 @@ RunResult run_once(const dl::daemon::DaemonConfig& c, const Recording& rec, cons
   std::thread fitter;
   if (s.deferred_fits > 0) {
     fitter = std::thread([&] {
+      if (s.fifo) go_fifo();
       const double t0 = thread_cpu_s();
       while (!fits_stop.load(std::memory_order_relaxed)) {
         if (!loop.pipeline().run_deferred_fit()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
@@ -371,13 +386,19 @@ RunResult run_once(const dl::daemon::DaemonConfig& c, const Recording& rec, cons
   const ProcessUsage u0 = process_usage();
   const std::int64_t t0 = now_ns();
   std::thread producer([&] {
+    if (s.fifo) go_fifo();
     produce(rec, s, ring, times, waker, r.producer_cpu_s);
     producer_done.store(true, std::memory_order_release);
     waker.notify();
   });
+  if (s.fifo) go_fifo();
   loop.run(producer_done, waker);
   r.wall_s = 1e-9 * static_cast<double>(now_ns() - t0);
   producer.join();
+  if (s.fifo) {
+    const sched_param normal{};
+    pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
+  }
   loop.finish();
   fits_stop.store(true);
   if (fitter.joinable()) fitter.join();
@@ -427,26 +448,26 @@ std::string flag_names(std::uint8_t f) {
   return s.empty() ? "-" : s;
 }
 
-// Frames slower than `limit_ns`, by what they went through, and the slowest few.
-void slow_frames(const FrameTimes& t, std::uint64_t n, std::int64_t limit_ns) {
+// Frames whose `part` (ns) exceeds `limit_ns`, by what they went through, and the slowest few.
+template <class Part>
+void slow_frames(const char* what, const FrameTimes& t, std::uint64_t n, std::int64_t limit_ns, Part&& part) {
   std::array<std::uint64_t, 16> by_flags{};
-  std::vector<std::uint64_t> order;
+  std::vector<std::uint64_t> order(n);
   std::uint64_t slow = 0;
   for (std::uint64_t k = 0; k < n; ++k) {
-    order.push_back(k);
-    if (t.done_ns[k] - t.push_ns[k] <= limit_ns) continue;
+    order[k] = k;
+    if (part(k) <= limit_ns) continue;
     ++slow;
     ++by_flags[t.flags[k] & 0x0FU];
   }
-  fmt::print("frames over {:.0f} us: {}; by what they went through:\n", 1e-3 * static_cast<double>(limit_ns), slow);
+  fmt::print("{} over {:.0f} us: {}; by what they went through:\n", what, 1e-3 * static_cast<double>(limit_ns), slow);
   for (std::size_t f = 0; f < by_flags.size(); ++f) {
     if (by_flags[f] != 0) fmt::print("  {:8} {}\n", by_flags[f], flag_names(static_cast<std::uint8_t>(f)));
   }
-  const std::size_t top = std::min<std::size_t>(8, order.size());
-  std::partial_sort(
-      order.begin(), order.begin() + static_cast<std::ptrdiff_t>(top), order.end(),
-      [&](std::uint64_t a, std::uint64_t b) { return t.done_ns[a] - t.push_ns[a] > t.done_ns[b] - t.push_ns[b]; });
-  fmt::print("slowest: frame, at s, latency us = wait in ring + service, flags\n");
+  const std::size_t top = std::min<std::size_t>(5, order.size());
+  std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(top), order.end(),
+                    [&](std::uint64_t a, std::uint64_t b) { return part(a) > part(b); });
+  fmt::print("  slowest: frame, at s, latency us = wait in ring + service, flags\n");
   for (std::size_t i = 0; i < top; ++i) {
     const std::uint64_t k = order[i];
     fmt::print(
@@ -464,8 +485,9 @@ void report_latency(const char* name, const RunSettings& s, const RunResult& r, 
     wait[k] = t.pop_ns[k] - t.push_ns[k];
     service[k] = t.done_ns[k] - t.pop_ns[k];
   }
-  fmt::print("\n### {}: deferred_fits {}, {} when idle, {} frames at {:.0f} frames/s, {:.1f} s\n", name,
-             s.deferred_fits, s.wake == Wake::sleep_1ms ? "sleep 1 ms" : "semaphore wake", n, s.rate_hz, r.wall_s);
+  const std::string idle = s.wake == Wake::sleep ? fmt::format("sleep {} us", s.idle_us) : "semaphore wake";
+  fmt::print("\n### {}: deferred_fits {}, {} when idle, {}, {} frames at {:.0f} frames/s, {:.1f} s\n", name,
+             s.deferred_fits, idle, s.fifo ? "SCHED_FIFO" : "SCHED_OTHER", n, s.rate_hz, r.wall_s);
   fmt::print("| latency (us) | p50 | p99 | p99.9 | max | > 1 ms | > 2 ms |\n|---|---|---|---|---|---|---|\n");
   fmt::print("{}\n{}\n{}\n", row("frame to processed", percentiles(total)),
              row("  wait in the ring", percentiles(wait)),
@@ -479,7 +501,8 @@ void report_latency(const char* name, const RunSettings& s, const RunResult& r, 
       r.loop.events, r.fits_deferred, r.fit_waits, r.drops, r.rom_frames, r.loop.sleeps,
       r.loop.sleeps > 0 ? 1e-3 * static_cast<double>(r.loop.sleep_total_ns) / static_cast<double>(r.loop.sleeps) : 0.0,
       1e-3 * static_cast<double>(r.loop.sleep_max_ns), r.process.minor_faults, r.process.major_faults);
-  slow_frames(t, n, 500'000);
+  slow_frames("frames (frame to processed)", t, n, 1'000'000, [&](std::uint64_t k) { return total[k]; });
+  slow_frames("frames (service alone)", t, n, 200'000, [&](std::uint64_t k) { return service[k]; });
 }
 
 void report_throughput(const RunResult& r) {
@@ -601,8 +624,9 @@ struct Options {
 };
 
 void latency_run(const char* name, const dl::daemon::DaemonConfig& c, const Recording& rec, const Options& o,
-                 std::size_t deferred, Wake wake) {
-  const RunSettings s{deferred, wake, static_cast<std::uint64_t>(o.seconds * o.rate_hz), o.rate_hz};
+                 RunSettings s) {
+  s.frames = static_cast<std::uint64_t>(o.seconds * o.rate_hz);
+  s.rate_hz = o.rate_hz;
   FrameTimes times(s.frames);
   fmt::print("\nload average before: {}\n", loadavg());
   const RunResult r = run_once(c, rec, s, times);
@@ -620,12 +644,16 @@ int run(const Options& o) {
              1e-9 * static_cast<double>(rec.loop_ns));
   if (!o.no_references) references(c, rec, o.throughput_frames);
   if (!o.no_latency) {
-    latency_run("latency, the daemon as it is", c, rec, o, 8, Wake::sleep_1ms);
-    latency_run("latency, fits inline", c, rec, o, 0, Wake::sleep_1ms);
-    if (!o.no_what_if) latency_run("latency, what-if: producer wakes the consumer", c, rec, o, 8, Wake::semaphore);
+    latency_run("latency, the daemon as it is", c, rec, o, {});
+    latency_run("latency, fits inline", c, rec, o, {.deferred_fits = 0});
+    if (!o.no_what_if) {
+      latency_run("what-if: SCHED_FIFO (a systemd drop-in)", c, rec, o, {.fifo = true});
+      latency_run("what-if: idle sleep 400 us", c, rec, o, {.idle_us = 400});
+      latency_run("what-if: the producer wakes the consumer", c, rec, o, {.wake = Wake::semaphore});
+    }
   }
   if (!o.no_throughput) {
-    const RunSettings s{8, Wake::sleep_1ms, o.throughput_frames, 0.0};
+    const RunSettings s{.frames = o.throughput_frames, .rate_hz = 0.0};
     FrameTimes times(s.frames);
     report_throughput(run_once(c, rec, s, times));
   }
