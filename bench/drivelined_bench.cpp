@@ -64,6 +64,11 @@ using steady = std::chrono::steady_clock;
 std::int64_t now_ns() noexcept {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(steady::now().time_since_epoch()).count();
 }
+long thread_minor_faults() noexcept {
+  rusage u{};
+  getrusage(RUSAGE_THREAD, &u);
+  return u.ru_minflt;
+}
 double thread_cpu_s() noexcept {
   timespec t{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
@@ -209,6 +214,7 @@ struct LoopStats {
   std::int64_t sleep_total_ns = 0;
   std::int64_t sleep_max_ns = 0;
   double cpu_s = 0.0;
+  long minor_faults = 0;  // of the processing thread alone
 };
 
 // The daemon's processing thread (daemon_run.cpp, Processor::run/push/drain/health), with the
@@ -230,6 +236,7 @@ class DaemonLoop {
 
   void run(const std::atomic<bool>& producer_done, Waker& waker) {
     const double t0 = thread_cpu_s();
+    const long f0 = thread_minor_faults();
     double last_health_s = 1e-9 * static_cast<double>(now_ns());
     std::array<CanFrame, 256> batch{};
     while (true) {
@@ -247,6 +254,7 @@ class DaemonLoop {
       }
     }
     stats_.cpu_s = thread_cpu_s() - t0;
+    stats_.minor_faults = thread_minor_faults() - f0;
   }
 
   // After the run: the events still being fitted, as the daemon's shutdown does.
@@ -497,10 +505,11 @@ void report_latency(const char* name, const RunSettings& s, const RunResult& r, 
              100.0 * r.process.cpu_s / r.wall_s);
   fmt::print(
       "events {}, fits deferred {}, frame path waited for a fit slot {}, ring drops {}, ROM frames {}, "
-      "idle waits {} (mean {:.0f} us, max {:.0f} us), page faults minor {} major {}\n",
+      "idle waits {} (mean {:.0f} us, max {:.0f} us), page faults minor {} (processing thread {}) major {}\n",
       r.loop.events, r.fits_deferred, r.fit_waits, r.drops, r.rom_frames, r.loop.sleeps,
       r.loop.sleeps > 0 ? 1e-3 * static_cast<double>(r.loop.sleep_total_ns) / static_cast<double>(r.loop.sleeps) : 0.0,
-      1e-3 * static_cast<double>(r.loop.sleep_max_ns), r.process.minor_faults, r.process.major_faults);
+      1e-3 * static_cast<double>(r.loop.sleep_max_ns), r.process.minor_faults, r.loop.minor_faults,
+      r.process.major_faults);
   slow_frames("frames (frame to processed)", t, n, 1'000'000, [&](std::uint64_t k) { return total[k]; });
   slow_frames("frames (service alone)", t, n, 200'000, [&](std::uint64_t k) { return service[k]; });
 }
