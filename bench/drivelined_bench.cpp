@@ -51,6 +51,7 @@
 #include "can/codec.hpp"
 #include "daemon/daemon_config.hpp"
 #include "daemon/daemon_log.hpp"
+#include "daemon/daemon_run.hpp"
 #include "daemon/frame_output.hpp"
 #include "daemon/frame_ring.hpp"
 #include "daemon/rom_publisher.hpp"
@@ -113,7 +114,7 @@ Recording load_recording(const std::string& path) {
 }
 
 enum class Wake : std::uint8_t {
-  sleep,      // the daemon today: an empty ring sleeps 1 ms (idle_us)
+  sleep,      // the daemon: an empty ring sleeps daemon::idle_wait_us (idle_us)
   semaphore,  // what-if: the producer wakes a waiting consumer (timeout 1 ms)
 };
 
@@ -122,7 +123,7 @@ struct RunSettings {
   Wake wake = Wake::sleep;
   std::uint64_t frames = 480'000;
   double rate_hz = 8000.0;  // 0: as fast as the ring takes them (throughput)
-  int idle_us = 1000;       // Wake::sleep: the daemon's 1 ms
+  int idle_us = dl::daemon::idle_wait_us;  // Wake::sleep: the daemon's
   bool fifo = false;        // every thread SCHED_FIFO 10, as a CPUSchedulingPolicy=fifo drop-in would
 };
 
@@ -657,7 +658,7 @@ int run(const Options& o) {
     latency_run("latency, fits inline", c, rec, o, {.deferred_fits = 0});
     if (!o.no_what_if) {
       latency_run("what-if: SCHED_FIFO (a systemd drop-in)", c, rec, o, {.fifo = true});
-      latency_run("what-if: idle sleep 400 us", c, rec, o, {.idle_us = 400});
+      latency_run("what-if: idle sleep 1 ms (the daemon before)", c, rec, o, {.idle_us = 1000});
       latency_run("what-if: the producer wakes the consumer", c, rec, o, {.wake = Wake::semaphore});
     }
   }

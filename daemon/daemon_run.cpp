@@ -190,7 +190,7 @@ class Processor {
       if (reload_flag.exchange(false, std::memory_order_relaxed)) reload();
       if (n == 0) {
         if (replay_ != nullptr && replay_->done() && ring_.read_available() == 0) break;
-        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        std::this_thread::sleep_for(std::chrono::microseconds(idle_wait_us));
       }
     }
     if (options_.loop_ended) options_.loop_ended();

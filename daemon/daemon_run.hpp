@@ -38,6 +38,11 @@ struct RunOptions {
   int slow_consumer_us = 0;  // test aid: the processing thread sleeps this long per batch (forces drops)
 };
 
+// How long the processing thread sleeps when the ring is empty: the floor of frame-to-processed
+// latency (a sleep of 1 ms measured 1.05-1.10 ms, p99 1.1 ms: drivelined_bench) against the CPU a
+// wake-up costs (250 us: about 3-4 % of a core at 8000 frames/s).
+inline constexpr int idle_wait_us = 250;
+
 // Set from signal handlers (async-signal-safe: lock-free atomics only).
 void request_stop() noexcept;
 void request_reload() noexcept;
