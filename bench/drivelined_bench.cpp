@@ -122,9 +122,9 @@ struct RunSettings {
   std::size_t deferred_fits = 8;
   Wake wake = Wake::sleep;
   std::uint64_t frames = 480'000;
-  double rate_hz = 8000.0;  // 0: as fast as the ring takes them (throughput)
+  double rate_hz = 8000.0;                 // 0: as fast as the ring takes them (throughput)
   int idle_us = dl::daemon::idle_wait_us;  // Wake::sleep: the daemon's
-  bool fifo = false;        // every thread SCHED_FIFO 10, as a CPUSchedulingPolicy=fifo drop-in would
+  bool fifo = false;                       // every thread SCHED_FIFO 10, as a CPUSchedulingPolicy=fifo drop-in would
 };
 
 // SCHED_FIFO for the calling thread; false (and said once) when the system refuses it.

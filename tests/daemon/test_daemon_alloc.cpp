@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <nlohmann/json.hpp>
+
 #include "counting_new.hpp"
 #include "daemon/daemon_config.hpp"
 #include "daemon/daemon_log.hpp"
@@ -45,6 +47,19 @@ TEST_CASE("the processing thread allocates nothing per frame after start-up") {
   const std::string lines = run_tool::read_file(dir + "/log.jsonl");
   CHECK(lines.find("event #12 ") != std::string::npos);
   CHECK(lines.find("publish gear") != std::string::npos);
+  // The JSON-lines log: every line one object with its time, level and message.
+  std::size_t objects = 0;
+  for (std::size_t at = 0, end = 0; at < lines.size(); at = end + 1) {
+    end = lines.find('\n', at);
+    if (end == std::string::npos) end = lines.size();
+    if (end == at) continue;
+    const nlohmann::json j = nlohmann::json::parse(lines.substr(at, end - at));
+    CHECK(j["t"].is_string());
+    CHECK(j["level"].is_string());
+    CHECK(j["msg"].is_string());
+    ++objects;
+  }
+  CHECK(objects > 20);
   CHECK(std::filesystem::file_size(dir + "/rom.log") > 1000);
   CHECK(std::filesystem::exists(dir + "/rom.state"));
   CHECK(allocations == 0);
