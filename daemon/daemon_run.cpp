@@ -299,7 +299,12 @@ class Processor {
       const DaemonConfig fresh = load_daemon_config(options_.config_path);
       if (publisher_ != nullptr) publisher_->reconfigure(fresh.publish.gate);
       limiter_.configure(fresh.log.warnings_per_min);
-      setup_log(fresh.log, fresh.log.json_file);
+      // The level only: the other threads log through the same logger, and replacing it under
+      // them is a race (spdlog's default logger); a new JSON file takes a restart.
+      spdlog::default_logger()->set_level(spdlog::level::from_str(fresh.log.level));
+      if (fresh.log.json_file != config_.log.json_file || fresh.log.json_max_bytes != config_.log.json_max_bytes ||
+          fresh.log.json_files != config_.log.json_files)
+        spdlog::warn("reload: the log.json_* settings take effect at the next start");
       spdlog::warn("reloaded {}: log level {}, publish thresholds (the ROM, state and input are kept)",
                    options_.config_path, fresh.log.level);
     } catch (const std::invalid_argument& e) {
