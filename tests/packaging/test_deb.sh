@@ -4,6 +4,8 @@
 # scripts run chrootless with DPKG_ROOT set, so no chroot and no root needed), the installed
 # drivelined's --version, verify_units.sh on the installed units, and remove / purge.
 set -euo pipefail
+# A command that fails under set -e says where, instead of ending the test silently.
+trap 'echo "test_deb: line $LINENO: \"$BASH_COMMAND\" failed" >&2' ERR
 build=$1 work=$2 version=$3
 here=$(cd "$(dirname "$0")" && pwd)
 start=$(date +%s)
@@ -29,10 +31,13 @@ echo "test_deb: Depends: $depends"
 # binaries are linked against (ELF NEEDED) must be in Depends.
 for bin in "$build/bin/drivelined" "$build/bin/driveline"; do
   for lib in $(objdump -p "$bin" | awk '/NEEDED/ {print $2}'); do
-    path=$(ldconfig -p | awk -v l="$lib" '$1 == l {print $NF; exit}')
+    # awk reads to the end (no early exit): under pipefail a SIGPIPE'd ldconfig would end the
+    # script without a word.
+    path=$(ldconfig -p | awk -v l="$lib" '$1 == l && p == "" {p = $NF} END {print p}')
     [ -n "$path" ] || { bad "$lib: not in the ld cache"; continue; }
     pkg=$(dpkg -S "$(readlink -f "$path")" 2>/dev/null | head -1 | cut -d: -f1) || true
-    [ -n "$pkg" ] || pkg=$(dpkg -S "$path" | head -1 | cut -d: -f1)
+    [ -n "$pkg" ] || pkg=$(dpkg -S "$path" 2>/dev/null | head -1 | cut -d: -f1) || true
+    [ -n "$pkg" ] || { bad "$lib ($path): no package owns it"; continue; }
     # The shlibs file may name a virtual package the owner provides (libspdlog1.10 provides
     # libspdlog1.10-fmt9): either satisfies the dependency.
     found=no
