@@ -24,7 +24,10 @@ function(driveline_test folder)
     DRIVELINE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     DRIVELINE_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
   set_target_properties(test_${folder} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests")
-  catch_discover_tests(test_${folder} TEST_PREFIX "${folder}: " WORKING_DIRECTORY "${CMAKE_SOURCE_DIR}")
+  # -w NoTests: a CTest entry whose name matches no test case fails instead of passing empty (a
+  # ';' in a test name splits it into two such entries: CMake's list separator).
+  catch_discover_tests(test_${folder} TEST_PREFIX "${folder}: " WORKING_DIRECTORY "${CMAKE_SOURCE_DIR}"
+                       EXTRA_ARGS -w NoTests)
 endfunction()
 
 driveline_test(arch)

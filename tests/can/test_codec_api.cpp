@@ -74,7 +74,7 @@ TEST_CASE("encode refuses out-of-range values with a message naming message and 
   CHECK(m->describe(st) == "message 'ExampleMessage' (0x1f0): 1 values given for 3 signals");
 }
 
-TEST_CASE("raw width limits apply when the DBC gives no range; values round to the nearest raw", "[codec][encode]") {
+TEST_CASE("raw width limits apply when the DBC gives no range, values round to the nearest raw", "[codec][encode]") {
   const Database db = parse_or_fail(ranges_dbc);
   const Codec codec(db);
   const MessageCodec& m = codec.messages().at(0);

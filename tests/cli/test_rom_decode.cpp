@@ -109,7 +109,7 @@ TEST_CASE("rom decode: one corrupt CRC and one jumped counter are counted, exit 
   std::filesystem::remove(log);
 }
 
-TEST_CASE("rom decode: remapped ids need --id; bad options exit 2") {
+TEST_CASE("rom decode: remapped ids need --id, bad options exit 2") {
   dl::rom::RomFramesConfig cfg;
   cfg.ids = {{"DL_RomShuffleTi", 0x7A0, false}};
   const std::string log = write_log("rom_remap.log", rom_frames(cfg));

@@ -45,7 +45,7 @@ TEST_CASE("rom journal: below capacity it gives back every entry in append order
   CHECK(j.overwritten() == 0);
 }
 
-TEST_CASE("rom journal: a full bucket overwrites its oldest, counted; other buckets keep theirs", "[rom][journal]") {
+TEST_CASE("rom journal: a full bucket overwrites its oldest, counted, other buckets keep theirs", "[rom][journal]") {
   RomJournal j({4, 2});
   std::vector<RomEntry> in;
   for (int i = 0; i < 10; ++i) in.push_back(dl::rom::shuffle_entry(3, EventKind::tip_in, Lockup::locked, i, 0.1, 1));

@@ -236,7 +236,7 @@ TEST_CASE("peak-to-peak shuffle of a damped oscillation matches the oscillation'
   CHECK(q.events[0].pp_rpm[1].value < 1e-6);
 }
 
-TEST_CASE("slip factor is the integral of engine - TIS; the class follows it and the flare") {
+TEST_CASE("slip factor is the integral of engine - TIS, the class follows it and the flare") {
   Scene s;
   s.pedal = pedal_pulse(2.0, 8.0);
   const DetectorConfig c = test_config();
@@ -266,7 +266,7 @@ TEST_CASE("damper wind-up oscillation in the flare is still a locked clutch") {
   CHECK(r.events[0].tcc == TccClass::locked);
 }
 
-TEST_CASE("torque ramp rate is the 10-90 % slope; peak torque the extreme after the trigger") {
+TEST_CASE("torque ramp rate is the 10-90 % slope, peak torque the extreme after the trigger") {
   Scene s;
   s.pedal = pedal_pulse(2.0, 6.0);
   s.engine_torque = [](double t) {

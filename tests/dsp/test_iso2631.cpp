@@ -121,7 +121,7 @@ TEST_CASE("the digital weightings follow the analogue phase to within 0.1 sample
   }
 }
 
-TEST_CASE("a constant gives zero out of every weighting; sines come out with the analogue gain") {
+TEST_CASE("a constant gives zero out of every weighting, sines come out with the analogue gain") {
   for (double fs : {250.0, 500.0, 1000.0}) {
     for (IsoWeighting w : all_weightings) {
       SosFilter f;

@@ -85,7 +85,7 @@ TEST_CASE("duplicates, time going backwards, non-finite values and gaps are coun
   CHECK(r.at(t0 + 20 * ms).value == Approx(2.5));
 }
 
-TEST_CASE("values older than N cycles are invalid and counted; recent ones are held") {
+TEST_CASE("values older than N cycles are invalid and counted, recent ones are held") {
   ChannelResampler r;
   r.configure(cfg(0.010, 3.0));
   for (int i = 0; i <= 10; ++i) r.push(t0 + i * 10 * ms, static_cast<double>(i));

@@ -285,7 +285,7 @@ TEST_CASE("frf: a second-order system driven by noise gives its closed-form resp
   CHECK(measured < 0.9);
 }
 
-TEST_CASE("frf: bad input is refused and counted by cause; bad settings are refused with a message", "[frf]") {
+TEST_CASE("frf: bad input is refused and counted by cause, bad settings are refused with a message", "[frf]") {
   std::string_view error;
   FrfAccumulator acc;
   const std::vector<double> ok(1024, 1.0);

@@ -66,7 +66,7 @@ TEST_CASE("lash: a piecewise-linear contact law gives back its lash and stiffnes
   }
 }
 
-TEST_CASE("lash: a torque offset is removed; noise costs little", "[estimate][lash]") {
+TEST_CASE("lash: a torque offset is removed, noise costs little", "[estimate][lash]") {
   LashEstimator est = make();
   Law law;
   law.offset_nm = 6.0;

@@ -53,7 +53,7 @@ TEST_CASE("Welford equals a two-pass reference, also on a large offset", "[estim
   CHECK(one.variance() == 0.0);
 }
 
-TEST_CASE("P2 median tracks the exact median; exact below five values", "[estimate][stats]") {
+TEST_CASE("P2 median tracks the exact median, exact below five values", "[estimate][stats]") {
   P2Quantile q;
   CHECK(q.value() == 0.0);
   for (double x : {5.0, 1.0, 3.0}) q.add(x);
@@ -126,7 +126,7 @@ TEST_CASE("warm-up screening removes an early outlier that would open the gate",
   CHECK(q.summary().mean == 5.0);
 }
 
-TEST_CASE("non-finite values are counted and ignored; settings are clamped", "[estimate][stats]") {
+TEST_CASE("non-finite values are counted and ignored, settings are clamped", "[estimate][stats]") {
   RobustStats s;
   CHECK(s.add(std::nan("")) == AddResult::nonfinite);
   CHECK(s.add(INFINITY) == AddResult::nonfinite);
@@ -150,7 +150,7 @@ TEST_CASE("companions follow the primary value's acceptance", "[estimate][stats]
   CHECK(l.add(14.0, 0.0, 100.0, 80.0) == AddResult::nonfinite);  // no uncertainty: no weight
 }
 
-TEST_CASE("tables are per gear and event type; gears outside 1..10 are refused", "[estimate][stats]") {
+TEST_CASE("tables are per gear and event type, gears outside 1..10 are refused", "[estimate][stats]") {
   EstimateTables t;
   t.configure({});
   for (int i = 0; i < 6; ++i) {

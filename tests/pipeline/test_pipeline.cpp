@@ -185,7 +185,7 @@ TEST_CASE("unknown channels, tunables and keys, and out-of-range values are all 
   }
 }
 
-TEST_CASE("a tunable set in the file reaches the pipeline; --print-config output loads back identically") {
+TEST_CASE("a tunable set in the file reaches the pipeline, --print-config output loads back identically") {
   const auto c = load_text(config_text("", "detector:\n  pedal_on_pct: 7.5\nvdv:\n  form: geometric_mean_code\n"));
   CHECK(c.pipeline.detector.pedal_on_pct == 7.5);
   CHECK(c.pipeline.twvdv.form == dl::dsp::TwvdvForm::geometric_mean_code);
@@ -254,7 +254,7 @@ TEST_CASE("a 0.3 s stab is one SB at the truth time") {
   CHECK_FALSE(a.events[0].in_rom_shuffle);  // stabs are reported, not averaged
 }
 
-TEST_CASE("a tip-in right after a shift is rejected and counted; one well after it is kept") {
+TEST_CASE("a tip-in right after a shift is rejected and counted, one well after it is kept") {
   // 4th, shift to 5th at 5 s, tip-in 0.2 s later, tip-out at 9 s, tip-in at 13 s.
   const Recording r = record(profile("0, 5.2, 5.25, 9, 9.05, 13, 13.05, 18", "0, 0, 0.35, 0.35, 0, 0, 0.35, 0.35", 18,
                                      "gear_schedule:\n  - {t_s: 5, gear: 5}\n"));

@@ -163,7 +163,7 @@ TEST_CASE("latency_s: a channel's value is placed latency_s before its frame, as
   CHECK(rom_text(a) != rom_text(none));  // it measures something: the lash loop moves
 }
 
-TEST_CASE("latency_s in the analyzer file: seconds or half_cycle from the DBC's cycle time; bad values named") {
+TEST_CASE("latency_s in the analyzer file: seconds or half_cycle from the DBC's cycle time, bad values named") {
   const std::string dir = (std::filesystem::temp_directory_path() / "dl_latency").string();
   std::filesystem::create_directories(dir);
   std::string yaml = run_tool_read(source_dir + "/config/analyzer.yaml");

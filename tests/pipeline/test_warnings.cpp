@@ -81,7 +81,7 @@ TEST_CASE("a short bound message: one notice at its first frame, one warning wit
   CHECK(contains(never[0].text, "none carried the signal"));
 }
 
-TEST_CASE("a bound channel absent from the input is named with its consequence; all absent is one warning") {
+TEST_CASE("a bound channel absent from the input is named with its consequence, all absent is one warning") {
   const std::uint32_t pedal = id_of("ECM_Pedal");
   const Warned no_pedal =
       warned(run().frames, analyzer().pipeline, [&](const dl::can::CanFrame& f) { return f.id != pedal; });
@@ -102,7 +102,7 @@ TEST_CASE("a bound channel absent from the input is named with its consequence; 
   CHECK(contains(unknown[0].text, "(100.0 %) have ids the DBC does not know (first: 0x7F"));
 }
 
-TEST_CASE("a gear channel stuck at 0 is a warning; the gear was inferred from the speeds") {
+TEST_CASE("a gear channel stuck at 0 is a warning, the gear was inferred from the speeds") {
   const std::uint32_t status = id_of("TCM_Status");
   const Warned fed = warned(run().frames, analyzer().pipeline, [&](dl::can::CanFrame& f) {
     if (f.id == status) f.data[0] &= 0xF0;  // GearEngaged: bits 0-3

@@ -154,7 +154,7 @@ TEST_CASE("publish gate: the rate limit defers, never loses, and holds in every 
   }
 }
 
-TEST_CASE("publish gate: bad settings are refused by name; update allocates nothing") {
+TEST_CASE("publish gate: bad settings are refused by name, update allocates nothing") {
   PublishGate gate;
   PublishGateConfig c;
   c.max_frames_per_s = 1;

@@ -194,7 +194,7 @@ TEST_CASE("ROM frames: drivability record round trip, missing figures not availa
   CHECK(table.last_event.type.value == 2.0);
 }
 
-TEST_CASE("ROM frames: ids and data ids remap; the decoder must be told the same") {
+TEST_CASE("ROM frames: ids and data ids remap, the decoder must be told the same") {
   dl::rom::RomFramesConfig cfg;
   cfg.ids = {{"DL_RomShuffleTi", 0x18FF6D00, true}, {"DL_RomLash", 0x520, false}};
   cfg.data_ids = {{"DL_RomShuffleTi", 0xBEEF}};

@@ -83,7 +83,7 @@ TEST_CASE("the ring wraps around its end many times without losing order", "[rt]
   CHECK(ring.dropped() == 0);
 }
 
-TEST_CASE("two threads: every frame arrives once and in order; drops are counted, not lost", "[rt][threads]") {
+TEST_CASE("two threads: every frame arrives once and in order, drops are counted, not lost", "[rt][threads]") {
   constexpr std::uint64_t total = 2'000'000;
   dl::rt::SpscRing<dl::can::CanFrame> ring(1024);
   std::vector<std::uint64_t> dropped_seqs;  // written by the producer only, read after join

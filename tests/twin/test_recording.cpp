@@ -301,7 +301,7 @@ TEST_CASE("the truth file has exactly the issue's layout", "[twin][recording]") 
   CHECK(gears_seen == std::set<int>{3, 4, 5, 6});
 }
 
-TEST_CASE("a seed reproduces a recording; another seed changes it", "[twin][recording]") {
+TEST_CASE("a seed reproduces a recording, another seed changes it", "[twin][recording]") {
   const auto make = [](std::uint64_t seed) {
     ScenarioRun run = procedure_run(5, 73.0, CalibrationKind::normal, 0, 8.0);
     run.scenario.seed = seed;
