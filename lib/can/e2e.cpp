@@ -66,7 +66,7 @@ bool e2e_protect(std::uint16_t data_id, const E2eLayout& layout, std::uint8_t co
   if (!layout_fits(layout, payload.size())) return false;
   const auto c = static_cast<std::uint8_t>(counter % e2e_counter_modulo);
   std::uint8_t& b = payload[layout.counter_byte];
-  b = layout.counter_high_nibble ? static_cast<std::uint8_t>((b & 0x0FU) | (c << 4U))
+  b = layout.counter_high_nibble ? static_cast<std::uint8_t>((b & 0x0FU) | (static_cast<unsigned>(c) << 4U))
                                  : static_cast<std::uint8_t>((b & 0xF0U) | c);
   payload[layout.crc_byte] = e2e_crc(data_id, payload, layout.crc_byte);
   return true;
