@@ -56,6 +56,21 @@ json events_and_rom(const std::string& path) {
   return json{{"events", j["events"]}, {"rom", j["rom"]}};
 }
 
+// Starts args[0] with args, its standard error into err_path; the caller waits for it.
+pid_t spawn(std::vector<std::string> args, const std::string& err_path) {
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, args[0].c_str(), &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  REQUIRE(rc == 0);
+  return pid;
+}
+
 }  // namespace
 
 TEST_CASE("the bundled daemon configuration is valid") {
@@ -139,15 +154,7 @@ TEST_CASE("SIGTERM during a paced replay drains, and exits 0 within 2 s") {
   const std::string json_out = temp_path("sigterm.json");
   std::vector<std::string> args{bin, "--config", daemon_config, "--no-state", "--replay",
                                 log, "--rate",   "1.0",         "--json",     json_out};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = 0;
-  REQUIRE(posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), environ) == 0);
-  posix_spawn_file_actions_destroy(&fa);
+  const pid_t pid = spawn(args, err);
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   REQUIRE(kill(pid, SIGTERM) == 0);
   const auto t0 = std::chrono::steady_clock::now();
@@ -237,15 +244,7 @@ TEST_CASE("SIGKILL at random moments, restarted 50 times: the state always loads
   int killed_mid_run = 0;
   for (int run = 0; run < 50; ++run) {
     std::vector<std::string> args{bin, "--config", path, "--replay", log, "--rate", "max"};
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    pid_t pid = 0;
-    REQUIRE(posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), environ) == 0);
-    posix_spawn_file_actions_destroy(&fa);
+    const pid_t pid = spawn(args, err);
     std::this_thread::sleep_for(std::chrono::milliseconds(10 + std::rand() % std::max<long>(1, run_ms)));
     kill(pid, SIGKILL);
     int status = 0;
@@ -319,15 +318,7 @@ TEST_CASE("SIGHUP reloads the log level and thresholds, refuses a bad file, and 
   std::vector<std::string> args{
       bin,      "--config", path,     "--no-state", "--replay", source_dir + "/data/recordings/road_g4_73.log.xz",
       "--rate", "10",       "--json", json_out};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = 0;
-  REQUIRE(posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), environ) == 0);
-  posix_spawn_file_actions_destroy(&fa);
+  const pid_t pid = spawn(args, err);
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   const std::string good = read_file(path);
   std::string bad = good;
