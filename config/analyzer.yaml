@@ -40,7 +40,7 @@ detector:
 
 shuffle:
   method: pencil  # peaks (the dissertation's decfit) | pencil (matrix pencil + refinement)
-  signal: tis     # tis | tos | diff | prop_torque | engine
+  signal: auto    # auto (per event the best fit of tis, prop_torque, engine when locked) | tis | tos | diff | prop_torque | engine
 
 vdv:
   window_s: 1.5         # s, [0.1, 60] VDV window (Eq. 20)

@@ -30,12 +30,37 @@ WindowSignal shuffle_window_signal(ShuffleSignal s) noexcept {
     case ShuffleSignal::engine:
       return WindowSignal::engine_rpm;
     case ShuffleSignal::tis:
+    case ShuffleSignal::automatic:
       break;
   }
   return WindowSignal::tis_rpm;
 }
 
+// Accepted beats rejected; between two accepted, the larger r² (the quieter signal).
+bool better(const estimate::ShuffleEstimate& a, const estimate::ShuffleEstimate& b) noexcept {
+  if (a.ok() != b.ok()) return a.ok();
+  return a.r2 > b.r2;
+}
+
 }  // namespace
+
+std::string_view to_string(ShuffleSignal s) noexcept {
+  switch (s) {
+    case ShuffleSignal::tis:
+      return "tis";
+    case ShuffleSignal::tos:
+      return "tos";
+    case ShuffleSignal::diff:
+      return "diff";
+    case ShuffleSignal::prop_torque:
+      return "prop_torque";
+    case ShuffleSignal::engine:
+      return "engine";
+    case ShuffleSignal::automatic:
+      break;
+  }
+  return "auto";
+}
 
 Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : config_(config), codec_(&codec) {
   for (std::size_t c = 0; c < dsp::channel_count; ++c) config_.bank.present[c] = config_.channels[c].has_value();
@@ -511,17 +536,41 @@ void Pipeline::apply(EventResult& r, const detect::EventWindow& w, const FitFlag
 }
 
 void Pipeline::run_shuffle(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept {
-  const WindowSignal s = shuffle_window_signal(config_.shuffle_signal);
-  if (!w.clean(s) || w.trigger >= w.size) {
+  if (w.trigger >= w.size) {
     f.shuffle_skipped = true;
     return;
   }
-  // The free decay starts once the torque has settled and the lock-up clutch closed again (a
-  // stab's after its release); the detector found that point, so no onset search is needed.
-  const std::span<const double> x = w[s].subspan(w.trigger);
-  r.shuffle = config_.shuffle_onset_from_detector && w.onset >= w.trigger ? shuffle_.estimate(x, w.onset - w.trigger)
-                                                                          : shuffle_.estimate(x);
-  r.shuffle_run = true;
+  if (config_.shuffle_signal != ShuffleSignal::automatic) {
+    if (!w.clean(shuffle_window_signal(config_.shuffle_signal))) {
+      f.shuffle_skipped = true;
+      return;
+    }
+    r.shuffle = estimate_shuffle(w, config_.shuffle_signal);
+    r.shuffle_signal = config_.shuffle_signal;
+    r.shuffle_run = true;
+    return;
+  }
+  constexpr std::array<ShuffleSignal, 3> candidates{ShuffleSignal::tis, ShuffleSignal::prop_torque,
+                                                    ShuffleSignal::engine};
+  for (const ShuffleSignal s : candidates) {
+    if (!w.clean(shuffle_window_signal(s))) continue;
+    if (s == ShuffleSignal::engine && r.event.decay_lockup != detect::LockupState::locked) continue;
+    const estimate::ShuffleEstimate e = estimate_shuffle(w, s);
+    if (!r.shuffle_run || better(e, r.shuffle)) {
+      r.shuffle = e;
+      r.shuffle_signal = s;
+    }
+    r.shuffle_run = true;
+  }
+  if (!r.shuffle_run) f.shuffle_skipped = true;
+}
+
+// The free decay starts once the torque has settled and the lock-up clutch closed again (a
+// stab's after its release); the detector found that point, so no onset search is needed.
+estimate::ShuffleEstimate Pipeline::estimate_shuffle(const detect::EventWindow& w, ShuffleSignal s) noexcept {
+  const std::span<const double> x = w[shuffle_window_signal(s)].subspan(w.trigger);
+  return config_.shuffle_onset_from_detector && w.onset >= w.trigger ? shuffle_.estimate(x, w.onset - w.trigger)
+                                                                     : shuffle_.estimate(x);
 }
 
 void Pipeline::run_lash(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept {

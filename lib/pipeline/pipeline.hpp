@@ -64,7 +64,13 @@ struct ChannelBinding {
   double latency_s = 0.0;
 };
 
-enum class ShuffleSignal : std::uint8_t { tis, tos, diff, prop_torque, engine };
+// `automatic` ("auto" in YAML): per event, of TIS, prop torque and (lock-up locked through the
+// decay only: an open converter decouples it) engine speed, the fit whose model explains most of
+// its signal (the largest r² among the accepted ones). Every state of a linear
+// driveline rings at the same poles; what differs from sensor to sensor is the noise, and no
+// one sensor is the quiet one on every vehicle (a TCM's TIS on a coarse wheel, a filtered bridge).
+enum class ShuffleSignal : std::uint8_t { tis, tos, diff, prop_torque, engine, automatic };
+[[nodiscard]] std::string_view to_string(ShuffleSignal s) noexcept;  // the YAML name
 enum class LashDownstream : std::uint8_t { wheel, diff };
 
 struct PipelineConfig {
@@ -72,7 +78,7 @@ struct PipelineConfig {
   dsp::ChannelBankConfig bank = dsp::default_channel_bank_config();  // `present` is set from `channels`
   detect::DetectorConfig detector{};
   estimate::ShuffleConfig shuffle{};
-  ShuffleSignal shuffle_signal = ShuffleSignal::tis;
+  ShuffleSignal shuffle_signal = ShuffleSignal::automatic;
   bool shuffle_onset_from_detector = true;  // false: the estimator searches the onset itself
   estimate::LashConfig lash{};
   bool lash_enabled = true;
@@ -96,7 +102,8 @@ struct PipelineConfig {
 struct EventResult {
   detect::Event event{};
   estimate::ShuffleEstimate shuffle{};
-  bool shuffle_run = false;  // false: skipped (signal absent or invalid in the window)
+  bool shuffle_run = false;                           // false: skipped (signal absent or invalid in the window)
+  ShuffleSignal shuffle_signal = ShuffleSignal::tis;  // the signal `shuffle` was estimated from
   estimate::LashEstimate lash{};
   bool lash_run = false;                                             // TI events only, when the channels are there
   estimate::AddResult rom_shuffle = estimate::AddResult::nonfinite;  // what the ROM store did with the estimate
@@ -325,6 +332,7 @@ class Pipeline {
   void apply_done() noexcept;
   [[nodiscard]] FitFlags fit(const detect::EventWindow& w, EventResult& r) noexcept;
   void run_shuffle(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept;
+  [[nodiscard]] estimate::ShuffleEstimate estimate_shuffle(const detect::EventWindow& w, ShuffleSignal s) noexcept;
   void run_lash(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept;
   void peak_hold(EventResult& r) const noexcept;
 

@@ -24,7 +24,7 @@ using dsp::Channel;
 
 constexpr std::array<std::string_view, 3> gear_source_names{"channel", "ratio", "auto"};
 constexpr std::array<std::string_view, 2> method_names{"peaks", "pencil"};
-constexpr std::array<std::string_view, 5> shuffle_signal_names{"tis", "tos", "diff", "prop_torque", "engine"};
+constexpr std::array<std::string_view, 6> shuffle_signal_names{"tis", "tos", "diff", "prop_torque", "engine", "auto"};
 constexpr std::array<std::string_view, 2> downstream_names{"wheel", "diff"};
 constexpr std::array<std::string_view, 2> form_names{"product_eq22", "geometric_mean_code"};
 constexpr std::array<std::string_view, 2> difference_names{"per_sample", "per_second"};
@@ -141,7 +141,8 @@ const std::array registry{
     DL_CHOICE("shuffle.method", shuffle.method, method_names,
               "peaks: the dissertation's decfit; pencil: matrix pencil + refinement"),
     DL_CHOICE("shuffle.signal", shuffle_signal, shuffle_signal_names,
-              "signal the shuffle is estimated from (TIS plane)"),
+              "signal the shuffle is estimated from; auto: per event the best fit of tis, "
+              "prop_torque and (lock-up locked) engine"),
     DL_FLAG("shuffle.onset_from_detector", shuffle_onset_from_detector,
             "fit from where torque settled and the clutch re-locked (else search)"),
     DL_REAL("shuffle.band_low_hz", shuffle.band_low_hz, 0.5, 50.0, "Hz", "accepted damped frequency band, lower edge"),

@@ -105,6 +105,7 @@ ordered_json event_json(const EventResult& r, std::int64_t origin_ns) {
   j["impact_side"] = std::string(detect::to_string(e.impact_side));
   j["freq_hz"] = number(r.shuffle.ok(), r.shuffle.freq_hz);
   j["zeta"] = number(r.shuffle.ok(), r.shuffle.zeta);
+  j["shuffle_signal"] = r.shuffle_run ? ordered_json(std::string(to_string(r.shuffle_signal))) : ordered_json(nullptr);
   j["vdv"] = number(r.vdv_valid, r.vdv);
   j["twvdv"] = number(r.vdv_valid, r.twvdv);
   return j;

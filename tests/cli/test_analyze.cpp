@@ -58,6 +58,13 @@ const Result& analysed(const std::string& name) {
 }
 
 const std::vector<std::string> road_runs{"road_g3_56", "road_g4_73", "road_g5_73", "road_g6_88"};
+// The same drives measured with rough production sensors (config/scenarios/rough_g*.yaml).
+const std::vector<std::string> rough_runs{"rough_g3_56", "rough_g4_73", "rough_g5_73", "rough_g6_88"};
+std::vector<std::string> both_sets() {
+  std::vector<std::string> v = road_runs;
+  v.insert(v.end(), rough_runs.begin(), rough_runs.end());
+  return v;
+}
 
 struct Score {
   std::size_t tp = 0, fp = 0, fn = 0;
@@ -124,8 +131,9 @@ TEST_CASE("analyze writes exactly the documented JSON keys and a summary table",
   CHECK(top == std::vector<std::string>{"events", "rom", "diagnostics"});
   REQUIRE(!j["events"].empty());
   const std::vector<std::string> event_keys{
-      "type",        "t_s",       "gear",           "ramp_rate_nm_s", "peak_torque_nm", "slip_factor", "tcc", "lockup",
-      "pp_tiss_rpm", "pp_seat_g", "lash_crossings", "impact_side",    "freq_hz",        "zeta",        "vdv", "twvdv"};
+      "type",           "t_s",         "gear",      "ramp_rate_nm_s", "peak_torque_nm", "slip_factor", "tcc",
+      "lockup",         "pp_tiss_rpm", "pp_seat_g", "lash_crossings", "impact_side",    "freq_hz",     "zeta",
+      "shuffle_signal", "vdv",         "twvdv"};
   for (const auto& e : j["events"]) {
     std::vector<std::string> keys;
     for (const auto& [k, v] : e.items()) keys.push_back(k);
@@ -209,8 +217,9 @@ TEST_CASE("events on the bundled mixed drive (gear changes): precision and recal
   CHECK(static_cast<double>(s.tp) / static_cast<double>(s.tp + s.fn) >= 0.98);
 }
 
-TEST_CASE("shuffle per gear 3-6: per-event std <= 5 % and damping within 25 % of truth", "[analyze][accuracy]") {
-  for (const auto& name : road_runs) {
+TEST_CASE("shuffle per gear 3-6, both sensor sets: per-event std <= 5 % and damping within 25 % of truth",
+          "[analyze][accuracy]") {
+  for (const auto& name : both_sets()) {
     const Result& r = analysed(name);
     for (const auto& [gear, t] : r.truth["gears"].items()) {
       for (const std::string kind : {"ti", "to"}) {
@@ -229,10 +238,10 @@ TEST_CASE("shuffle per gear 3-6: per-event std <= 5 % and damping within 25 % of
   }
 }
 
-TEST_CASE("shuffle per gear 3-6: |median - truth| <= 2 % for TI and TO", "[analyze][accuracy]") {
+TEST_CASE("shuffle per gear 3-6, both sensor sets: |median - truth| <= 2 % for TI and TO", "[analyze][accuracy]") {
   // Was +1.5 % (3rd) to +4.5 % (6th TO) while the truth left out the lock-up damper's friction,
   // whose Dahl stiffness the small shuffle oscillation sees.
-  for (const auto& name : road_runs) {
+  for (const auto& name : both_sets()) {
     const Result& r = analysed(name);
     for (const auto& [gear, t] : r.truth["gears"].items()) {
       for (const std::string kind : {"ti", "to"}) {
@@ -247,10 +256,11 @@ TEST_CASE("shuffle per gear 3-6: |median - truth| <= 2 % for TI and TO", "[analy
   }
 }
 
-TEST_CASE("shuffle: the TI/TO frequency order of the truth is recovered in every gear", "[analyze][accuracy]") {
+TEST_CASE("shuffle, both sensor sets: the TI/TO frequency order of the truth is recovered in every gear",
+          "[analyze][accuracy]") {
   // The twin's hypoid coast ratio puts TO about 3 % below TI (tools/twin/calibrate_vehicle.sh);
   // with a fitted ratio it was 0.2 % and the order flipped in 3rd, 5th and 6th.
-  for (const auto& name : road_runs) {
+  for (const auto& name : both_sets()) {
     const Result& r = analysed(name);
     for (const auto& [gear, t] : r.truth["gears"].items()) {
       const auto ti = values(r.out["events"], "TI", std::stoi(gear), "freq_hz");
@@ -262,6 +272,55 @@ TEST_CASE("shuffle: the TI/TO frequency order of the truth is recovered in every
       CHECK((median(ti) > median(to)) == truth_ti_higher);
     }
   }
+}
+
+TEST_CASE(
+    "rough sensors: the per-gear ROM shuffle comes from >= 10 events within 2 %, "
+    "which TIS alone does not give",
+    "[analyze][accuracy]") {
+  // The rough set's TIS is a 36-tooth wheel with 1 % edge error: ~2 rpm of noise against a TI
+  // ring of ~8 rpm that fades in 0.3 s, so most TI fits on it alone fall below the quality gate.
+  // `shuffle.signal: auto` takes, per event, the best fit of TIS, prop torque and (lock-up
+  // locked) engine speed.
+  const std::string tis_only = temp_path("analyzer_tis.yaml");
+  {
+    std::string text = read_file(config);
+    const std::string key = "  signal: auto";
+    const auto at = text.find(key);
+    REQUIRE(at != std::string::npos);
+    text.replace(at, key.size(), "  signal: tis ");
+    text = "# analyzer.yaml with the shuffle on TIS alone\n" + text;
+    const auto dbc = text.find("dbc: ../dbc/");
+    REQUIRE(dbc != std::string::npos);
+    text.replace(dbc, 12, "dbc: " + source_dir + "/dbc/");
+    std::ofstream(tis_only) << text;
+  }
+  int tis_short = 0;
+  for (const auto& name : rough_runs) {
+    const Result& r = analysed(name);
+    const std::string base = source_dir + "/data/recordings/" + name;
+    const std::string out = temp_path(name + "_tis.json");
+    const Run tis =
+        driveline("analyze --config " + tis_only + " --log - --json " + out + " -q", "xz -dc " + base + ".log.xz");
+    INFO(tis.err);
+    REQUIRE(tis.exit_code == 0);
+    const json tis_json = json::parse(read_file(out));
+    std::filesystem::remove(out);
+    for (const auto& [gear, t] : r.truth["gears"].items()) {
+      for (const std::string kind : {"ti", "to"}) {
+        const json& rom = r.out["rom"][gear][kind];
+        const double tf = t[kind + "_freq_hz"].get<double>();
+        INFO(name << " gear " << gear << " " << kind << ": ROM " << rom.dump());
+        REQUIRE(rom["freq_hz"].is_number());
+        CHECK(rom["n"].get<int>() >= (kind == "ti" ? 10 : 7));
+        CHECK(std::abs(rom["freq_hz"].get<double>() - tf) <= 0.02 * tf);
+        const json& alone = tis_json["rom"][gear][kind];
+        if (kind == "ti" && (!alone["freq_hz"].is_number() || alone["n"].get<int>() < 5)) ++tis_short;
+      }
+    }
+  }
+  CHECK(tis_short >= 3);  // TIS alone: fewer than 5 TI estimates in most gears
+  std::filesystem::remove(tis_only);
 }
 
 TEST_CASE("lash per gear within 10 % of the twin's total rear-path lash (2WD)", "[analyze][accuracy]") {

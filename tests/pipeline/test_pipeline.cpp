@@ -229,7 +229,7 @@ TEST_CASE("pipeline over a 3rd-gear road run: every truth event found within 30 
     CHECK(e.vdv_valid);
     const auto j = dl::pipeline::event_json(e, a.origin_ns);
     CHECK(all_finite(j));
-    CHECK(j.size() == 16);
+    CHECK(j.size() == 17);  // the documented event keys (tests/cli/test_analyze.cpp lists them)
   }
 }
 
