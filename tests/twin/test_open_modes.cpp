@@ -80,9 +80,9 @@ std::complex<double> pencil_pole(const std::vector<double>& y, double dt_s, int 
   for (Eigen::Index i = 0; i < n - l; ++i) {
     for (Eigen::Index c = 0; c <= l; ++c) hankel(i, c) = y[static_cast<std::size_t>(i + c)];
   }
-  const Eigen::BDCSVD<Eigen::MatrixXd> svd(hankel, Eigen::ComputeThinV);
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(hankel, Eigen::ComputeThinV);
   const Eigen::MatrixXd v = svd.matrixV().leftCols(order);
-  const Eigen::MatrixXd shift = v.topRows(l).completeOrthogonalDecomposition().pseudoInverse() * v.bottomRows(l);
+  const Eigen::MatrixXd shift = v.topRows(l).colPivHouseholderQr().solve(v.bottomRows(l));
   const Eigen::VectorXcd z = Eigen::EigenSolver<Eigen::MatrixXd>(shift).eigenvalues();
   Eigen::MatrixXcd vander(n, z.size());
   for (Eigen::Index i = 0; i < n; ++i) {
