@@ -388,7 +388,10 @@ void LashEstimator::uncertainty(const LashWindow& w, LashEstimate& e) const noex
   e.traverse_samples = traverse;
   e.walk_sigma_deg = step_deg * std::sqrt(std::max(0.0, walk) + bias_term);
   e.fit_sigma_deg = std::hypot(e.coast.intercept_se_deg, e.drive.intercept_se_deg);
-  e.lash_sigma_deg = std::hypot(e.walk_sigma_deg, e.fit_sigma_deg);
+  // A counted speed integrates to the true angle within one count: each intercept carries an
+  // error uniform over one count, independent of the other's (design note step 9 (c)).
+  e.count_sigma_deg = w.downstream_count_deg > 0.0 ? w.downstream_count_deg / std::sqrt(6.0) : 0.0;
+  e.lash_sigma_deg = std::hypot(std::hypot(e.walk_sigma_deg, e.fit_sigma_deg), e.count_sigma_deg);
 }
 
 }  // namespace dl::estimate

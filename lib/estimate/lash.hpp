@@ -68,6 +68,15 @@
 //     counted angle is within one tooth of the true one), but one ring-gear tooth of a 40-tooth
 //     wheel is 9 deg times the overall ratio at the TIS plane: the white estimate sees it as
 //     tens of rpm of noise and the sigma as tens of degrees, which is the right verdict.
+//     (c) the count: a downstream speed that is a tooth count per message cycle (a plain ABS or
+//         ring-gear counter) integrates to the true angle within one count, so each intercept
+//         errs by up to a count, uniformly: sigma = count / sqrt(6) for the difference. The
+//         caller gives the count's angle at the TIS plane (LashWindow::downstream_count_deg; the
+//         pipeline measures the speed's step between samples). A 40-tooth ring gear counted over
+//         10 ms is 9 deg at the ring, 56 deg at the TIS plane in a 1.77 gear with a 3.55 axle:
+//         five times that gear's lash, which such a sensor cannot resolve in one event. The
+//         walk term (a) then sees the count's noise as speed noise too, so the sigma is
+//         conservative (a 3 deg count on the synthetic loop: sigma 2.8 deg, rms error 1.05 deg).
 //  10. rejected as too_uncertain when lash_sigma_deg > max_rel_sigma * lash_deg: a value whose
 //     own noise is comparable to it carries no information the per-gear figure could use.
 //
@@ -147,6 +156,7 @@ struct LashEstimate {
   double lash_sigma_deg = 0.0;
   double walk_sigma_deg = 0.0;   // (a) the integrated speed noise over the traverse and the bias
   double fit_sigma_deg = 0.0;    // (b) both intercepts' standard errors in quadrature
+  double count_sigma_deg = 0.0;  // (c) a counted downstream speed's count, downstream_count_deg / sqrt(6)
   double speed_noise_rpm = 0.0;  // sigma_v, the relative speed's white-noise estimate
   // N = sum c_k k: samples between the two intercepts' effective positions (signed: the drive
   // intercept extrapolates back in time to zero torque, often to before the coast line's).
@@ -159,6 +169,9 @@ struct LashWindow {
   std::span<const double> downstream_rpm;  // projected to the TIS plane
   std::span<const double> torque_nm;
   std::size_t trigger = 0;  // index of the TI trigger in the window
+  // One count of the downstream speed as an angle at the TIS plane (deg): its step between samples
+  // times the sample period, projected; 0 for a speed that is not a count (design note 9 (c)).
+  double downstream_count_deg = 0.0;
 };
 
 class LashEstimator {

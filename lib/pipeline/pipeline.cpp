@@ -326,10 +326,56 @@ void Pipeline::ingest(const can::CanFrame& frame, std::uint64_t ordinal) noexcep
     const can::SlotValue& v = slot_values_[k];
     double x = slot_scale_[v.slot] * v.value + slot_offset_[v.slot];
     if (slot_map_[v.slot].n > 0 && !map_value(v.slot, v.value, x)) continue;
+    track_step(slot_channel_[v.slot], x);
     bank_.push(slot_channel_[v.slot], frame.timestamp_ns - slot_latency_ns_[v.slot], x);
   }
   dsp::GridRow row;
   while (bank_.next_row(row)) process_row(row);
+}
+
+void Pipeline::track_step(dsp::Channel c, double x) noexcept {
+  StepTracker& t = steps_[dsp::index(c)];
+  const double d = std::abs(x - t.last);
+  t.last = x;
+  const bool first = !t.any;
+  t.any = true;
+  if (first || !(d > 0.0) || !std::isfinite(d)) return;
+  std::size_t least = 0;
+  for (std::size_t k = 0; k < StepTracker::slots; ++k) {
+    if (t.seen[k] > 0 && std::abs(t.step[k] - d) <= 1e-6 * d) {
+      ++t.seen[k];
+      return;
+    }
+    if (t.seen[k] < t.seen[least]) least = k;
+  }
+  t.step[least] = d;
+  t.seen[least] = 1;
+}
+
+double Pipeline::channel_step(dsp::Channel c) const noexcept {
+  const StepTracker& t = steps_[dsp::index(c)];
+  double best = 0.0;
+  for (std::size_t k = 0; k < StepTracker::slots; ++k) {
+    if (t.seen[k] >= 3 && (best == 0.0 || t.step[k] < best)) best = t.step[k];
+  }
+  return best;
+}
+
+double Pipeline::channel_cycle_s(dsp::Channel c) const noexcept { return bank_.resampler(c).cycle_s(); }
+
+double Pipeline::downstream_count_deg(int gear) const noexcept {
+  const double road = config_.detector.ratios.gear_ratio(gear) * config_.detector.ratios.final_drive;
+  // A count of edges per cycle steps by speed / edges-per-cycle; a step under 0.2 % of the speed
+  // (500 edges a cycle) is a DBC factor or a timer's resolution, not a count: no count term.
+  const auto count = [&](Channel c) {
+    const double step = channel_step(c);
+    const bool counted = config_.bank.present[dsp::index(c)] && step > 0.002 * std::abs(steps_[dsp::index(c)].last);
+    return counted ? 6.0 * step * channel_cycle_s(c) * road : 0.0;
+  };
+  if (config_.lash_downstream == LashDownstream::diff) return count(Channel::diff_speed_rpm);
+  const double rl = count(Channel::wheel_rl_rpm), rr = count(Channel::wheel_rr_rpm);
+  // Both wheels averaged: the mean's error is uniform-like with the rms of the two counts over 2.
+  return rl > 0.0 && rr > 0.0 ? std::hypot(rl, rr) / 2.0 : std::max(rl, rr);
 }
 
 void Pipeline::finish() noexcept {
@@ -438,6 +484,7 @@ void Pipeline::handle_event() noexcept {
   EventResult r;
   r.event = detector_.event();
   const detect::EventWindow& w = detector_.window();
+  r.downstream_count_deg = downstream_count_deg(r.event.gear);  // read here: the fit may run elsewhere
   peak_hold(r);  // now: the recent VDV windows move on while a deferred fit runs
   if (slots_.empty()) {
     const FitFlags f = fit(w, r);
@@ -506,6 +553,10 @@ void Pipeline::apply(EventResult& r, const detect::EventWindow& w, const FitFlag
   if (f.lash_skipped) ++diag_.lash_skipped;
   if (r.shuffle_run) ++diag_.shuffle_status[std::min<std::size_t>(static_cast<std::size_t>(r.shuffle.status), 15)];
   if (r.lash_run) ++diag_.lash_status[std::min<std::size_t>(static_cast<std::size_t>(r.lash.status), 15)];
+  if (r.lash_run && r.downstream_count_deg > diag_.lash_count_deg) {
+    diag_.lash_count_deg = r.downstream_count_deg;
+    diag_.lash_count_gear = r.event.gear;
+  }
   const int gear = r.event.gear;
   if (r.event.type == detect::EventType::sb) {
     if (r.shuffle.ok()) ++diag_.sb_not_in_rom;
@@ -590,6 +641,7 @@ void Pipeline::run_lash(const detect::EventWindow& w, EventResult& r, FitFlags& 
   lw.downstream_rpm = w[down];
   lw.torque_nm = std::span<const double>(lash_torque_.data(), w.size);
   lw.trigger = w.trigger;
+  lw.downstream_count_deg = r.downstream_count_deg;
   r.lash = lash_.estimate(lw);
   r.lash_run = true;
 }

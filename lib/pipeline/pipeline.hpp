@@ -82,6 +82,9 @@ struct PipelineConfig {
   bool shuffle_onset_from_detector = true;  // false: the estimator searches the onset itself
   estimate::LashConfig lash{};
   bool lash_enabled = true;
+  // A counted downstream speed whose count exceeds this at the TIS plane is warned about (the
+  // per-event lash then carries count / sqrt 6 of uncertainty; see LashWindow).
+  double lash_max_count_deg = 5.0;
   LashDownstream lash_downstream =
       LashDownstream::diff;  // the ring gear: past every rear lash, before the half-shaft wind-up
   estimate::RobustStatsConfig stats{};
@@ -104,6 +107,7 @@ struct EventResult {
   estimate::ShuffleEstimate shuffle{};
   bool shuffle_run = false;                           // false: skipped (signal absent or invalid in the window)
   ShuffleSignal shuffle_signal = ShuffleSignal::tis;  // the signal `shuffle` was estimated from
+  double downstream_count_deg = 0.0;                  // Pipeline::downstream_count_deg at the event
   estimate::LashEstimate lash{};
   bool lash_run = false;                                             // TI events only, when the channels are there
   estimate::AddResult rom_shuffle = estimate::AddResult::nonfinite;  // what the ROM store did with the estimate
@@ -150,6 +154,8 @@ struct PipelineDiagnostics {
   detect::DetectorCounters detector{};
   std::array<std::uint64_t, 16> shuffle_status{};  // by estimate::ShuffleStatus
   std::array<std::uint64_t, 16> lash_status{};     // by estimate::LashStatus
+  double lash_count_deg = 0.0;                     // the largest downstream count (TIS plane, deg) a lash estimate had
+  int lash_count_gear = 0;                         // ... and its gear
   std::uint64_t shuffle_skipped = 0;               // signal absent/invalid in the window
   std::uint64_t lash_skipped = 0;
   std::uint64_t rom_shuffle_accepted = 0;
@@ -278,6 +284,14 @@ class Pipeline {
   std::size_t restore_rom(std::span<const rom::RomEntry> entries) noexcept;
   [[nodiscard]] PipelineDiagnostics diagnostics() const noexcept;
   [[nodiscard]] const PipelineConfig& config() const noexcept { return config_; }
+  // The smallest non-zero change between two successive samples of a channel seen at least three
+  // times so far (its resolution: a counted speed's count, else about the DBC factor); 0 if none.
+  [[nodiscard]] double channel_step(dsp::Channel c) const noexcept;
+  [[nodiscard]] double channel_cycle_s(dsp::Channel c) const noexcept;  // learned or nominal; 0 while unknown
+  // One count of the lash's downstream speed in `gear` as an angle at the TIS plane (deg): the
+  // step times the channel's sample period, projected (both wheels averaged: hypot(counts) / 2);
+  // 0 when the step is under 0.2 % of the speed (not a count).
+  [[nodiscard]] double downstream_count_deg(int gear) const noexcept;
   [[nodiscard]] bool present(dsp::Channel c) const noexcept { return config_.bank.present[dsp::index(c)]; }
   // Frame notices in push order (a fixed ring: when the owner does not drain it, new ones are
   // dropped and counted in diagnostics().notices_dropped).
@@ -348,6 +362,17 @@ class Pipeline {
   };
   std::vector<SlotMap> slot_map_;
   std::vector<std::int64_t> slot_latency_ns_;
+  // The distinct non-zero steps between successive samples, counted (a few slots; the least seen
+  // gives way): a step seen three times is a resolution, a single odd one (a start-up) is not.
+  struct StepTracker {
+    static constexpr std::size_t slots = 8;
+    double last = 0.0;
+    bool any = false;
+    std::array<double, slots> step{};
+    std::array<std::uint32_t, slots> seen{};
+  };
+  std::array<StepTracker, dsp::channel_count> steps_{};
+  void track_step(dsp::Channel c, double x) noexcept;
   std::vector<can::SlotValue> slot_values_;  // one frame's decoded bound signals
 
   dsp::ChannelBank bank_;

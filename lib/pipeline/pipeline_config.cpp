@@ -166,6 +166,8 @@ const std::array registry{
             "range starts this long before the trigger (lashestimator: 0.25 s)"),
     DL_REAL("lash.range_max_s", lash.range_max_s, 0.05, 5.0, "s", "first displacement maximum looked for within this"),
     DL_REAL("lash.r2_accept", lash.r2_accept, 0.0, 1.0, "1", "both contact lines need r^2 at least this"),
+    DL_REAL("lash.max_count_deg", lash_max_count_deg, 0.0, 1000.0, "deg",
+            "warn when one count of a counted downstream speed exceeds this at the TIS plane"),
     DL_REAL("lash.max_rel_sigma", lash.max_rel_sigma, 0.01, 10.0, "1",
             "an event whose lash uncertainty exceeds this fraction of its lash is too_uncertain"),
     DL_REAL("stats.reject_sigma", stats.reject_sigma, 1.0, 10.0, "sigma",

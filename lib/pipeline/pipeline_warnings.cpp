@@ -236,6 +236,8 @@ std::string_view to_string(WarningKind kind) noexcept {
       return "unexpected_value";
     case WarningKind::tcc_encoding:
       return "tcc_encoding";
+    case WarningKind::coarse_speed:
+      return "coarse_speed";
     case WarningKind::notices_dropped:
       return "notices_dropped";
     case WarningKind::log:
@@ -308,6 +310,26 @@ std::vector<Warning> fallback_warnings(const Pipeline& p) {
   return out;
 }
 
+namespace {
+
+// A counted speed integrates to within one count of the angle; the lash is the difference of two
+// such angles, so a count near the lash's size leaves nothing to estimate (lash.hpp, step 9 (c)).
+void coarse_speed_warning(const Pipeline& p, const PipelineDiagnostics& d, std::vector<Warning>& out) {
+  const PipelineConfig& c = p.config();
+  if (!(d.lash_count_deg > c.lash_max_count_deg)) return;
+  const bool diff = c.lash_downstream == LashDownstream::diff;
+  const Channel ch = diff ? Channel::diff_speed_rpm : Channel::wheel_rl_rpm;
+  const double cycle_s = p.channel_cycle_s(ch);
+  add(out, WarningKind::coarse_speed,
+      fmt::format("lash: {} moves in steps of {:.4g} rpm every {:.0f} ms (a count of tone-wheel edges): one "
+                  "count is {:.1f} deg at the TIS plane in gear {}, so a tip-in's lash carries at least {:.1f} deg "
+                  "(1 sigma) of count error; bind an edge-timed or finer downstream speed for lash (lash.downstream)",
+                  dsp::channel_name(ch), p.channel_step(ch), cycle_s * 1e3, d.lash_count_deg, d.lash_count_gear,
+                  d.lash_count_deg / std::sqrt(6.0)));
+}
+
+}  // namespace
+
 std::vector<Warning> run_warnings(const Pipeline& p) {
   std::vector<Warning> out;
   const PipelineDiagnostics d = p.diagnostics();
@@ -318,6 +340,7 @@ std::vector<Warning> run_warnings(const Pipeline& p) {
   value_warnings(p, d, out);
   tcc_warnings(p, d, out);
   unknown_warnings(p, d, out);
+  coarse_speed_warning(p, d, out);
   if (d.notices_dropped > 0)
     add(out, WarningKind::notices_dropped,
         fmt::format("{} frame notices were dropped (not drained in time); the counters still hold them",

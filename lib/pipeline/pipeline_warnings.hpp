@@ -33,6 +33,7 @@ enum class WarningKind : std::uint8_t {
   gear_never_reported,  // the gear channel never named a driving gear
   unexpected_value,     // an enumerated channel said a value outside its map (dropped)
   tcc_encoding,         // the lock-up state disagrees with the engine-TIS flare: a misread encoding?
+  coarse_speed,         // the lash's downstream speed is a count too coarse to resolve the lash
   notices_dropped,      // the owner did not drain the notices in time
   log,                  // the input itself (the owner's: an empty log, ...)
 };

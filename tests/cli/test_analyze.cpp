@@ -323,6 +323,26 @@ TEST_CASE(
   std::filesystem::remove(tis_only);
 }
 
+TEST_CASE("a counted downstream speed too coarse for the lash is named in a warning, a fine one is not",
+          "[analyze][accuracy]") {
+  const auto coarse = [](const Result& r) {
+    std::vector<std::string> found;
+    for (const auto& w : r.out["diagnostics"]["warnings"]) {
+      if (w["kind"] == "coarse_speed") found.push_back(w["message"].get<std::string>());
+    }
+    return found;
+  };
+  for (const auto& name : road_runs) CHECK(coarse(analysed(name)).empty());
+  // rough_g4_73: a 40-tooth ring gear counted over 10 ms is 150 rpm a count, 9 deg at the ring,
+  // 9 x 3.55 x 1.769 = 56.5 deg at the TIS plane.
+  const auto w = coarse(analysed("rough_g4_73"));
+  REQUIRE(w.size() == 1);
+  INFO(w[0]);
+  CHECK(w[0].find("diff_speed_rpm") != std::string::npos);
+  CHECK(w[0].find("150 rpm") != std::string::npos);
+  CHECK(w[0].find("56.5 deg at the TIS plane in gear 4") != std::string::npos);
+}
+
 TEST_CASE("lash per gear within 10 % of the twin's total rear-path lash (2WD)", "[analyze][accuracy]") {
   for (const auto& name : road_runs) {
     const Result& r = analysed(name);
