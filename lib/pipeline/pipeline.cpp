@@ -19,7 +19,9 @@ constexpr double nan = std::numeric_limits<double>::quiet_NaN();
 
 std::size_t wi(WindowSignal s) noexcept { return detect::index(s); }
 
-WindowSignal shuffle_window_signal(ShuffleSignal s) noexcept {
+}  // namespace
+
+detect::WindowSignal shuffle_window_signal(ShuffleSignal s) noexcept {
   switch (s) {
     case ShuffleSignal::tos:
       return WindowSignal::tos_rpm;
@@ -35,7 +37,23 @@ WindowSignal shuffle_window_signal(ShuffleSignal s) noexcept {
   return WindowSignal::tis_rpm;
 }
 
-}  // namespace
+bool lash_window(const PipelineConfig& config, const detect::EventWindow& w, int gear, std::span<double> torque_scratch,
+                 estimate::LashWindow& out) noexcept {
+  const WindowSignal down =
+      config.lash_downstream == LashDownstream::wheel ? WindowSignal::wheel_rpm : WindowSignal::diff_rpm;
+  const double ratio = config.detector.ratios.gear_ratio(gear);
+  if (!w.clean(WindowSignal::tis_rpm) || !w.clean(down) || !w.clean(WindowSignal::prop_torque_nm) || !(ratio > 0.0) ||
+      torque_scratch.size() < w.size)
+    return false;
+  // The prop-shaft torque reflected to the TIS plane, so the stiffness is TIS-plane too.
+  const std::span<const double> prop = w[WindowSignal::prop_torque_nm];
+  for (std::size_t i = 0; i < w.size; ++i) torque_scratch[i] = prop[i] / ratio;
+  out.upstream_rpm = w[WindowSignal::tis_rpm];
+  out.downstream_rpm = w[down];
+  out.torque_nm = torque_scratch.first(w.size);
+  out.trigger = w.trigger;
+  return true;
+}
 
 Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : config_(config), codec_(&codec) {
   for (std::size_t c = 0; c < dsp::channel_count; ++c) config_.bank.present[c] = config_.channels[c].has_value();
@@ -325,7 +343,9 @@ void Pipeline::process_row(const dsp::GridRow& row) noexcept {
   fill_detector_row(row);
   check_tcc(row);
   run_vdv(row);
-  if (detector_.process(drow_)) handle_event();
+  const bool completed = detector_.process(drow_);
+  if (row_observer_ != nullptr) row_observer_(row_observer_context_, drow_, detector_.gear());
+  if (completed) handle_event();
 }
 
 void Pipeline::fill_detector_row(const dsp::GridRow& row) noexcept {
@@ -526,21 +546,11 @@ void Pipeline::run_shuffle(const detect::EventWindow& w, EventResult& r, FitFlag
 
 void Pipeline::run_lash(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept {
   if (!config_.lash_enabled || r.event.type != detect::EventType::ti) return;
-  const WindowSignal down =
-      config_.lash_downstream == LashDownstream::wheel ? WindowSignal::wheel_rpm : WindowSignal::diff_rpm;
-  const double ratio = config_.detector.ratios.gear_ratio(r.event.gear);
-  if (!w.clean(WindowSignal::tis_rpm) || !w.clean(down) || !w.clean(WindowSignal::prop_torque_nm) || !(ratio > 0.0)) {
+  estimate::LashWindow lw;
+  if (!lash_window(config_, w, r.event.gear, lash_torque_, lw)) {
     f.lash_skipped = true;
     return;
   }
-  // The prop-shaft torque reflected to the TIS plane, so the stiffness is TIS-plane too.
-  const std::span<const double> prop = w[WindowSignal::prop_torque_nm];
-  for (std::size_t i = 0; i < w.size; ++i) lash_torque_[i] = prop[i] / ratio;
-  estimate::LashWindow lw;
-  lw.upstream_rpm = w[WindowSignal::tis_rpm];
-  lw.downstream_rpm = w[down];
-  lw.torque_nm = std::span<const double>(lash_torque_.data(), w.size);
-  lw.trigger = w.trigger;
   r.lash = lash_.estimate(lw);
   r.lash_run = true;
 }

@@ -231,6 +231,22 @@ struct MessageHealth {
 using EventWindowObserver = void (*)(void* context, const EventResult& result,
                                      const detect::EventWindow& window) noexcept;
 
+// Offline consumers that want the grid itself (the run report's timeline) observe every row as
+// the detector saw it (speeds as measured, each on its own shaft) with the gear tracked after it
+// (0: none). Same contract as the event-window observer: inside push(), must not throw, may
+// allocate; off by default.
+using RowObserver = void (*)(void* context, const detect::DetectorRow& row, int gear) noexcept;
+
+// The window signal the shuffle estimator reads for `s` (from the window's trigger on).
+[[nodiscard]] detect::WindowSignal shuffle_window_signal(ShuffleSignal s) noexcept;
+
+// The lash estimator's input for one TI event's window, as the pipeline builds it: TIS speed, the
+// configured downstream speed (already TIS-plane in the window) and the prop-shaft torque divided
+// by the gear's ratio into `torque_scratch` (at least w.size long). False when one of them is not
+// clean or the gear has no ratio: the pipeline then counts the lash as skipped.
+[[nodiscard]] bool lash_window(const PipelineConfig& config, const detect::EventWindow& w, int gear,
+                               std::span<double> torque_scratch, estimate::LashWindow& out) noexcept;
+
 class Pipeline {
  public:
   // Compiles the binding against `codec` (which must outlive the pipeline) and configures every
@@ -256,6 +272,10 @@ class Pipeline {
   void set_event_window_observer(EventWindowObserver observer, void* context) noexcept {
     observer_ = observer;
     observer_context_ = context;
+  }
+  void set_row_observer(RowObserver observer, void* context) noexcept {
+    row_observer_ = observer;
+    row_observer_context_ = context;
   }
 
   bool pop_event(EventResult& out) noexcept { return events_.pop(out); }
@@ -372,6 +392,8 @@ class Pipeline {
 
   EventWindowObserver observer_ = nullptr;
   void* observer_context_ = nullptr;
+  RowObserver row_observer_ = nullptr;
+  void* row_observer_context_ = nullptr;
 
   OutputRing<EventResult> events_;
   OutputRing<VdvWindowResult> windows_;
