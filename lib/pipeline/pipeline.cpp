@@ -286,6 +286,7 @@ void Pipeline::restart_segment() noexcept {
   recent_ = {};
   recent_head_ = 0;
   have_frame_ = false;
+  have_row_ = false;  // the VDV meter counts its samples afresh: their times start at the next row
 }
 
 void Pipeline::ingest(const can::CanFrame& frame, std::uint64_t ordinal) noexcept {
