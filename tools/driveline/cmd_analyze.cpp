@@ -24,6 +24,7 @@
 #include "pipeline/pipeline_config.hpp"
 #include "pipeline/pipeline_json.hpp"
 #include "pipeline/pipeline_warnings.hpp"
+#include "report/run_report.hpp"
 
 namespace dl::cli {
 namespace {
@@ -35,6 +36,7 @@ struct AnalyzeOptions {
   std::string windows_csv;
   std::string print_config;
   std::string frf_csv;
+  std::string report_path;
   std::size_t frf_segment = 1024;
   std::size_t max_errors = 20;
   bool quiet = false;
@@ -138,6 +140,18 @@ void collect_frf(void* context, const pipeline::EventResult& r, const detect::Ev
     ++c.refused;
 }
 
+// The pipeline has one event-window observer; the FRF and the report share it.
+struct EventObservers {
+  FrfCollector* frf = nullptr;
+  report::RunRecorder* report = nullptr;
+};
+
+void observe_event(void* context, const pipeline::EventResult& r, const detect::EventWindow& w) noexcept {
+  const auto& o = *static_cast<EventObservers*>(context);
+  if (o.frf != nullptr) collect_frf(o.frf, r, w);
+  if (o.report != nullptr) o.report->observe_event(r, w);
+}
+
 bool write_frf(const std::string& path, const FrfCollector& c) {
   std::FILE* f = open_output(path);
   if (f == nullptr) return false;
@@ -236,6 +250,13 @@ int run_analyze(const AnalyzeOptions& opt) {
     return exit_usage;
   }
   FrfCollector frf;
+  EventObservers observers;
+  std::unique_ptr<report::RunRecorder> recorder;
+  if (!opt.report_path.empty()) {
+    recorder = std::make_unique<report::RunRecorder>(*pipeline);
+    pipeline->set_row_observer(&report::RunRecorder::observe_row, recorder.get());
+    observers.report = recorder.get();
+  }
   if (!opt.frf_csv.empty()) {
     estimate::FrfConfig fc;
     fc.sample_rate_hz = pipeline->config().detector.sample_rate_hz;
@@ -246,8 +267,10 @@ int run_analyze(const AnalyzeOptions& opt) {
       std::fprintf(stderr, "--frf-segment %zu: %.*s\n", opt.frf_segment, static_cast<int>(error.size()), error.data());
       return exit_usage;
     }
-    pipeline->set_event_window_observer(&collect_frf, &frf);
+    observers.frf = &frf;
   }
+  if (observers.frf != nullptr || observers.report != nullptr)
+    pipeline->set_event_window_observer(&observe_event, &observers);
   can::CandumpReader reader(opt.log_path);
   std::size_t shown = 0;
   reader.on_diagnostic([&](const can::LogDiagnostic& d) {
@@ -268,6 +291,7 @@ int run_analyze(const AnalyzeOptions& opt) {
   const auto drain = [&] {
     while (pipeline->pop_event(r)) events.push_back(r);
     while (pipeline->pop_window(w)) {
+      if (recorder) recorder->add_window(w);
       if (csv == nullptr) continue;
       const auto origin = pipeline->first_frame_ns();
       std::fprintf(csv, "%.4f,%.4f,%s,%.6g,%.6g,%.6g,%.6g,%d\n", static_cast<double>(w.t_start_ns - origin) * 1e-9,
@@ -336,6 +360,14 @@ int run_analyze(const AnalyzeOptions& opt) {
     std::fprintf(stderr, "%s: cannot write\n", opt.frf_csv.c_str());
     return exit_usage;
   }
+  if (recorder) {
+    const report::RunSource source{opt.config_path,      config.dbc_path,      reader.path(),
+                                   reader.line_number(), reader.error_count(), seconds};
+    if (!write_output(opt.report_path, report::render_run_report(recorder->data(out, source)))) {
+      std::fprintf(stderr, "%s: cannot write\n", opt.report_path.c_str());
+      return exit_usage;
+    }
+  }
   if (!opt.quiet) {
     print_events(out["events"]);
     print_rom(out["rom"]);
@@ -372,6 +404,10 @@ void register_analyze_commands(CLI::App& app) {
   cmd->add_option("--frf", opt.frf_csv,
                   "write per gear the averaged H1 FRF (seat accel g / prop torque Nm) and coherence over the TI "
                   "windows as CSV here ('-' for standard output)")
+      ->check(output_file());
+  cmd->add_option("--report", opt.report_path,
+                  "write the run report here: one self-contained HTML file (summary, timeline, per-event fits, "
+                  "per-gear plots) that opens from disk with no network")
       ->check(output_file());
   cmd->add_option("--frf-segment", opt.frf_segment, "FRF Welch segment length in grid samples (half overlap, Hann)")
       ->check(integer_range(2, 1 << 20))
