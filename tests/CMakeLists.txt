@@ -39,6 +39,27 @@ driveline_test(estimate)
 driveline_test(pipeline driveline_counting_new)
 driveline_test(twin driveline_counting_new)
 driveline_test(cli)
+driveline_test(report driveline_report)
+# The run report in a real browser (issue 11): Debian's chromium driven by playwright-core
+# (tools/report/package.json), network blocked. Skipped (exit 77) only when chromium is absent;
+# CI installs it (tools/setup.sh). Each runs `driveline analyze`: build driveline_cli first.
+find_program(DRIVELINE_NODE node)
+foreach(case rough_g4_73 road_g4_73 hour)
+  if(case STREQUAL "hour")
+    set(name "report: browser, an hour-long recording (< 10 MB, render time printed)")
+    set(what --hour)
+  else()
+    set(name "report: browser, ${case}")
+    set(what --case ${case})
+  endif()
+  if(DRIVELINE_NODE)
+    add_test(NAME "${name}" COMMAND "${DRIVELINE_NODE}" "${CMAKE_CURRENT_SOURCE_DIR}/report/browser_test.mjs" --bin
+                                    $<TARGET_FILE:driveline_cli> --source "${CMAKE_SOURCE_DIR}" ${what})
+  else()
+    add_test(NAME "${name}" COMMAND sh -c "echo 'SKIP: node is not installed (Debian nodejs)'; exit 77")
+  endif()
+  set_tests_properties("${name}" PROPERTIES LABELS browser SKIP_RETURN_CODE 77 TIMEOUT 600)
+endforeach()
 driveline_test(rom driveline_counting_new)
 driveline_test(daemon drivelined_core driveline_counting_new)
 

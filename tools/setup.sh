@@ -15,7 +15,11 @@ packages=(
   xz-utils gzip can-utils qemu-system-x86 linux-image-amd64 busybox-static kmod cpio
   # packaging: systemd-analyze verify, dpkg-shlibdeps (cpack's Depends), the kill and ip the units run
   systemd dpkg-dev iproute2 procps
+  # the run report's browser test (node and npm: below, only where there are none)
+  chromium
 )
+# A machine with a node of its own (with its npm) keeps it: Debian's npm conflicts with such a node.
+command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 
 missing=()
 for p in "${packages[@]}"; do
@@ -23,12 +27,19 @@ for p in "${packages[@]}"; do
 done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#packages[@]} packages present"
-  exit 0
+else
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  echo "setup: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -q
+  $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
-SUDO=""
-[ "$(id -u)" -eq 0 ] || SUDO="sudo"
-echo "setup: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -q
-$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+# The report's uPlot (inlined into the HTML at build time) and the browser test's playwright-core,
+# exactly as tools/report/package-lock.json pins them; the configure needs them (npm registry).
+report="$(dirname "$0")/report"
+if ! (cd "$report" && npm ls --omit=optional >/dev/null 2>&1); then
+  echo "setup: npm ci in tools/report"
+  (cd "$report" && npm ci --no-audit --no-fund)
+fi
