@@ -90,8 +90,9 @@ async function chartsNotBlank(page, label, ids) {
   }), ids);
   for (const s of stats) {
     check(s.present && s.canvas, `${label}: chart ${s.id} present with a canvas`);
-    // An axis-only canvas comes out near 30-60; a drawn trace well above. The floor is for blank.
-    check(s.variance > 20, `${label}: chart ${s.id} not blank (pixel variance ${s.variance.toFixed(1)} > 20)`);
+    // Measured: an empty uPlot chart (no series drawn) comes out at 0, these charts at 1700-6900
+    // on the bundled recordings (uPlot's axis labels are HTML, outside the canvas).
+    check(s.variance > 200, `${label}: chart ${s.id} not blank (pixel variance ${s.variance.toFixed(1)} > 200)`);
   }
 }
 
