@@ -121,6 +121,7 @@ async function gearTableMatches(page, label, json) {
 
 const timelineCharts = ['chart-pedal', 'chart-speeds', 'chart-torque', 'chart-seat', 'chart-vdv'];
 const gearCharts = ['chart-gear-freq', 'chart-gear-zeta', 'chart-gear-lash'];
+const frfChart = 'chart-frf';
 // A fresh profile per run (playwright passes it as --user-data-dir).
 const context = await playwright.chromium.launchPersistentContext(path.join(work, 'profile'), {
   executablePath: chromium,
@@ -151,6 +152,11 @@ try {
   // Per gear: the shuffle charts always (a ROM gear exists), the lash chart when a gear has a lash.
   const withLash = Object.values(run.json.rom).some((g) => g.lash_n > 0);
   await chartsNotBlank(page, label, withLash ? gearCharts : gearCharts.slice(0, 2));
+  if (Object.keys(run.json.rom).length) {
+    const r = await page.evaluate(() => JSON.parse(document.getElementById('report-data').textContent).frf);
+    check(Object.keys(r).length > 0, `${label}: an FRF for some gear`);
+    if (Object.keys(r).length) await chartsNotBlank(page, label, [frfChart]);
+  }
   if (!withLash) check((await page.textContent('#chart-gear-lash')).includes('no values'), `${label}: the lash chart says it has no values`);
   await gearTableMatches(page, label, run.json);
   const nEvents = await page.$$eval('#events-table tbody tr', (r) => r.length);

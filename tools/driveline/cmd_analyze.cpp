@@ -167,6 +167,28 @@ bool write_frf(const std::string& path, const FrfCollector& c) {
   return close_output(f);
 }
 
+// The report's FRF (Fig. 38): per gear with TI windows, |H1| and coherence up to 20 Hz (the
+// shuffle band and the body modes below it; above, the twin and the road add nothing to read).
+nlohmann::ordered_json frf_json(const FrfCollector& c) {
+  nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  for (int g = 1; g <= config::max_gears; ++g) {
+    const estimate::FrfResult r = c.table.gear(g)->result();
+    if (r.segments == 0) continue;
+    nlohmann::ordered_json f = nlohmann::ordered_json::array(), mag = f, coh = f;
+    for (std::size_t k = 1; k < r.freq_hz.size() && r.freq_hz[k] <= 20.0; ++k) {
+      f.push_back(r.freq_hz[k]);
+      mag.push_back(std::isfinite(std::abs(r.h1[k])) ? nlohmann::ordered_json(std::abs(r.h1[k])) : nullptr);
+      coh.push_back(std::isfinite(r.coherence[k]) ? nlohmann::ordered_json(r.coherence[k]) : nullptr);
+    }
+    j[std::to_string(g)] = {{"windows", r.windows},
+                            {"segments", r.segments},
+                            {"f_hz", std::move(f)},
+                            {"h1_mag_g_per_nm", std::move(mag)},
+                            {"coherence", std::move(coh)}};
+  }
+  return j;
+}
+
 void print_frf(const FrfCollector& c) {
   std::printf("\nFRF seat/prop torque over %" PRIu64 " TI windows (skipped: %" PRIu64 " unclean, %" PRIu64
               " cut short, %" PRIu64 " refused)\n",
@@ -257,7 +279,7 @@ int run_analyze(const AnalyzeOptions& opt) {
     pipeline->set_row_observer(&report::RunRecorder::observe_row, recorder.get());
     observers.report = recorder.get();
   }
-  if (!opt.frf_csv.empty()) {
+  if (!opt.frf_csv.empty() || recorder) {  // the report has the FRF too
     estimate::FrfConfig fc;
     fc.sample_rate_hz = pipeline->config().detector.sample_rate_hz;
     fc.segment_length = opt.frf_segment;
@@ -363,7 +385,13 @@ int run_analyze(const AnalyzeOptions& opt) {
   if (recorder) {
     const report::RunSource source{opt.config_path,      config.dbc_path,      reader.path(),
                                    reader.line_number(), reader.error_count(), seconds};
-    if (!write_output(opt.report_path, report::render_run_report(recorder->data(out, source)))) {
+    nlohmann::ordered_json data = recorder->data(out, source);
+    data["frf"] = frf_json(frf);
+    data["frf_skipped"] = {{"ti_windows", frf.ti_windows},
+                           {"unclean", frf.unclean},
+                           {"truncated", frf.truncated},
+                           {"refused", frf.refused}};
+    if (!write_output(opt.report_path, report::render_run_report(data))) {
       std::fprintf(stderr, "%s: cannot write\n", opt.report_path.c_str());
       return exit_usage;
     }

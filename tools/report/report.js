@@ -109,7 +109,7 @@
       ys.push(s.max);
       series.push({ label: s.label + ' (min)', stroke: s.color, width: 1, spanGaps: false, points: { show: false } });
       ys.push(s.min);
-      bands.push({ series: [series.length - 2, series.length - 1], fill: s.color + '55' });
+      bands.push({ series: [series.length - 2, series.length - 1], fill: s.color + '33' });
     }
     const box = el('div', { id, class: 'chart' });
     $('timeline').append(box);
@@ -176,8 +176,8 @@
     const keep = (specs) => specs.filter((s) => s.any);
     timelineChart('chart-pedal', 'Pedal', xs, keep([spec('pedal_pct', 'pedal %', '#0969da')]), '%', runs, events);
     timelineChart('chart-speeds', 'Speeds at the TIS plane', xs,
-      keep([spec('engine_rpm', 'engine', '#999999'), spec('tis_rpm', 'TIS', '#0969da'),
-        spec('tos_tis_rpm', 'TOS × i_gear', '#bf8700'), spec('diff_tis_rpm', 'diff × i_gear × i_fd', '#8250df')]),
+      keep([spec('diff_tis_rpm', 'diff × i_gear × i_fd', '#8250df'), spec('tos_tis_rpm', 'TOS × i_gear', '#bf8700'),
+        spec('engine_rpm', 'engine', '#999999'), spec('tis_rpm', 'TIS', '#0969da')]),
       'rpm', runs, events);
     timelineChart('chart-torque', 'Propeller-shaft torque', xs, keep([spec('prop_torque_nm', 'prop torque', '#cf222e')]), 'Nm', runs, events);
     timelineChart('chart-seat', 'Seat acceleration', xs, keep([spec('seat_g', 'seat accel', '#1a7f37')]), 'g', runs, events);
@@ -336,9 +336,11 @@
       body.append(tr);
     });
     t.append(head, body);
-    // The first event with both curves, else the first with one, else the first.
-    let first = events.findIndex((e) => { const p = plotOf.get(`${e.type}@${e.t_s}`); return p && p.shuffle && p.lash; });
-    if (first < 0) first = events.findIndex((e) => { const p = plotOf.get(`${e.type}@${e.t_s}`); return p && (p.shuffle || p.lash); });
+    // The first event with both curves, else with a lash loop (TI only, the rarer), else with a fit.
+    const having = (test) => events.findIndex((e) => { const p = plotOf.get(`${e.type}@${e.t_s}`); return p && test(p); });
+    let first = having((p) => p.shuffle && p.lash);
+    if (first < 0) first = having((p) => p.lash);
+    if (first < 0) first = having((p) => p.shuffle);
     if (events.length) showEvent(Math.max(0, first));
     else { noPlot('chart-shuffle', 'no events'); noPlot('chart-lash', 'no events'); }
   }
@@ -447,12 +449,44 @@
     gearChart('chart-gear-lash', lashItems);
   }
 
+  // |H1| per gear (log scale, left) and its coherence (dashed, right), from the --frf accumulator.
+  function frfChart() {
+    const frf = data.frf || {};
+    const gears = Object.keys(frf);
+    const sk = data.frf_skipped || {};
+    $('frf-note').textContent = `${sk.ti_windows || 0} TI windows; skipped ${sk.unclean || 0} unclean, ${sk.truncated || 0} cut short, ${sk.refused || 0} refused. ` +
+      gears.map((g) => `gear ${g}: ${frf[g].windows} windows, ${frf[g].segments} segments`).join('; ');
+    if (!gears.length) { noPlot('chart-frf', 'no clean TI window: no FRF'); return; }
+    const palette = ['#0969da', '#cf222e', '#1a7f37', '#8250df', '#bf8700', '#57606a'];
+    const xs = frf[gears[0]].f_hz;
+    const series = [{ label: 'f (Hz)' }];
+    const ys = [];
+    gears.forEach((g, k) => {
+      const c = palette[k % palette.length];
+      const same = frf[g].f_hz.length === xs.length; // one segment length for all gears
+      series.push({ label: `|H1| gear ${g}`, stroke: c, width: 1.5, scale: 'mag' });
+      ys.push(same ? frf[g].h1_mag_g_per_nm.map((v) => (v > 0 ? v : null)) : xs.map(() => null));
+      series.push({ label: `coherence gear ${g}`, stroke: c, width: 1, dash: [4, 3], scale: 'coh' });
+      ys.push(same ? frf[g].coherence : xs.map(() => null));
+    });
+    const box = $('chart-frf');
+    box.textContent = '';
+    charts['chart-frf'] = new uPlot({
+      width: pageWidth(), height: 280, series,
+      scales: { x: { time: false }, mag: { distr: 3 }, coh: { range: [0, 1] } },
+      axes: [{ label: 'Hz' },
+        { scale: 'mag', label: '|H1| g/Nm', size: 70, values: (u, vals) => vals.map((v) => (v === null ? '' : v.toExponential(0))) },
+        { scale: 'coh', side: 1, label: 'coherence', grid: { show: false } }],
+    }, [xs, ...ys], box);
+  }
+
   const t0 = performance.now();
   summary();
   timeline();
   eventsSection();
   gearTable();
   gearCharts();
+  frfChart();
   window.driveline_report = { charts, render_ms: performance.now() - t0, showEvent };
   document.body.dataset.rendered = 'true';
 })();
