@@ -639,7 +639,11 @@ nlohmann::ordered_json Recorder::truth() const {
   for (const DriveEvent& e : im.driver.events()) {
     events.push_back({{"type", event_name(e.type)}, {"t_s", std::round(e.t_s * 1e4) / 1e4}, {"gear", e.gear}});
   }
-  return {{"vehicle", p.vehicle.name}, {"effects", effects}, {"gears", gears}, {"events", events}};
+  return {{"vehicle", p.vehicle.name},
+          {"effects", effects},
+          {"overrides", im.run.overrides},
+          {"gears", gears},
+          {"events", events}};
 }
 
 }  // namespace dl::twin

@@ -12,15 +12,16 @@
 // them. Frames reach the sink in timestamp order.
 //
 // The truth is what the twin knows and a test wants to compare an analyser against:
-//   {"vehicle": name, "effects": {...}, "gears": {"3": {"ti_freq_hz", "to_freq_hz", "ti_zeta",
+//   {"vehicle": name, "effects": {...}, "overrides": {...}, "gears": {"3": {"ti_freq_hz", "to_freq_hz", "ti_zeta",
 //    "to_zeta", "lash_deg", "ti_open_freq_hz", "to_open_freq_hz", "ti_open_zeta", "to_open_zeta"}},
 //    "events": [{"type": "TI"|"TO"|"SB", "t_s", "gear"}]}
 // with damped frequencies and damping from the linearisation at the mean speed driven in that gear
 // (params.linearisation torques; lock-up locked, and for the *_open keys lock-up open with the
 // converter slipping, null if that point has no shuffle mode, see modal.hpp) and the total
 // rear-path lash reflected to the TIS plane. The open keys describe the vehicle whether or not
-// the scenario ever opens its clutch. Event times are seconds from the start of the recording
-// (the first frame's timestamp is the epoch).
+// the scenario ever opens its clutch. "effects" are the effective switches (the vehicle file's, with
+// the scenario's overrides), "overrides" what the scenario set (ScenarioRun::overrides). Event times are seconds from
+// the start of the recording (the first frame's timestamp is the epoch).
 #pragma once
 
 #include <cstdint>

@@ -170,11 +170,65 @@ void read_gears(Reader& r, const YAML::Node& n, Scenario& s) {
   }
 }
 
-void read_choice(Reader& r, const YAML::Node& n, const std::string& key, const char* a, const char* b, bool& is_b) {
+bool read_choice(Reader& r, const YAML::Node& n, const std::string& key, const char* a, const char* b, bool& is_b) {
   if (n.IsScalar() && (n.Scalar() == a || n.Scalar() == b)) {
     is_b = n.Scalar() == b;
-  } else {
-    r.fail(n, key, std::string("expected ") + a + " or " + b);
+    return true;
+  }
+  r.fail(n, key, std::string("expected ") + a + " or " + b);
+  return false;
+}
+
+// A YAML value as JSON for the truth file: flags and numbers typed, lists kept.
+nlohmann::ordered_json json_of(const YAML::Node& n) {
+  if (n.IsSequence()) {
+    nlohmann::ordered_json a = nlohmann::ordered_json::array();
+    for (const auto& item : n) a.push_back(json_of(item));
+    return a;
+  }
+  if (!n.IsScalar()) return nullptr;
+  if (n.Scalar() == "true" || n.Scalar() == "false") return n.Scalar() == "true";
+  double v = 0.0;
+  if (config::parse_number(n, v)) {
+    if (v == std::floor(v) && std::abs(v) < 9.007199254740992e15) return static_cast<std::int64_t>(v);  // 36, not 36.0
+    return v;
+  }
+  return n.Scalar();
+}
+
+// Every leaf of the overrides mapping as "section.key": value, in file order.
+void flatten(const YAML::Node& n, const std::string& prefix, nlohmann::ordered_json& out) {
+  if (!n.IsMap()) {
+    out[prefix] = json_of(n);
+    return;
+  }
+  for (auto it = n.begin(); it != n.end(); ++it) {
+    flatten(it->second, prefix.empty() ? it->first.Scalar() : prefix + "." + it->first.Scalar(), out);
+  }
+}
+
+// `drive:` and `payload:` write their effect only when present, and never beside the override
+// that owns the same switch (one owner per switch).
+void apply_shorthand(Reader& r, const YAML::Node& root, const char* key, const char* effect, bool value,
+                     ScenarioRun& run) {
+  const YAML::Node& overrides = root["overrides"];
+  if (overrides && overrides.IsMap() && overrides["effects"] && overrides["effects"].IsMap() &&
+      overrides["effects"][effect]) {
+    r.fail(root[key], key, std::string("also set by overrides.effects.") + effect + ": give one of them");
+    return;
+  }
+  effect_ref(run.params.effects, effect) = value;
+  run.overrides[std::string("effects.") + effect] = value;
+}
+
+void read_shorthands(Reader& r, const YAML::Node& root, ScenarioRun& run) {
+  bool awd = false;
+  if (root["drive"] && read_choice(r, root["drive"], "drive", "2wd", "4wd", awd)) {
+    apply_shorthand(r, root, "drive", "awd_split", awd, run);
+  }
+  bool payload = false;
+  if (root["payload"] && r.flag(root["payload"], "payload", payload)) {
+    apply_shorthand(r, root, "payload", "payload_mass", payload, run);
   }
 }
 
@@ -196,11 +250,6 @@ std::vector<int> Scenario::gears_used() const {
   std::sort(g.begin(), g.end());
   g.erase(std::unique(g.begin(), g.end()), g.end());
   return g;
-}
-
-void apply_setup(const Scenario& scenario, VehicleParams& params) noexcept {
-  params.effects.awd_split = scenario.awd;
-  params.effects.payload_mass = scenario.payload;
 }
 
 ScenarioRun load_scenario_text(const std::string& text, const std::string& origin, const VehicleParams& vehicle) {
@@ -230,8 +279,6 @@ ScenarioRun load_scenario_text(const std::string& text, const std::string& origi
     read_choice(r, root["calibration"], "calibration", "normal", "sport", sport);
     s.calibration = sport ? CalibrationKind::sport : CalibrationKind::normal;
   }
-  if (root["drive"]) read_choice(r, root["drive"], "drive", "2wd", "4wd", s.awd);
-  if (root["payload"]) r.flag(root["payload"], "payload", s.payload);
   if (root["seed"]) {
     double seed = 0.0;
     if (r.number(root["seed"], "seed", 0, 9.007199254740992e15, seed)) s.seed = static_cast<std::uint64_t>(seed);
@@ -244,8 +291,11 @@ ScenarioRun load_scenario_text(const std::string& text, const std::string& origi
   if (static_cast<bool>(s.procedure) == static_cast<bool>(s.profile)) {
     r.fail(root, "procedure", "give exactly one of procedure or profile");
   }
-  apply_setup(s, run.params);
-  if (root["overrides"]) apply_yaml(run.params, root["overrides"], origin, r.problems);
+  read_shorthands(r, root, run);
+  if (root["overrides"]) {
+    apply_yaml(run.params, root["overrides"], origin, r.problems);
+    if (root["overrides"].IsMap()) flatten(root["overrides"], "", run.overrides);
+  }
   if (r.problems.empty()) {
     for (auto& msg : validate(run.params)) r.problems.push_back(origin + ": overrides: " + msg);
   }

@@ -5,17 +5,22 @@
 // down to centre - band, tip in until centre + band, tip out, coast to the centre, a throttle
 // stab shorter than 1 s, coast again, repeat) or a `profile` (pedal or engine-torque demand
 // against time, piecewise linear). Optional: a gear schedule, a grade profile (percent against
-// time or distance), the calibration (normal/sport), the drive (2wd/4wd), the payload, a seed
-// for sensor noise and bus timing, and `overrides`: any subset of the vehicle file (parameters
-// and effects), validated exactly like the vehicle file. Unknown keys and bad values are errors
-// naming file:line and the key.
+// time or distance), the calibration (normal/sport), a seed for sensor noise and bus timing,
+// and `overrides`: any subset of the vehicle file (parameters and effects), validated exactly
+// like the vehicle file. Unknown keys and bad values are errors naming file:line and the key.
+//
+// One owner per physical switch: the vehicle file owns the vehicle, and a scenario changes it
+// only through `overrides`. `drive: 4wd|2wd` and `payload: true|false` are shorthands for
+// overrides.effects.awd_split / payload_mass, applied only when the scenario writes them (a
+// scenario without `payload:` runs the vehicle file's payload); writing both a shorthand and its
+// override is an error. ScenarioRun::overrides lists what the scenario set, for the truth file.
 //
 //   name: road_g3_56
 //   duration_s: 60
 //   gear: 3
 //   calibration: normal        # normal | sport
-//   drive: 2wd                 # 2wd | 4wd
-//   payload: false
+//   drive: 2wd                 # 2wd | 4wd: shorthand for overrides.effects.awd_split
+//   payload: false             # shorthand for overrides.effects.payload_mass
 //   seed: 1
 //   procedure: {centre_speed_kph: 56, band_kph: 6, tip_in_pedal: 0.35, stab_pedal: 0.5, stab_s: 0.5}
 //   grade: {t_s: [0, 30, 60], percent: [0, 2, 0]}
@@ -26,6 +31,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "twin/params.hpp"
 #include "twin/simulator.hpp"
@@ -64,8 +71,6 @@ struct Scenario {
   int gear = 3;
   std::vector<GearChange> gear_schedule;  // after t = 0, increasing times
   CalibrationKind calibration = CalibrationKind::normal;
-  bool awd = false;
-  bool payload = false;
   std::uint64_t seed = 1;
   double start_speed_kph = 0.0;   // 0: the procedure's centre speed + band (or 50 km/h)
   double pedal_rate_per_s = 4.0;  // how fast the driver moves the pedal
@@ -81,14 +86,15 @@ struct Scenario {
 
 struct ScenarioRun {
   Scenario scenario;
-  VehicleParams params;  // the vehicle with drive, payload and overrides applied
+  VehicleParams params;  // the vehicle file with the scenario's overrides (and shorthands) applied
+  // What the scenario set, as dotted vehicle-file keys with the values written ("effects.payload_mass":
+  // false, "sensors.tis_teeth": 36, "transmission.lash_deg": [...]); empty when it changed nothing.
+  nlohmann::ordered_json overrides = nlohmann::ordered_json::object();
 };
 
 // Loads a scenario over `vehicle`. Throws config::ConfigError listing every problem ("file:line: key: ...").
 [[nodiscard]] ScenarioRun load_scenario(const std::string& path, const VehicleParams& vehicle);
 [[nodiscard]] ScenarioRun load_scenario_text(const std::string& text, const std::string& origin,
                                              const VehicleParams& vehicle);
-// Applies the scenario's drive and payload choice to the vehicle's effects.
-void apply_setup(const Scenario& scenario, VehicleParams& params) noexcept;
 
 }  // namespace dl::twin

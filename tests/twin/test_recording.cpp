@@ -46,13 +46,12 @@ ScenarioRun procedure_run(int gear, double kph, CalibrationKind cal, int drive, 
   r.scenario.gear = gear;
   r.scenario.duration_s = duration_s;
   r.scenario.calibration = cal;
-  r.scenario.awd = drive == 1;
-  r.scenario.payload = drive == 2;
+  r.params.effects.awd_split = drive == 1;
+  r.params.effects.payload_mass = drive == 2;
   r.scenario.seed = static_cast<std::uint64_t>(gear * 1000 + kph);
   ProcedureSpec p;
   p.centre_speed_kph = kph;
   r.scenario.procedure = p;
-  apply_setup(r.scenario, r.params);
   return r;
 }
 
@@ -267,7 +266,9 @@ TEST_CASE("the truth file has exactly the issue's layout", "[twin][recording]") 
   const auto t = rec.truth();
   std::vector<std::string> keys;
   for (const auto& [k, v] : t.items()) keys.push_back(k);
-  CHECK(keys == std::vector<std::string>{"vehicle", "effects", "gears", "events"});
+  CHECK(keys == std::vector<std::string>{"vehicle", "effects", "overrides", "gears", "events"});
+  CHECK(t["overrides"].is_object());
+  CHECK(t["overrides"].empty());  // mixed_drive sets nothing: the vehicle file as it is
   CHECK(t["effects"].size() == 10);
   for (auto name : effect_names()) CHECK(t["effects"][std::string(name)].is_boolean());
   CHECK(t["gears"].size() == 4);  // 3, 4, 5, 6 of the schedule

@@ -17,9 +17,7 @@ const std::string damper_k = "torque_converter.damper.stage1_stiffness_nm_per_de
 ScenarioRun tito(int gear = 3) {
   SweepOptions o;
   o.gear = gear;
-  ScenarioRun run{tito_scenario(o), twin_test::vehicle()};
-  apply_setup(run.scenario, run.params);
-  return run;
+  return ScenarioRun{tito_scenario(o), twin_test::vehicle()};
 }
 
 SweepOptions options(int gear = 3) {

@@ -170,8 +170,7 @@ void register_sweep_commands(CLI::App& app) {
     twin::ScenarioRun run;
     std::string maneuver;
     if (scenario.empty()) {
-      run = {twin::tito_scenario(o), vehicle};
-      twin::apply_setup(run.scenario, run.params);
+      run = {twin::tito_scenario(o), vehicle, {}};
       char buf[200];
       std::snprintf(buf, sizeof buf, "gear %d, built-in TITO: pedal %.2f at %.1f s from %.0f km/h, tip-out at %.1f s",
                     o.gear, o.tip_in_pedal, o.tip_in_s, o.start_speed_kph, o.tip_out_s);
