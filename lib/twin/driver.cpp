@@ -98,12 +98,16 @@ DriverCommand Driver::update(double t_s, double dt_s, double speed_mps, double d
   for (const auto& g : s_.gear_schedule) {
     if (g.t_s <= t_s) c.gear = g.gear;
   }
+  for (const auto& l : s_.lockup_schedule) {
+    if (l.t_s <= t_s) c.lockup = l.applied ? LockupCommand::applied : LockupCommand::open;
+  }
   if (s_.grade) {
     const double percent = interpolate(s_.grade->x, s_.grade->percent, s_.grade->by_distance ? distance_m : t_s);
     c.grade_rad = std::atan(percent / 100.0);
   }
   if (s_.profile && s_.profile->torque) {
     c.torque_mode = true;
+    c.request_mode = s_.profile->request;
     c.torque_nm = interpolate(s_.profile->t_s, s_.profile->value, t_s);
     detect(t_s, c.torque_nm, 0.0, c.gear);
     return c;
@@ -119,12 +123,15 @@ DriverCommand Driver::update(double t_s, double dt_s, double speed_mps, double d
 
 void apply_command(Simulator& sim, const DriverCommand& c) {
   if (c.gear != sim.model().gear()) sim.set_gear(c.gear);
-  if (c.torque_mode) {
+  if (c.request_mode) {
+    sim.set_torque_request(c.torque_nm);
+  } else if (c.torque_mode) {
     sim.set_torque_demand(c.torque_nm);
   } else {
     sim.set_pedal(c.pedal);
   }
   sim.set_grade(c.grade_rad);
+  sim.set_lockup_command(c.lockup);
 }
 
 }  // namespace dl::twin

@@ -30,7 +30,9 @@ struct DriveEvent {
 struct DriverCommand {
   double pedal = 0.0;
   bool torque_mode = false;
+  bool request_mode = false;  // torque_nm is the ECU's limited request (ProfileSpec::request)
   double torque_nm = 0.0;
+  LockupCommand lockup = LockupCommand::schedule;
   int gear = 3;
   double grade_rad = 0.0;
 };

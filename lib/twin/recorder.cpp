@@ -169,6 +169,12 @@ double earliest_due(const std::vector<TxMessage>& tx) noexcept {
   return std::min(std::min(m[0], m[1]), std::min(m[2], m[3]));
 }
 
+// The first slot at or after t = 0 on the grid of slots through `slot_s`, `cycle_s` apart.
+double first_slot_s(double slot_s, double cycle_s) noexcept {
+  const double phase = std::fmod(slot_s, cycle_s);
+  return phase < 0.0 ? phase + cycle_s : phase;
+}
+
 // Shafts with a tone wheel, in the order of the sensors array.
 enum Wheel : std::size_t { w_engine, w_tis, w_tos, w_diff, w_rl, w_rr, w_fl, w_fr, wheel_count };
 
@@ -279,6 +285,9 @@ struct Recorder::Impl {
       t.jitter_s = *timing.jitter_s;
       max_jitter_s = std::max(max_jitter_s, t.jitter_s);
       t.next_s = std::round(rng.uniform() * t.cycle_s * 1e4) * 1e-4;  // each node starts at its own phase
+      for (const FirstFrame& f : options.first_frames) {
+        if (f.id == m.id && f.extended == m.extended) t.next_s = first_slot_s(f.t_s - t.latency_s, t.cycle_s);
+      }
       for (std::size_t i = 0; i < t.codec->signal_count(); ++i) {
         Binding b;
         b.signal = static_cast<std::uint32_t>(i);

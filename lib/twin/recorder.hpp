@@ -38,8 +38,19 @@
 
 namespace dl::twin {
 
+// A message's first frame as seen in some recording (s after t = 0). Given, the recorder sends
+// that message on the same slots (first frame less the message's latency, modulo its cycle)
+// instead of a seeded phase: a replay of a recording then samples its sensors when the vehicle's
+// did (explain/replay.hpp).
+struct FirstFrame {
+  std::uint32_t id = 0;
+  bool extended = false;
+  double t_s = 0.0;
+};
+
 struct RecorderOptions {
   double epoch_s = 1700000000.0;  // timestamp of t = 0
+  std::vector<FirstFrame> first_frames;
 };
 
 struct RecordingStats {

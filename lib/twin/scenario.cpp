@@ -114,11 +114,13 @@ void read_profile(Reader& r, const YAML::Node& n, Scenario& s) {
   if (!r.keys(n, "profile", {"type", "t_s", "value"})) return;
   ProfileSpec p;
   const YAML::Node type = n["type"];
-  if (!type || !type.IsScalar() || (type.Scalar() != "pedal" && type.Scalar() != "torque")) {
-    r.fail(type ? type : n, "profile.type", "expected pedal or torque");
+  if (!type || !type.IsScalar() ||
+      (type.Scalar() != "pedal" && type.Scalar() != "torque" && type.Scalar() != "request")) {
+    r.fail(type ? type : n, "profile.type", "expected pedal, torque or request");
     return;
   }
-  p.torque = type.Scalar() == "torque";
+  p.request = type.Scalar() == "request";
+  p.torque = type.Scalar() == "torque" || p.request;
   if (!n["t_s"] || !n["value"]) {
     r.fail(n, "profile", "needs t_s and value lists");
     return;
@@ -166,6 +168,26 @@ void read_gears(Reader& r, const YAML::Node& n, Scenario& s) {
         r.integer(n[i]["gear"], key + ".gear", 1, config::max_gears, c.gear)) {
       if (!s.gear_schedule.empty() && c.t_s <= s.gear_schedule.back().t_s) r.fail(n[i], key + ".t_s", "must increase");
       s.gear_schedule.push_back(c);
+    }
+  }
+}
+
+void read_lockup(Reader& r, const YAML::Node& n, Scenario& s) {
+  if (!n.IsSequence()) {
+    r.fail(n, "lockup_schedule", "expected a list of {t_s, applied}");
+    return;
+  }
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const std::string key = "lockup_schedule[" + std::to_string(i) + "]";
+    if (!r.keys(n[i], key, {"t_s", "applied"}) || !n[i]["t_s"] || !n[i]["applied"]) {
+      if (n[i].IsMap()) r.fail(n[i], key, "needs t_s and applied");
+      continue;
+    }
+    LockupChange c;
+    if (r.number(n[i]["t_s"], key + ".t_s", 0, 36000, c.t_s) && r.flag(n[i]["applied"], key + ".applied", c.applied)) {
+      if (!s.lockup_schedule.empty() && c.t_s <= s.lockup_schedule.back().t_s)
+        r.fail(n[i], key + ".t_s", "must increase");
+      s.lockup_schedule.push_back(c);
     }
   }
 }
@@ -266,7 +288,7 @@ ScenarioRun load_scenario_text(const std::string& text, const std::string& origi
   s.origin = origin;
   const std::set<std::string> top{"name",      "duration_s", "gear",  "gear_schedule",   "calibration",
                                   "drive",     "payload",    "seed",  "start_speed_kph", "pedal_rate_per_s",
-                                  "procedure", "profile",    "grade", "overrides"};
+                                  "procedure", "profile",    "grade", "overrides",       "lockup_schedule"};
   if (!r.keys(root, "", top)) {
     if (!root.IsMap()) throw ConfigError(std::move(r.problems));
   }
@@ -274,6 +296,7 @@ ScenarioRun load_scenario_text(const std::string& text, const std::string& origi
   if (root["duration_s"]) r.number(root["duration_s"], "duration_s", 1, 36000, s.duration_s);
   if (root["gear"]) r.integer(root["gear"], "gear", 1, config::max_gears, s.gear);
   if (root["gear_schedule"]) read_gears(r, root["gear_schedule"], s);
+  if (root["lockup_schedule"]) read_lockup(r, root["lockup_schedule"], s);
   if (root["calibration"]) {
     bool sport = false;
     read_choice(r, root["calibration"], "calibration", "normal", "sport", sport);

@@ -4,10 +4,11 @@
 // dissertation's road test, Table 2 and Fig. 3-4: in a fixed gear around a centre speed, coast
 // down to centre - band, tip in until centre + band, tip out, coast to the centre, a throttle
 // stab shorter than 1 s, coast again, repeat) or a `profile` (pedal or engine-torque demand
-// against time, piecewise linear). Optional: a gear schedule, a grade profile (percent against
-// time or distance), the calibration (normal/sport), a seed for sensor noise and bus timing,
-// and `overrides`: any subset of the vehicle file (parameters and effects), validated exactly
-// like the vehicle file. Unknown keys and bad values are errors naming file:line and the key.
+// against time, piecewise linear; `type: request` is an ECU torque request, e.g. a recorded one,
+// that bypasses the torque map and ramp limiter). Optional: a gear schedule, a lock-up schedule, a grade profile
+// (percent against time or distance), the calibration (normal/sport), a seed for sensor noise and bus timing, and
+// `overrides`: any subset of the vehicle file (parameters and effects), validated exactly like the vehicle file.
+// Unknown keys and bad values are errors naming file:line and the key.
 //
 // One owner per physical switch: the vehicle file owns the vehicle, and a scenario changes it
 // only through `overrides`. `drive: 4wd|2wd` and `payload: true|false` are shorthands for
@@ -24,6 +25,7 @@
 //   seed: 1
 //   procedure: {centre_speed_kph: 56, band_kph: 6, tip_in_pedal: 0.35, stab_pedal: 0.5, stab_s: 0.5}
 //   grade: {t_s: [0, 30, 60], percent: [0, 2, 0]}
+//   lockup_schedule: [{t_s: 0, applied: true}, {t_s: 12.5, applied: false}]
 //   overrides: {effects: {tc_slip: false}, engine: {torque_delay_s: 0.05}}
 #pragma once
 
@@ -48,7 +50,9 @@ struct ProcedureSpec {
 };
 
 struct ProfileSpec {
-  bool torque = false;  // false: pedal in [0, 1]; true: engine torque demand in Nm
+  bool torque = false;   // false: pedal in [0, 1]; true: engine torque in Nm
+  bool request = false;  // torque only (`type: request`): the ECU's limited request, past the
+                         // torque map and ramp limiter (a recorded one); else a demand they shape
   std::vector<double> t_s;
   std::vector<double> value;
 };
@@ -64,12 +68,20 @@ struct GearChange {
   int gear = 3;
 };
 
+// From t_s on the lock-up clutch is commanded open or applied instead of following the TCM's
+// schedule (a recording's lock-up state replayed); before the first change the schedule rules.
+struct LockupChange {
+  double t_s = 0.0;
+  bool applied = true;
+};
+
 struct Scenario {
   std::string name;
   std::string origin;  // file it came from
   double duration_s = 60.0;
   int gear = 3;
-  std::vector<GearChange> gear_schedule;  // after t = 0, increasing times
+  std::vector<GearChange> gear_schedule;      // after t = 0, increasing times
+  std::vector<LockupChange> lockup_schedule;  // increasing times; empty: the TCM's own schedule
   CalibrationKind calibration = CalibrationKind::normal;
   std::uint64_t seed = 1;
   double start_speed_kph = 0.0;   // 0: the procedure's centre speed + band (or 50 km/h)

@@ -92,6 +92,7 @@ void Simulator::initialise(double speed_mps, double engine_torque_nm) noexcept {
   if (engine_torque_nm >= drag && engine_torque_nm <= full) {
     pedal_ = (engine_torque_nm - drag) / std::max(full - drag, 1e-9);
     demand_active_ = false;
+    request_active_ = false;
   } else {
     pedal_ = 0.0;
     set_torque_demand(engine_torque_nm);
@@ -148,7 +149,9 @@ void Simulator::update_lockup(double dt) noexcept {
   // 3 km/h of hysteresis keeps the schedule from chattering at the threshold.
   if (lockup_scheduled_ && kph < lu.min_speed_kph - 3.0) lockup_scheduled_ = false;
   if (!lockup_scheduled_ && kph >= lu.min_speed_kph) lockup_scheduled_ = true;
-  const bool scheduled = lockup_scheduled_ && model_.gear() >= static_cast<int>(lu.min_gear);
+  const bool scheduled = lockup_command_ == LockupCommand::schedule
+                             ? lockup_scheduled_ && model_.gear() >= static_cast<int>(lu.min_gear)
+                             : lockup_command_ == LockupCommand::applied;
   const double target =
       scheduled ? std::min(lu.capacity_max_nm,
                            lu.capacity_margin * std::max(std::abs(limited_nm_), std::abs(in_.cmd_start_nm)) +
@@ -168,7 +171,7 @@ void Simulator::ecu_tick() noexcept {
   const double t = time_s();
   const double rpm = x_[vel(dof_engine)] * rpm_per_rad_s;
   const double request = demand_active_ ? demand_nm_ : model_.torque_map_nm(pedal_, rpm);
-  limited_nm_ = ramp_limit(request, period);
+  limited_nm_ = request_active_ ? request_nm_ : ramp_limit(request, period);
 
   line_head_ = (line_head_ + 1) % delay_line_.size();
   delay_line_[line_head_] = limited_nm_;
@@ -290,7 +293,7 @@ Observables Simulator::observe() const noexcept {
   o.vehicle_speed_mps = v[dof_chassis];
   o.seat_accel_mps2 = f[vel(dof_body)] * inv[vel(dof_body)];
   o.chassis_accel_mps2 = f[vel(dof_chassis)] * inv[vel(dof_chassis)];
-  o.pedal = demand_active_ ? 0.0 : pedal_;
+  o.pedal = demand_active_ || request_active_ ? 0.0 : pedal_;
   o.torque_request_nm = limited_nm_;
   o.engine_torque_nm = probe.engine_torque_nm;
   o.can_engine_torque_nm = can_nm_;

@@ -34,6 +34,11 @@ namespace dl::twin {
 
 enum class CalibrationKind : std::uint8_t { normal, sport };
 
+// Who decides whether the lock-up clutch is applied: the TCM's own schedule (speed and gear), or
+// an outside command (a recording's lock-up state replayed): open releases the capacity, applied
+// commands it as the schedule would (the clutch may still slip when the torque exceeds it).
+enum class LockupCommand : std::uint8_t { schedule, open, applied };
+
 struct LashObservation {
   double deflection_deg = 0.0;  // relative angle across the element (its plane), 0 = gap centre
   double half_gap_deg = 0.0;
@@ -85,17 +90,28 @@ class Simulator {
   // ECU settled there (pedal chosen to request that torque, or a torque demand when none can).
   void initialise(double speed_mps, double engine_torque_nm) noexcept;
 
-  // Driver pedal in [0, 1], read at the next ECU task; ends a torque demand.
+  // Driver pedal in [0, 1], read at the next ECU task; ends a torque demand or request.
   void set_pedal(double pedal) noexcept {
     pedal_ = pedal;
     demand_active_ = false;
+    request_active_ = false;
   }
   // Bypasses the torque map: the ECU requests this torque (still ramp-limited and delayed).
   void set_torque_demand(double nm) noexcept {
     demand_nm_ = nm;
     demand_active_ = true;
+    request_active_ = false;
   }
   void clear_torque_demand() noexcept { demand_active_ = false; }
+  // Bypasses the torque map and the ramp limiter: this is the limiter's output (a recorded ECU
+  // request, which already shows the vehicle's own driveability calibration); the transport
+  // delay and build-up lag still apply. Ends with set_pedal or set_torque_demand.
+  void set_torque_request(double nm) noexcept {
+    request_nm_ = nm;
+    request_active_ = true;
+    demand_active_ = false;
+  }
+  void set_lockup_command(LockupCommand command) noexcept { lockup_command_ = command; }
   void set_grade(double rad) noexcept;
 
   void step() noexcept;
@@ -137,6 +153,9 @@ class Simulator {
   double pedal_ = 0.0;
   double demand_nm_ = 0.0;
   bool demand_active_ = false;
+  double request_nm_ = 0.0;
+  bool request_active_ = false;
+  LockupCommand lockup_command_ = LockupCommand::schedule;
   double limited_nm_ = 0.0;
   double hold_left_s_ = 0.0;
   bool hold_done_ = false;

@@ -108,16 +108,17 @@ TEST_CASE("scenario: a shorthand beside its override is an error naming both", "
   const std::string e = load_error(both, twin_test::vehicle());
   CHECK(e.find("sc.yaml:") != std::string::npos);
   CHECK(e.find("payload: also set by overrides.effects.payload_mass") != std::string::npos);
-  const std::string drive = load_error(profile_text + "drive: 4wd\noverrides: {effects: {awd_split: true}}\n",
-                                       twin_test::vehicle());
+  const std::string drive =
+      load_error(profile_text + "drive: 4wd\noverrides: {effects: {awd_split: true}}\n", twin_test::vehicle());
   CHECK(drive.find("drive: also set by overrides.effects.awd_split") != std::string::npos);
 }
 
 TEST_CASE("scenario: overrides are listed with their keys and values for the truth", "[twin][scenario]") {
-  const ScenarioRun run = load_scenario_text(
-      profile_text + "overrides:\n  effects: {tc_slip: false}\n  engine: {torque_delay_s: 0.05}\n"
-                     "  transmission: {lash_deg: [7, 4.6, 3.3, 2.7, 2.3, 1.95, 1.5, 1.3, 1.05, 0.9]}\n",
-      "sc.yaml", twin_test::vehicle());
+  const ScenarioRun run =
+      load_scenario_text(profile_text +
+                             "overrides:\n  effects: {tc_slip: false}\n  engine: {torque_delay_s: 0.05}\n"
+                             "  transmission: {lash_deg: [7, 4.6, 3.3, 2.7, 2.3, 1.95, 1.5, 1.3, 1.05, 0.9]}\n",
+                         "sc.yaml", twin_test::vehicle());
   CHECK_FALSE(run.params.effects.tc_slip);
   CHECK(run.params.engine.torque_delay_s == 0.05);
   CHECK(run.overrides["effects.tc_slip"] == false);
