@@ -322,6 +322,7 @@ void Pipeline::process_row(const dsp::GridRow& row) noexcept {
     first_row_ns_ = row.t_ns;
     have_row_ = true;
   }
+  if (row_observer_ != nullptr) row_observer_(row_observer_context_, row);
   fill_detector_row(row);
   check_tcc(row);
   run_vdv(row);

@@ -231,6 +231,12 @@ struct MessageHealth {
 using EventWindowObserver = void (*)(void* context, const EventResult& result,
                                      const detect::EventWindow& window) noexcept;
 
+// Offline consumers of the grid itself (the explainer's replay, which compares a recording with a
+// simulation of it on one time base) observe every row the channel bank releases, before the
+// detector sees it. Same contract as the event observer: inside push() and finish(), must not
+// throw, may allocate; off by default (one null test per row).
+using GridRowObserver = void (*)(void* context, const dsp::GridRow& row) noexcept;
+
 class Pipeline {
  public:
   // Compiles the binding against `codec` (which must outlive the pipeline) and configures every
@@ -256,6 +262,10 @@ class Pipeline {
   void set_event_window_observer(EventWindowObserver observer, void* context) noexcept {
     observer_ = observer;
     observer_context_ = context;
+  }
+  void set_grid_row_observer(GridRowObserver observer, void* context) noexcept {
+    row_observer_ = observer;
+    row_observer_context_ = context;
   }
 
   bool pop_event(EventResult& out) noexcept { return events_.pop(out); }
@@ -372,6 +382,8 @@ class Pipeline {
 
   EventWindowObserver observer_ = nullptr;
   void* observer_context_ = nullptr;
+  GridRowObserver row_observer_ = nullptr;
+  void* row_observer_context_ = nullptr;
 
   OutputRing<EventResult> events_;
   OutputRing<VdvWindowResult> windows_;
