@@ -134,11 +134,31 @@ TEST_CASE("layering: the rule checker catches what the issue forbids", "[arch]")
       {"twin/sweep.cpp", 13, "pipeline/pipeline.hpp"},
       {"pipeline/pipeline_config.cpp", 14, "twin/params.hpp"},  // the analyzer owns its vehicle
       {"newstage/x.cpp", 15, "can/codec.hpp"},                  // a folder without a rule
+      {"pipeline/pipeline.cpp", 16, "explain/replay.hpp"},      // explain sits on top: nothing below
+      {"twin/recorder.cpp", 17, "explain/replay.hpp"},          //   it, the twin included, uses it
+      {"can/candump.cpp", 18, "explain/replay.hpp"},
   };
   const std::vector<std::string> broken = violations(bad, {});
   CHECK(broken.size() == bad.size());
   const std::vector<IncludeLine> good{{"twin/recorder.cpp", 1, "can/codec.hpp"},
                                       {"rom/rom_store.hpp", 2, "estimate/stats.hpp"},
-                                      {"pipeline/pipeline.hpp", 3, "rom/rom_store.hpp"}};
+                                      {"pipeline/pipeline.hpp", 3, "rom/rom_store.hpp"},
+                                      {"explain/replay.cpp", 4, "twin/recorder.hpp"},
+                                      {"explain/replay.hpp", 5, "pipeline/pipeline_config.hpp"}};
   CHECK(violations(good, {}).empty());
+}
+
+// The daemon is the analysis path in a process: the twin and the explainer stay out of it.
+TEST_CASE("layering: the daemon includes neither the twin nor the explainer", "[arch]") {
+  const std::filesystem::path daemon = std::filesystem::path(DRIVELINE_SOURCE_DIR) / "daemon";
+  const std::vector<IncludeLine> includes = read_includes(daemon);
+  REQUIRE(includes.size() > 10);  // the scan saw the daemon's sources
+  std::string text;
+  for (const IncludeLine& inc : includes) {
+    const std::string to = folder_of(inc.target);
+    if (to == "twin" || to == "explain")
+      text += "daemon/" + inc.file + ":" + std::to_string(inc.line) + ": includes " + inc.target + "\n";
+  }
+  INFO(text);
+  CHECK(text.empty());
 }

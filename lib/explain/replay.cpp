@@ -1,0 +1,341 @@
+// replay.cpp — recording -> grid rows -> twin input -> simulated recording -> grid rows -> traces.
+#include "explain/replay.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <map>
+#include <stdexcept>
+
+#include "can/candump.hpp"
+#include "can/codec.hpp"
+#include "detect/projection.hpp"
+#include "dsp/iso2631.hpp"
+#include "pipeline/pipeline.hpp"
+#include "twin/recorder.hpp"
+
+namespace dl::explain {
+
+namespace {
+
+using dsp::Channel;
+constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+
+// Every dsp channel of one run on the grid, NaN where a row had it invalid (or no row came).
+struct ChannelGrid {
+  std::int64_t t0_ns = 0;
+  double period_ns = 0.0;
+  bool have_origin = false;
+  std::array<std::vector<double>, dsp::channel_count> value;
+
+  [[nodiscard]] std::size_t size() const noexcept { return value[0].size(); }
+  [[nodiscard]] const std::vector<double>& operator[](Channel c) const noexcept { return value[dsp::index(c)]; }
+  [[nodiscard]] double t_s(std::size_t i, std::int64_t origin_ns) const noexcept {
+    return (static_cast<double>(t0_ns - origin_ns) + static_cast<double>(i) * period_ns) * 1e-9;
+  }
+  // Rows before the origin, or behind the last one (a clock jump backwards), are left out.
+  void add(const dsp::GridRow& row) {
+    if (!have_origin) {
+      t0_ns = row.t_ns;
+      have_origin = true;
+    }
+    const double k = std::round(static_cast<double>(row.t_ns - t0_ns) / period_ns);
+    if (k < static_cast<double>(size())) return;
+    const auto at = static_cast<std::size_t>(k);
+    for (auto& v : value) v.resize(at, nan);
+    for (std::size_t c = 0; c < dsp::channel_count; ++c) {
+      const auto ch = static_cast<Channel>(c);
+      value[c].push_back(row.valid(ch) ? row[ch] : nan);
+    }
+  }
+  void resize(std::size_t n) {
+    for (auto& v : value) v.resize(n, nan);
+  }
+};
+
+void on_row(void* context, const dsp::GridRow& row) noexcept { static_cast<ChannelGrid*>(context)->add(row); }
+
+using FrameFeed = std::function<void(const std::function<void(const can::CanFrame&)>&)>;
+
+struct PipelineRun {
+  std::int64_t first_frame_ns = 0;
+  std::uint64_t frames = 0;
+  std::vector<ReplayEvent> events;
+  std::map<std::uint64_t, std::int64_t> first_ns;  // per id (bit 32: extended): its first frame
+};
+
+// Runs the analyzer's pipeline over the frames `feed` produces, every grid row into `grid`.
+PipelineRun read_grid(const can::Codec& codec, const pipeline::PipelineConfig& config, const FrameFeed& feed,
+                      ChannelGrid& grid) {
+  pipeline::Pipeline p(codec, config);
+  grid.period_ns = 1e9 / config.bank.grid_rate_hz;
+  p.set_grid_row_observer(&on_row, &grid);
+  PipelineRun run;
+  const auto drain = [&] {
+    pipeline::EventResult r;
+    while (p.pop_event(r)) run.events.push_back({r.event.type, r.event.t_ns, r.event.gear});
+  };
+  feed([&](const can::CanFrame& f) {
+    run.first_ns.try_emplace(f.id | (f.is_extended() ? 1ULL << 32 : 0ULL), f.timestamp_ns);
+    p.push(f);
+    drain();
+  });
+  p.finish();
+  drain();
+  run.first_frame_ns = p.first_frame_ns();
+  run.frames = p.diagnostics().frames;
+  return run;
+}
+
+// The first finite value of `v`, or NaN.
+double first_finite(const std::vector<double>& v) {
+  const auto it = std::find_if(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+  return it == v.end() ? nan : *it;
+}
+
+// Recorded torque request (Nm) or pedal (fraction) against twin time, read `advance_s` ahead.
+twin::ProfileSpec input_profile(const ChannelGrid& g, std::int64_t origin_ns, bool torque, double advance_s) {
+  twin::ProfileSpec p;
+  p.torque = p.request = torque;
+  const std::vector<double>& v = g[torque ? Channel::engine_torque_nm : Channel::pedal_pct];
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (!std::isfinite(v[i])) continue;
+    p.t_s.push_back(g.t_s(i, origin_ns) - advance_s);
+    p.value.push_back(torque ? v[i] : std::clamp(v[i] / 100.0, 0.0, 1.0));
+  }
+  return p;
+}
+
+// Gear and lock-up schedules: a change wherever the recorded channel changes.
+void input_schedules(const ChannelGrid& g, std::int64_t origin_ns, twin::Scenario& s) {
+  const std::vector<double>& gear = g[Channel::gear];
+  const std::vector<double>& tcc = g[Channel::tcc_locked];
+  int last_gear = 0;
+  int last_tcc = -1;
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    const double t = std::max(0.0, g.t_s(i, origin_ns));
+    const long k = std::isfinite(gear[i]) ? std::lround(gear[i]) : 0;
+    if (k >= 1 && k <= config::max_gears && k != last_gear) {  // 0 (neutral, mid-shift): keep the gear
+      if (last_gear == 0) {
+        s.gear = static_cast<int>(k);
+      } else {
+        s.gear_schedule.push_back({t, static_cast<int>(k)});
+      }
+      last_gear = static_cast<int>(k);
+    }
+    const int applied = std::isfinite(tcc[i]) ? (std::lround(tcc[i]) > 0 ? 1 : 0) : last_tcc;
+    if (applied != last_tcc && applied >= 0) {
+      if (s.lockup_schedule.empty() || t > s.lockup_schedule.back().t_s) {
+        s.lockup_schedule.push_back({t, applied == 1});
+      } else {
+        s.lockup_schedule.back().applied = applied == 1;
+      }
+      last_tcc = applied;
+    }
+  }
+}
+
+// Vehicle speed at the first row: the ABS reference, else TOS through the final drive.
+double start_speed_kph(const ChannelGrid& g, const pipeline::PipelineConfig& c) {
+  const double v = first_finite(g[Channel::vehicle_speed_kph]);
+  if (std::isfinite(v)) return v;
+  const double tos = first_finite(g[Channel::toss_rpm]);
+  if (!std::isfinite(tos) || !(c.detector.ratios.final_drive > 0.0) || !(c.tire_radius_m > 0.0)) return nan;
+  return tos / c.detector.ratios.final_drive * (2.0 * M_PI / 60.0) * c.tire_radius_m * 3.6;
+}
+
+// The recording's inputs as a twin scenario over `vehicle`, its sensors noise-free.
+twin::ScenarioRun build_input(const ChannelGrid& g, const PipelineRun& rec, const pipeline::AnalyzerConfig& analyzer,
+                              const twin::VehicleParams& vehicle, const std::string& origin, double advance_s,
+                              const ReplayOptions& options) {
+  const pipeline::PipelineConfig& c = analyzer.pipeline;
+  const bool torque = c.channels[dsp::index(Channel::engine_torque_nm)].has_value();
+  twin::ScenarioRun run{twin::Scenario{}, vehicle, {}};
+  twin::Scenario& s = run.scenario;
+  s.name = "replay";
+  s.origin = origin;
+  s.seed = options.seed;
+  s.profile = input_profile(g, rec.first_frame_ns, torque, advance_s);
+  if (s.profile->t_s.size() < 2) throw std::runtime_error(origin + ": replay: no valid engine torque or pedal samples");
+  input_schedules(g, rec.first_frame_ns, s);
+  if (s.gear_schedule.empty() && !std::isfinite(first_finite(g[Channel::gear])))
+    throw std::runtime_error(origin + ": replay: no valid gear samples (the replay needs channels.gear)");
+  s.start_speed_kph = start_speed_kph(g, c);
+  if (!(s.start_speed_kph >= 1.0))
+    throw std::runtime_error(origin + ": replay: the recording starts at rest or without a vehicle speed; not replayed");
+  const double mode = first_finite(g[Channel::drive_mode]);
+  s.calibration = mode == 1.0 ? twin::CalibrationKind::sport : twin::CalibrationKind::normal;
+  s.duration_s = g.t_s(g.size() - 1, rec.first_frame_ns) + options.tail_s;
+  twin::SensorsSection& sn = run.params.sensors;  // the expected measurement: no noise, no tooth errors
+  sn.prop_torque_noise_nm = sn.seat_accel_noise_mps2 = sn.long_accel_noise_mps2 = 0.0;
+  sn.engine_pitch_error_rms = sn.tis_pitch_error_rms = sn.tos_pitch_error_rms = 0.0;
+  sn.diff_pitch_error_rms = sn.wheel_pitch_error_rms = 0.0;
+  return run;
+}
+
+// The input channel's message cycle (the DBC's GenMsgCycleTime), or 0 when the DBC gives none.
+double input_cycle_s(const pipeline::PipelineConfig& c) {
+  const bool torque = c.channels[dsp::index(Channel::engine_torque_nm)].has_value();
+  return c.bank.channel[dsp::index(torque ? Channel::engine_torque_nm : Channel::pedal_pct)].nominal_cycle_s;
+}
+
+// The compared traces from one run's grid, speeds onto the TIS plane with that run's gear.
+GridTraces project(const ChannelGrid& g, const detect::DrivelineRatios& ratios) {
+  GridTraces t;
+  t.t0_ns = g.t0_ns;
+  t.rate_hz = 1e9 / g.period_ns;
+  for (auto& v : t.value) v.assign(g.size(), nan);
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    const double gear = g[Channel::gear][i];
+    const detect::TisScale k = detect::tis_scale(ratios, std::isfinite(gear) ? static_cast<int>(std::lround(gear)) : 0);
+    const double tos = k.valid() ? k.tos : nan;
+    const double road = k.valid() ? k.road : nan;
+    const double rl = g[Channel::wheel_rl_rpm][i];
+    const double rr = g[Channel::wheel_rr_rpm][i];
+    const double wheel = std::isfinite(rl) && std::isfinite(rr) ? 0.5 * (rl + rr) : (std::isfinite(rl) ? rl : rr);
+    t.value[index(Trace::tis_rpm)][i] = g[Channel::tiss_rpm][i];
+    t.value[index(Trace::tos_rpm)][i] = g[Channel::toss_rpm][i] * tos;
+    t.value[index(Trace::diff_rpm)][i] = g[Channel::diff_speed_rpm][i] * road;
+    t.value[index(Trace::wheel_rpm)][i] = wheel * road;
+    t.value[index(Trace::engine_rpm)][i] = g[Channel::engine_speed_rpm][i];
+    t.value[index(Trace::prop_torque_nm)][i] = g[Channel::prop_torque_nm][i];
+    t.value[index(Trace::seat_accel_mps2)][i] = g[Channel::seat_accel_x_g][i] * dsp::standard_gravity_mps2;
+  }
+  return t;
+}
+
+struct Recorded {
+  ChannelGrid grid;
+  PipelineRun run;
+};
+
+// One simulation of the recording's input, read `advance_s` ahead, into `out` (all but events).
+void simulate(const Recorded& rec, const can::Codec& codec, const pipeline::AnalyzerConfig& analyzer,
+              const twin::VehicleParams& vehicle, const std::string& origin, double advance_s,
+              const ReplayOptions& options, Replay& out) {
+  out.input_advance_s = advance_s;
+  out.input = build_input(rec.grid, rec.run, analyzer, vehicle, origin, advance_s, options);
+  out.torque_input = out.input.scenario.profile->request;
+  twin::RecorderOptions ro{static_cast<double>(rec.run.first_frame_ns) * 1e-9, {}};
+  for (const auto& [key, t_ns] : rec.run.first_ns) {  // the recording's own bus slots
+    ro.first_frames.push_back({static_cast<std::uint32_t>(key), (key >> 32) != 0,
+                               static_cast<double>(t_ns - rec.run.first_frame_ns) * 1e-9});
+  }
+  twin::Recorder recorder(out.input, analyzer.dbc, ro);
+  ChannelGrid sim_grid;
+  sim_grid.t0_ns = rec.grid.t0_ns;  // the recording's grid, tick for tick
+  sim_grid.have_origin = true;
+  const PipelineRun sim = read_grid(
+      codec, analyzer.pipeline, [&](const auto& sink) { (void)recorder.run(sink); }, sim_grid);
+  sim_grid.resize(rec.grid.size());
+  out.simulated_frames = sim.frames;
+  out.simulated = project(sim_grid, analyzer.pipeline.detector.ratios);
+}
+
+// What the input alignment minimises: the speeds' and the prop torque's NRMSE^2 over the events.
+double misfit(const Replay& r) {
+  const auto fit = fit_over_events(r);
+  double sum = 0.0;
+  for (Trace t : {Trace::tis_rpm, Trace::tos_rpm, Trace::prop_torque_nm}) {
+    if (fit[index(t)].samples > 0) sum += fit[index(t)].nrmse * fit[index(t)].nrmse;
+  }
+  return sum;
+}
+
+// The input's sampling phase (see the note), fitted: the advance in [0, one input cycle] with the
+// least misfit, from five replays a quarter cycle apart and the vertex of a parabola through the
+// best three. Bounded to one cycle, so it cannot stand in for a longer torque delay.
+Replay fit_advance(const Recorded& rec, const can::Codec& codec, const pipeline::AnalyzerConfig& analyzer,
+                   const twin::VehicleParams& vehicle, const std::string& origin, const ReplayOptions& options,
+                   const Replay& base) {
+  const double cycle = input_cycle_s(analyzer.pipeline);
+  std::array<double, 5> cost{};
+  std::size_t best = 0;
+  Replay out = base;
+  Replay best_run = base;
+  for (std::size_t k = 0; k < cost.size(); ++k) {
+    simulate(rec, codec, analyzer, vehicle, origin, cycle * static_cast<double>(k) / 4.0, options, out);
+    cost[k] = misfit(out);
+    if (k == 0 || cost[k] < cost[best]) {
+      best = k;
+      best_run = out;
+    }
+  }
+  best_run.input_advance_fitted = true;
+  if (best == 0 || best + 1 == cost.size()) return best_run;
+  const double curvature = cost[best - 1] - 2.0 * cost[best] + cost[best + 1];
+  if (!(curvature > 0.0)) return best_run;
+  const double shift = 0.5 * (cost[best - 1] - cost[best + 1]) / curvature;  // in quarter cycles, |shift| <= 0.5
+  simulate(rec, codec, analyzer, vehicle, origin, cycle * (static_cast<double>(best) + shift) / 4.0, options, out);
+  out.input_advance_fitted = true;
+  return misfit(out) < cost[best] ? out : best_run;
+}
+
+Replay replay_feed(const FrameFeed& feed, const std::string& origin, const pipeline::AnalyzerConfig& analyzer,
+                   const twin::VehicleParams& vehicle, const ReplayOptions& options) {
+  const can::Codec codec(analyzer.dbc);
+  Recorded rec;
+  rec.run = read_grid(codec, analyzer.pipeline, feed, rec.grid);
+  if (rec.grid.size() < 2) throw std::runtime_error(origin + ": replay: the recording gave no analysis grid rows");
+  Replay out;
+  out.events = rec.run.events;
+  out.recorded_frames = rec.run.frames;
+  out.recorded = project(rec.grid, analyzer.pipeline.detector.ratios);
+  const double cycle = input_cycle_s(analyzer.pipeline);
+  if (options.input_advance_s || !options.fit_input_advance || out.events.empty() || !(cycle > 0.0)) {
+    simulate(rec, codec, analyzer, vehicle, origin, options.input_advance_s.value_or(0.5 * cycle), options, out);
+    return out;
+  }
+  return fit_advance(rec, codec, analyzer, vehicle, origin, options, out);
+}
+
+}  // namespace
+
+std::string_view trace_name(Trace t) noexcept {
+  switch (t) {
+    case Trace::tis_rpm:
+      return "tis_rpm";
+    case Trace::tos_rpm:
+      return "tos_rpm";
+    case Trace::diff_rpm:
+      return "diff_rpm";
+    case Trace::wheel_rpm:
+      return "wheel_rpm";
+    case Trace::engine_rpm:
+      return "engine_rpm";
+    case Trace::prop_torque_nm:
+      return "prop_torque_nm";
+    case Trace::seat_accel_mps2:
+      return "seat_accel_mps2";
+  }
+  return "?";
+}
+
+Replay replay_frames(std::span<const can::CanFrame> frames, const std::string& origin,
+                     const pipeline::AnalyzerConfig& analyzer, const twin::VehicleParams& vehicle,
+                     const ReplayOptions& options) {
+  return replay_feed(
+      [&](const auto& sink) {
+        for (const can::CanFrame& f : frames) sink(f);
+      },
+      origin, analyzer, vehicle, options);
+}
+
+Replay replay_log(const std::string& log_path, const pipeline::AnalyzerConfig& analyzer,
+                  const twin::VehicleParams& vehicle, const ReplayOptions& options) {
+  can::CandumpReader reader(log_path);
+  Replay r = replay_feed(
+      [&](const auto& sink) {
+        can::CanFrame f;
+        while (reader.next(f)) sink(f);
+      },
+      log_path, analyzer, vehicle, options);
+  if (reader.error_count() > 0 && !reader.diagnostics().empty()) {
+    throw std::runtime_error(reader.diagnostics().front().to_string() + " (" + std::to_string(reader.error_count()) +
+                             " bad lines; the replay needs the whole log)");
+  }
+  return r;
+}
+
+}  // namespace dl::explain
