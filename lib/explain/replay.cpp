@@ -136,13 +136,53 @@ void input_schedules(const ChannelGrid& g, std::int64_t origin_ns, twin::Scenari
   }
 }
 
-// Vehicle speed at the first row: the ABS reference, else TOS through the final drive.
+// A line through the valid samples of the first `span_s`: its value at row 0 and the rms scatter
+// about it (the start speed must not hang on one sample: a counted wheel speed's first reading
+// covers a partial cycle, and its later ones step by a tooth per cycle).
+struct StartLine {
+  double at0 = nan;
+  double scatter = std::numeric_limits<double>::infinity();
+};
+StartLine start_line(const std::vector<double>& v, double rate_hz, double scale, double span_s) {
+  double n = 0.0, st = 0.0, sv = 0.0, stt = 0.0, stv = 0.0;
+  const auto rows = std::min(v.size(), static_cast<std::size_t>(span_s * rate_hz));
+  for (std::size_t i = 0; i < rows; ++i) {
+    if (!std::isfinite(v[i])) continue;
+    const double t = static_cast<double>(i) / rate_hz;
+    const double x = scale * v[i];
+    n += 1.0;
+    st += t;
+    sv += x;
+    stt += t * t;
+    stv += t * x;
+  }
+  StartLine out;
+  const double det = n * stt - st * st;
+  if (n < 5.0 || !(det > 0.0)) return out;
+  const double slope = (n * stv - st * sv) / det;
+  out.at0 = (sv - slope * st) / n;
+  double r2 = 0.0;
+  for (std::size_t i = 0; i < rows; ++i) {
+    if (!std::isfinite(v[i])) continue;
+    const double r = scale * v[i] - out.at0 - slope * static_cast<double>(i) / rate_hz;
+    r2 += r * r;
+  }
+  out.scatter = std::sqrt(r2 / n);
+  return out;
+}
+
+// Vehicle speed at the first row (km/h): the ABS reference (the undriven wheels: no tire slip in
+// it), unless it scatters over the first 0.2 s (counted wheel speeds step by a tooth per
+// cycle) far more than TOS through the final drive and tire radius, which carries the slip.
 double start_speed_kph(const ChannelGrid& g, const pipeline::PipelineConfig& c) {
-  const double v = first_finite(g[Channel::vehicle_speed_kph]);
-  if (std::isfinite(v)) return v;
-  const double tos = first_finite(g[Channel::toss_rpm]);
-  if (!std::isfinite(tos) || !(c.detector.ratios.final_drive > 0.0) || !(c.tire_radius_m > 0.0)) return nan;
-  return tos / c.detector.ratios.final_drive * (2.0 * M_PI / 60.0) * c.tire_radius_m * 3.6;
+  const double rate_hz = 1e9 / g.period_ns;
+  constexpr double span_s = 0.2;
+  const StartLine abs = start_line(g[Channel::vehicle_speed_kph], rate_hz, 1.0, span_s);
+  const double fd = c.detector.ratios.final_drive;
+  const double tos_kph = fd > 0.0 && c.tire_radius_m > 0.0 ? (2.0 * M_PI / 60.0) * c.tire_radius_m * 3.6 / fd : 0.0;
+  const StartLine tos = tos_kph > 0.0 ? start_line(g[Channel::toss_rpm], rate_hz, tos_kph, span_s) : StartLine{};
+  constexpr double rough_kph = 0.3;
+  return abs.scatter > std::max(4.0 * tos.scatter, rough_kph) && std::isfinite(tos.at0) ? tos.at0 : abs.at0;
 }
 
 // The recording's inputs as a twin scenario over `vehicle`, its sensors noise-free.
@@ -163,7 +203,8 @@ twin::ScenarioRun build_input(const ChannelGrid& g, const PipelineRun& rec, cons
     throw std::runtime_error(origin + ": replay: no valid gear samples (the replay needs channels.gear)");
   s.start_speed_kph = start_speed_kph(g, c);
   if (!(s.start_speed_kph >= 1.0))
-    throw std::runtime_error(origin + ": replay: the recording starts at rest or without a vehicle speed; not replayed");
+    throw std::runtime_error(origin +
+                             ": replay: the recording starts at rest or without a vehicle speed; not replayed");
   const double mode = first_finite(g[Channel::drive_mode]);
   s.calibration = mode == 1.0 ? twin::CalibrationKind::sport : twin::CalibrationKind::normal;
   s.duration_s = g.t_s(g.size() - 1, rec.first_frame_ns) + options.tail_s;
@@ -219,8 +260,8 @@ void simulate(const Recorded& rec, const can::Codec& codec, const pipeline::Anal
   out.torque_input = out.input.scenario.profile->request;
   twin::RecorderOptions ro{static_cast<double>(rec.run.first_frame_ns) * 1e-9, {}};
   for (const auto& [key, t_ns] : rec.run.first_ns) {  // the recording's own bus slots
-    ro.first_frames.push_back({static_cast<std::uint32_t>(key), (key >> 32) != 0,
-                               static_cast<double>(t_ns - rec.run.first_frame_ns) * 1e-9});
+    ro.first_frames.push_back(
+        {static_cast<std::uint32_t>(key), (key >> 32) != 0, static_cast<double>(t_ns - rec.run.first_frame_ns) * 1e-9});
   }
   twin::Recorder recorder(out.input, analyzer.dbc, ro);
   ChannelGrid sim_grid;

@@ -9,7 +9,8 @@
 //      `request` profile (past the twin's torque map and ramp limiter, whose work the recording
 //      already shows; the twin's transport delay and build-up lag still act), or the pedal when
 //      no torque is bound; the gear schedule and the lock-up state (open / applied) as recorded;
-//      the start speed from the vehicle speed (else TOS) at the first row;
+//      the start speed from a line through the first 0.2 s of the vehicle speed (of TOS when the
+//      vehicle speed is counted too coarsely);
 //   3. records the twin with the analyzer's DBC and the vehicle file's sensors with their noise
 //      switched off (the expected measurement: tone-wheel counting, bridge and accelerometer
 //      filters, message timing and quantisation stay), epoch at the recording's first frame, every
