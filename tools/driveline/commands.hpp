@@ -13,6 +13,7 @@ void register_twin_commands(CLI::App& app);     // cmd_twin.cpp: modes / calibra
 void register_analyze_commands(CLI::App& app);  // cmd_analyze.cpp: analyze (the pipeline over a log)
 void register_sweep_commands(CLI::App& app);    // cmd_sweep.cpp: sweep (twin parameter perturbation, Tables 12-13)
 void register_rom_commands(CLI::App& app);      // cmd_rom.cpp: rom decode (what the controller receives)
+void register_explain_commands(CLI::App& app);  // cmd_explain.cpp: explain (partial: the twin replay's residuals)
 
 // Exit codes shared by all sub-commands.
 inline constexpr int exit_ok = 0;

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   dl::cli::register_analyze_commands(app);
   dl::cli::register_sweep_commands(app);
   dl::cli::register_rom_commands(app);
+  dl::cli::register_explain_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
