@@ -49,8 +49,7 @@ TEST_CASE("explain cli: help says it is partial", "[cli][explain]") {
   CHECK(r.out.find("not") != std::string::npos);
 }
 
-TEST_CASE("explain cli: the twin's own recording replays, and nothing beyond the replay is claimed",
-          "[cli][explain]") {
+TEST_CASE("explain cli: the twin's own recording replays, and nothing beyond the replay is claimed", "[cli][explain]") {
   const json j = explain("road_g4_73");
   CHECK(j.contains("partial"));
   CHECK_FALSE(j.contains("verdict"));
@@ -63,8 +62,7 @@ TEST_CASE("explain cli: the twin's own recording replays, and nothing beyond the
   CHECK(nrmse(j, "prop_torque_nm", "all") < 0.05);
 }
 
-TEST_CASE("explain cli: a recording on a hill shows the replay's level road in its speed residual",
-          "[cli][explain]") {
+TEST_CASE("explain cli: a recording on a hill shows the replay's level road in its speed residual", "[cli][explain]") {
   // mixed_drive climbs a 2.5 % grade the replay does not know (the road is not measured): the
   // speeds drift off within each window while the torque, which the request drives, still fits.
   const json j = explain("mixed_drive");

@@ -56,12 +56,10 @@ const char* name(std::size_t t) { return explain::trace_name(static_cast<Trace>(
 void print(const char* label, const std::array<explain::TraceFit, explain::trace_count>& fit) {
   for (std::size_t t = 0; t < explain::trace_count; ++t) {
     const auto& f = fit[t];
-    std::printf("%-10s %-16s nrmse %7.4f  rms residual %9.4f  rms signal %9.4f  offset %8.4f  n %zu\n", label,
-                name(t), f.nrmse, f.rms_residual,
-                f.rms_signal, f.rms_offset, f.samples);
+    std::printf("%-10s %-16s nrmse %7.4f  rms residual %9.4f  rms signal %9.4f  offset %8.4f  n %zu\n", label, name(t),
+                f.nrmse, f.rms_residual, f.rms_signal, f.rms_offset, f.samples);
   }
 }
-
 
 // The sensor noise as the grid sees it, measured independently of the replay: the same scenario
 // and seed (same bus phases, same ECU) recorded with noise-free sensors, read by the same
@@ -115,8 +113,8 @@ TEST_CASE("replay: the twin's own recording comes back within sensor noise", "[e
   for (const Bound b : {Bound{Trace::tis_rpm, 0.005}, Bound{Trace::tos_rpm, 0.005}, Bound{Trace::prop_torque_nm, 0.03},
                         Bound{Trace::seat_accel_mps2, 0.06}}) {
     const explain::TraceFit& f = fit[explain::index(b.trace)];
-    INFO(name(explain::index(b.trace)) << ": rms residual " << f.rms_residual << ", noise " << noise[explain::index(b.trace)]
-                                       << ", nrmse " << f.nrmse);
+    INFO(name(explain::index(b.trace)) << ": rms residual " << f.rms_residual << ", noise "
+                                       << noise[explain::index(b.trace)] << ", nrmse " << f.nrmse);
     REQUIRE(f.samples > 10000);
     CHECK(noise[explain::index(b.trace)] > 0.0);
     CHECK(f.rms_residual <= 1.5 * noise[explain::index(b.trace)]);

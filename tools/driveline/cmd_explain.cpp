@@ -42,7 +42,7 @@ void print_table(const explain::Replay& r, const std::array<Fits, 4>& fits) {
       r.torque_input ? "engine-torque request" : "pedal", r.input_advance_s * 1e3,
       r.input_advance_fitted ? "fitted" : "given", r.input.scenario.start_speed_kph, r.input.scenario.gear,
       r.input.scenario.gear_schedule.size(), r.input.scenario.lockup_schedule.size(), r.events.size(),
-              static_cast<unsigned long long>(r.recorded_frames), static_cast<unsigned long long>(r.simulated_frames));
+      static_cast<unsigned long long>(r.recorded_frames), static_cast<unsigned long long>(r.simulated_frames));
   std::printf("residual NRMSE over the event windows (-0.5 s .. +3 s; each window less its mean), speeds at TIS\n");
   std::printf("%-16s %8s %8s %8s %8s   %12s\n", "channel", "all", "TI", "TO", "SB", "rms residual");
   for (std::size_t t = 0; t < explain::trace_count; ++t) {
