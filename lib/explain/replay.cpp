@@ -54,6 +54,8 @@ struct ChannelGrid {
   }
 };
 
+// The pipeline's observer must not throw: out of memory while growing the grid ends the (offline)
+// process, as any allocation failure of the tool would.
 void on_row(void* context, const dsp::GridRow& row) noexcept { static_cast<ChannelGrid*>(context)->add(row); }
 
 using FrameFeed = std::function<void(const std::function<void(const can::CanFrame&)>&)>;
