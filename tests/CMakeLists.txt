@@ -38,6 +38,7 @@ driveline_test(detect driveline_counting_new)
 driveline_test(estimate)
 driveline_test(pipeline driveline_counting_new)
 driveline_test(twin driveline_counting_new)
+driveline_test(explain)
 driveline_test(cli)
 driveline_test(report driveline_report)
 # The run report in a real browser (issue 11): Debian's chromium driven by playwright-core

@@ -260,6 +260,12 @@ using RowObserver = void (*)(void* context, const detect::DetectorRow& row, int 
 [[nodiscard]] bool lash_window(const PipelineConfig& config, const detect::EventWindow& w, int gear,
                                std::span<double> torque_scratch, estimate::LashWindow& out) noexcept;
 
+// Offline consumers of the grid itself (the explainer's replay, which compares a recording with a
+// simulation of it on one time base) observe every row the channel bank releases, before the
+// detector sees it. Same contract as the event observer: inside push() and finish(), must not
+// throw, may allocate; off by default (one null test per row).
+using GridRowObserver = void (*)(void* context, const dsp::GridRow& row) noexcept;
+
 class Pipeline {
  public:
   // Compiles the binding against `codec` (which must outlive the pipeline) and configures every
@@ -289,6 +295,10 @@ class Pipeline {
   void set_row_observer(RowObserver observer, void* context) noexcept {
     row_observer_ = observer;
     row_observer_context_ = context;
+  }
+  void set_grid_row_observer(GridRowObserver observer, void* context) noexcept {
+    grid_row_observer_ = observer;
+    grid_row_observer_context_ = context;
   }
 
   bool pop_event(EventResult& out) noexcept { return events_.pop(out); }
@@ -427,6 +437,8 @@ class Pipeline {
   void* observer_context_ = nullptr;
   RowObserver row_observer_ = nullptr;
   void* row_observer_context_ = nullptr;
+  GridRowObserver grid_row_observer_ = nullptr;
+  void* grid_row_observer_context_ = nullptr;
 
   OutputRing<EventResult> events_;
   OutputRing<VdvWindowResult> windows_;

@@ -114,11 +114,13 @@ void read_profile(Reader& r, const YAML::Node& n, Scenario& s) {
   if (!r.keys(n, "profile", {"type", "t_s", "value"})) return;
   ProfileSpec p;
   const YAML::Node type = n["type"];
-  if (!type || !type.IsScalar() || (type.Scalar() != "pedal" && type.Scalar() != "torque")) {
-    r.fail(type ? type : n, "profile.type", "expected pedal or torque");
+  if (!type || !type.IsScalar() ||
+      (type.Scalar() != "pedal" && type.Scalar() != "torque" && type.Scalar() != "request")) {
+    r.fail(type ? type : n, "profile.type", "expected pedal, torque or request");
     return;
   }
-  p.torque = type.Scalar() == "torque";
+  p.request = type.Scalar() == "request";
+  p.torque = type.Scalar() == "torque" || p.request;
   if (!n["t_s"] || !n["value"]) {
     r.fail(n, "profile", "needs t_s and value lists");
     return;
@@ -170,11 +172,85 @@ void read_gears(Reader& r, const YAML::Node& n, Scenario& s) {
   }
 }
 
-void read_choice(Reader& r, const YAML::Node& n, const std::string& key, const char* a, const char* b, bool& is_b) {
+void read_lockup(Reader& r, const YAML::Node& n, Scenario& s) {
+  if (!n.IsSequence()) {
+    r.fail(n, "lockup_schedule", "expected a list of {t_s, applied}");
+    return;
+  }
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const std::string key = "lockup_schedule[" + std::to_string(i) + "]";
+    if (!r.keys(n[i], key, {"t_s", "applied"}) || !n[i]["t_s"] || !n[i]["applied"]) {
+      if (n[i].IsMap()) r.fail(n[i], key, "needs t_s and applied");
+      continue;
+    }
+    LockupChange c;
+    if (r.number(n[i]["t_s"], key + ".t_s", 0, 36000, c.t_s) && r.flag(n[i]["applied"], key + ".applied", c.applied)) {
+      if (!s.lockup_schedule.empty() && c.t_s <= s.lockup_schedule.back().t_s)
+        r.fail(n[i], key + ".t_s", "must increase");
+      s.lockup_schedule.push_back(c);
+    }
+  }
+}
+
+bool read_choice(Reader& r, const YAML::Node& n, const std::string& key, const char* a, const char* b, bool& is_b) {
   if (n.IsScalar() && (n.Scalar() == a || n.Scalar() == b)) {
     is_b = n.Scalar() == b;
-  } else {
-    r.fail(n, key, std::string("expected ") + a + " or " + b);
+    return true;
+  }
+  r.fail(n, key, std::string("expected ") + a + " or " + b);
+  return false;
+}
+
+// A YAML value as JSON for the truth file: flags and numbers typed, lists kept.
+nlohmann::ordered_json json_of(const YAML::Node& n) {
+  if (n.IsSequence()) {
+    nlohmann::ordered_json a = nlohmann::ordered_json::array();
+    for (const auto& item : n) a.push_back(json_of(item));
+    return a;
+  }
+  if (!n.IsScalar()) return nullptr;
+  if (n.Scalar() == "true" || n.Scalar() == "false") return n.Scalar() == "true";
+  double v = 0.0;
+  if (config::parse_number(n, v)) {
+    if (v == std::floor(v) && std::abs(v) < 9.007199254740992e15) return static_cast<std::int64_t>(v);  // 36, not 36.0
+    return v;
+  }
+  return n.Scalar();
+}
+
+// Every leaf of the overrides mapping as "section.key": value, in file order.
+void flatten(const YAML::Node& n, const std::string& prefix, nlohmann::ordered_json& out) {
+  if (!n.IsMap()) {
+    out[prefix] = json_of(n);
+    return;
+  }
+  for (auto it = n.begin(); it != n.end(); ++it) {
+    flatten(it->second, prefix.empty() ? it->first.Scalar() : prefix + "." + it->first.Scalar(), out);
+  }
+}
+
+// `drive:` and `payload:` write their effect only when present, and never beside the override
+// that owns the same switch (one owner per switch).
+void apply_shorthand(Reader& r, const YAML::Node& root, const char* key, const char* effect, bool value,
+                     ScenarioRun& run) {
+  const YAML::Node& overrides = root["overrides"];
+  if (overrides && overrides.IsMap() && overrides["effects"] && overrides["effects"].IsMap() &&
+      overrides["effects"][effect]) {
+    r.fail(root[key], key, std::string("also set by overrides.effects.") + effect + ": give one of them");
+    return;
+  }
+  effect_ref(run.params.effects, effect) = value;
+  run.overrides[std::string("effects.") + effect] = value;
+}
+
+void read_shorthands(Reader& r, const YAML::Node& root, ScenarioRun& run) {
+  bool awd = false;
+  if (root["drive"] && read_choice(r, root["drive"], "drive", "2wd", "4wd", awd)) {
+    apply_shorthand(r, root, "drive", "awd_split", awd, run);
+  }
+  bool payload = false;
+  if (root["payload"] && r.flag(root["payload"], "payload", payload)) {
+    apply_shorthand(r, root, "payload", "payload_mass", payload, run);
   }
 }
 
@@ -198,11 +274,6 @@ std::vector<int> Scenario::gears_used() const {
   return g;
 }
 
-void apply_setup(const Scenario& scenario, VehicleParams& params) noexcept {
-  params.effects.awd_split = scenario.awd;
-  params.effects.payload_mass = scenario.payload;
-}
-
 ScenarioRun load_scenario_text(const std::string& text, const std::string& origin, const VehicleParams& vehicle) {
   Reader r{origin, {}};
   YAML::Node root;
@@ -217,7 +288,7 @@ ScenarioRun load_scenario_text(const std::string& text, const std::string& origi
   s.origin = origin;
   const std::set<std::string> top{"name",      "duration_s", "gear",  "gear_schedule",   "calibration",
                                   "drive",     "payload",    "seed",  "start_speed_kph", "pedal_rate_per_s",
-                                  "procedure", "profile",    "grade", "overrides"};
+                                  "procedure", "profile",    "grade", "overrides",       "lockup_schedule"};
   if (!r.keys(root, "", top)) {
     if (!root.IsMap()) throw ConfigError(std::move(r.problems));
   }
@@ -225,13 +296,12 @@ ScenarioRun load_scenario_text(const std::string& text, const std::string& origi
   if (root["duration_s"]) r.number(root["duration_s"], "duration_s", 1, 36000, s.duration_s);
   if (root["gear"]) r.integer(root["gear"], "gear", 1, config::max_gears, s.gear);
   if (root["gear_schedule"]) read_gears(r, root["gear_schedule"], s);
+  if (root["lockup_schedule"]) read_lockup(r, root["lockup_schedule"], s);
   if (root["calibration"]) {
     bool sport = false;
     read_choice(r, root["calibration"], "calibration", "normal", "sport", sport);
     s.calibration = sport ? CalibrationKind::sport : CalibrationKind::normal;
   }
-  if (root["drive"]) read_choice(r, root["drive"], "drive", "2wd", "4wd", s.awd);
-  if (root["payload"]) r.flag(root["payload"], "payload", s.payload);
   if (root["seed"]) {
     double seed = 0.0;
     if (r.number(root["seed"], "seed", 0, 9.007199254740992e15, seed)) s.seed = static_cast<std::uint64_t>(seed);
@@ -244,8 +314,11 @@ ScenarioRun load_scenario_text(const std::string& text, const std::string& origi
   if (static_cast<bool>(s.procedure) == static_cast<bool>(s.profile)) {
     r.fail(root, "procedure", "give exactly one of procedure or profile");
   }
-  apply_setup(s, run.params);
-  if (root["overrides"]) apply_yaml(run.params, root["overrides"], origin, r.problems);
+  read_shorthands(r, root, run);
+  if (root["overrides"]) {
+    apply_yaml(run.params, root["overrides"], origin, r.problems);
+    if (root["overrides"].IsMap()) flatten(root["overrides"], "", run.overrides);
+  }
   if (r.problems.empty()) {
     for (auto& msg : validate(run.params)) r.problems.push_back(origin + ": overrides: " + msg);
   }
