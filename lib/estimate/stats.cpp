@@ -104,6 +104,7 @@ RobustStatsConfig clamped(const RobustStatsConfig& c) noexcept {
   RobustStatsConfig out = c;
   out.reject_sigma = std::clamp(std::isfinite(c.reject_sigma) ? c.reject_sigma : 2.0, 1.0, 10.0);
   out.min_count = std::clamp<std::uint32_t>(c.min_count, 3, 16);
+  out.min_gate_rel = std::clamp(std::isfinite(c.min_gate_rel) ? c.min_gate_rel : 0.002, 0.0, 0.1);
   return out;
 }
 
@@ -136,8 +137,8 @@ template <std::size_t N>
 AddResult GatedStats<N>::test(double x0) const noexcept {
   if (!std::isfinite(x0)) return AddResult::nonfinite;
   if (!warmed_) return AddResult::pending;
-  // With every accepted value equal the gate would shut on any other: keep a relative floor.
-  const double sigma = std::max(gate_sigma(), 1e-9 * std::abs(w_[0].mean()));
+  // With every accepted value (nearly) equal the gate would shut on any other: a relative floor.
+  const double sigma = std::max(gate_sigma(), std::max(1e-9, config_.min_gate_rel) * std::abs(w_[0].mean()));
   return std::abs(x0 - w_[0].mean()) > config_.reject_sigma * sigma ? AddResult::rejected : AddResult::accepted;
 }
 
@@ -167,6 +168,7 @@ void GatedStats<N>::screen_warmup() noexcept {
   // Over half the values identical: the MAD is 0; fall back to the mean absolute deviation
   // (sigma sqrt(2/pi) for a normal sample), which an outlier among equal values still exceeds.
   if (sigma == 0.0) sigma = 1.2533 * mean_abs;
+  sigma = std::max(sigma, config_.min_gate_rel * std::abs(med));
   // A MAD from a handful of values is itself noisy: screen at the modified z-score 3.5
   // (Iglewicz & Hoaglin) unless the configured k is wider.
   const double k = std::max(config_.reject_sigma, 3.5);

@@ -90,6 +90,10 @@ class P2Quantile {
 struct RobustStatsConfig {
   double reject_sigma = 2.0;    // k of the 2-sigma rule, [1, 10]
   std::uint32_t min_count = 5;  // warm-up size, [3, 16]
+  // The gate's and the warm-up screen's sigma are at least this fraction of |mean|, [0, 0.1]: with
+  // clean sensors eleven tip-ins agreed within 0.12 % and a 2-sigma gate on that scatter rejected
+  // six of them (a shuffle estimate resolves no better than a few 0.1 % on a 1.5 s span).
+  double min_gate_rel = 0.002;
   // A ROM value whose 95 % half-width exceeds this fraction of it is reported not converged
   // (used by rom::RomStore::snapshot()), (0, 10].
   double max_lash_ci95_rel = 0.25;

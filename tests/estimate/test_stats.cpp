@@ -126,6 +126,22 @@ TEST_CASE("warm-up screening removes an early outlier that would open the gate",
   CHECK(q.summary().mean == 5.0);
 }
 
+TEST_CASE("a tight cluster is not shredded by the gate: its sigma has a relative floor", "[estimate][stats]") {
+  // Eleven 6th-gear tip-ins of the rough set on engine speed, Hz: scatter 0.12 %. On the raw
+  // scatter the 2-sigma gate (after a 0.04 % warm-up spread) rejected six of them.
+  const std::vector<double> f{5.552, 5.552, 5.543, 5.544, 5.553, 5.544, 5.547, 5.541, 5.549, 5.549, 5.550};
+  RobustStats s;  // default floor 0.2 % of the mean
+  for (double x : f) CHECK(s.add(x) != AddResult::rejected);
+  CHECK(s.summary().n == f.size());
+  CHECK(s.add(5.55 * 1.02) == AddResult::rejected);  // 2 % off is still an outlier
+  RobustStatsConfig none;
+  none.min_gate_rel = 0.0;
+  RobustStats raw(none);
+  std::size_t rejected = 0;
+  for (double x : f) rejected += raw.add(x) == AddResult::rejected ? 1U : 0U;
+  CHECK(rejected >= 3);  // what the floor is for
+}
+
 TEST_CASE("non-finite values are counted and ignored, settings are clamped", "[estimate][stats]") {
   RobustStats s;
   CHECK(s.add(std::nan("")) == AddResult::nonfinite);
