@@ -23,7 +23,10 @@ channels:
   diff_speed_rpm: {message: DAQ_DiffSpeedPropTorque, signal: DiffSpeed}
   wheel_rl_rpm: {message: ABS_WheelSpeeds, signal: WheelSpeedRL}
   wheel_rr_rpm: {message: ABS_WheelSpeeds, signal: WheelSpeedRR}
-  prop_torque_nm: {message: DAQ_DiffSpeedPropTorque, signal: PropShaftTorque}  # the "measured" torque
+  # the "measured" torque; its DAQ's first-order 40 Hz low-pass lags it by 1 / (2 pi 40 Hz) = 4 ms
+  # (config/vehicle.yaml sensors.prop_torque_bandwidth_hz). The speeds above need no latency_s: a
+  # tone-wheel speed is taken as half a message cycle late (5 ms here) unless its binding says so.
+  prop_torque_nm: {message: DAQ_DiffSpeedPropTorque, signal: PropShaftTorque, latency_s: 0.004}
   gear: {message: TCM_Status, signal: GearEngaged}
   tcc_locked: {message: TCM_Status, signal: TccState}  # 0 open, 1 slipping, 2 locked
   seat_accel_x_g: {message: DAQ_SeatTrackAccel, signal: SeatTrackAccelX}  # m/s^2 in the DBC, converted to g

@@ -172,6 +172,8 @@ const std::array registry{
             "an event whose lash uncertainty exceeds this fraction of its lash is too_uncertain"),
     DL_REAL("stats.reject_sigma", stats.reject_sigma, 1.0, 10.0, "sigma",
             "per-gear outlier rejection (the 2-sigma rule)"),
+    DL_REAL("stats.min_gate_rel", stats.min_gate_rel, 0.0, 0.1, "1",
+            "the outlier gate's sigma is at least this fraction of the mean"),
     DL_INT("stats.min_count", stats.min_count, 3.0, 16.0, "events", "warm-up size screened by median/MAD"),
     DL_REAL("stats.max_lash_ci95_rel", stats.max_lash_ci95_rel, 0.001, 10.0, "1",
             "a gear's lash is not converged while its 95 % half-width exceeds this fraction of it"),
@@ -287,6 +289,9 @@ struct Loader {
       }
       ChannelBinding binding;
       bool ok = true;
+      // A tone-wheel speed, edge-timed or counted, describes the cycle before its frame: half a
+      // cycle late unless the binding says otherwise (default_half_cycle: no cycle time, no shift).
+      if (is_tone_wheel_speed(*c) && !b["latency_s"]) default_half_cycle[dsp::index(*c)] = true;
       for (const auto& f : b) {
         const std::string field = f.first.as<std::string>();
         try {
@@ -356,6 +361,11 @@ struct Loader {
   }
   static constexpr std::size_t max_values = 32;
   std::array<bool, dsp::channel_count> half_cycle{};
+  std::array<bool, dsp::channel_count> default_half_cycle{};
+  static bool is_tone_wheel_speed(Channel c) noexcept {
+    return c == Channel::engine_speed_rpm || c == Channel::tiss_rpm || c == Channel::toss_rpm ||
+           c == Channel::diff_speed_rpm || c == Channel::wheel_rl_rpm || c == Channel::wheel_rr_rpm;
+  }
   std::array<bool, dsp::channel_count> values_from_dbc{};
 
   // The DBC's VAL_ labels of the signal as a value map: labelled values take the label's code,
@@ -553,6 +563,8 @@ struct Loader {
                   text_format("half_cycle needs the message's cycle time, and '{}' has no GenMsgCycleTime in {}",
                               m->name, out.dbc_given));
         b->latency_s = 0.5e-3 * m->cycle_time_ms;
+      } else if (default_half_cycle[c]) {
+        b->latency_s = 0.5e-3 * m->cycle_time_ms;  // 0 without a cycle time
       }
     }
   }

@@ -16,7 +16,9 @@
 //   detector: {pedal_on_pct: 5, ...}   # tunables, grouped by stage
 //
 // A binding may declare its measurement latency (`latency_s`: seconds, or `half_cycle` for a
-// speed counted over its message cycle, from the DBC's GenMsgCycleTime) and, for the enumerated
+// speed counted over its message cycle, from the DBC's GenMsgCycleTime; a tone-wheel speed
+// (engine, TIS, TOS, diff, rear wheels) without one is taken as half_cycle, 0 when its message
+// has no cycle time; other channels default to 0) and, for the enumerated
 // channels (tcc_locked, gear), a value map (`values`: {decoded value: label}, or `dbc` for the
 // DBC's VAL_ labels; without one the DBC's labels are used when they name states, else the
 // channel's own codes are expected). See channel_values.hpp and ChannelBinding.

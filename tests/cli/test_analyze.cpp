@@ -312,7 +312,7 @@ TEST_CASE(
         const double tf = t[kind + "_freq_hz"].get<double>();
         INFO(name << " gear " << gear << " " << kind << ": ROM " << rom.dump());
         REQUIRE(rom["freq_hz"].is_number());
-        CHECK(rom["n"].get<int>() >= (kind == "ti" ? 10 : 7));
+        CHECK(rom["n"].get<int>() >= 10);
         CHECK(std::abs(rom["freq_hz"].get<double>() - tf) <= 0.02 * tf);
         const json& alone = tis_json["rom"][gear][kind];
         if (kind == "ti" && (!alone["freq_hz"].is_number() || alone["n"].get<int>() < 5)) ++tis_short;

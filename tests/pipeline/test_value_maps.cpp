@@ -146,11 +146,14 @@ TEST_CASE("values in the analyzer file: a map, dbc labels, and labels outside th
 }
 
 TEST_CASE("latency_s: a channel's value is placed latency_s before its frame, as if the frame were stamped then") {
-  // TIS and TOS share TCM_ShaftSpeeds: declaring 5 ms on both must equal restamping its frames.
+  // TIS and TOS share TCM_ShaftSpeeds: declaring 5 ms more on both than the default (half their
+  // 10 ms cycle, config/analyzer.yaml declares none) must equal restamping its frames 5 ms early.
   const std::uint32_t speeds = analyzer().dbc.find_message("TCM_ShaftSpeeds")->id;
   auto declared = analyzer().pipeline;
-  declared.channels[dl::dsp::index(Channel::tiss_rpm)]->latency_s = 0.005;
-  declared.channels[dl::dsp::index(Channel::toss_rpm)]->latency_s = 0.005;
+  CHECK(declared.channels[dl::dsp::index(Channel::tiss_rpm)]->latency_s == Approx(0.005));
+  CHECK(declared.channels[dl::dsp::index(Channel::toss_rpm)]->latency_s == Approx(0.005));
+  declared.channels[dl::dsp::index(Channel::tiss_rpm)]->latency_s = 0.010;
+  declared.channels[dl::dsp::index(Channel::toss_rpm)]->latency_s = 0.010;
   const Analysis a = analyse(run().frames, declared);
   const Analysis b = analyse(run().frames, analyzer().pipeline, [&](dl::can::CanFrame& f) {
     if (f.id == speeds) f.timestamp_ns -= 5'000'000;

@@ -1,0 +1,114 @@
+// test_latency.cpp — the channels' measurement latency (issue 8): a tone-wheel speed describes the
+// message cycle before its frame (half a cycle late), a strain bridge without a filter the instant
+// of its frame. The lash estimator integrates the relative speed against the torque, so a lag
+// between them biases the loop. Recordings: the bundled road procedure for 180 s in 3rd and 4th,
+// with the prop-shaft bridge read without its filter (the rough set's bridge), made by the twin.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "run_tool.hpp"
+
+namespace {
+
+using json = nlohmann::json;
+using run_tool::driveline;
+using run_tool::read_file;
+using run_tool::Run;
+using run_tool::temp_path;
+
+const std::string source_dir = DRIVELINE_SOURCE_DIR;
+
+std::string replace_all(std::string text, const std::string& from, const std::string& to) {
+  for (auto at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+    text.replace(at, from.size(), to);
+  return text;
+}
+
+// config/analyzer.yaml for an unfiltered bridge (latency 0); with `compensate` false every
+// tone-wheel speed is declared latency_s: 0 as well (the compensation removed).
+std::string analyzer(bool compensate) {
+  std::string text = read_file(source_dir + "/config/analyzer.yaml");
+  text = replace_all(text, "dbc: ../dbc/", "dbc: " + source_dir + "/dbc/");
+  const std::string bridge = "signal: PropShaftTorque, latency_s: 0.004}";
+  REQUIRE(text.find(bridge) != std::string::npos);
+  text = replace_all(text, bridge, "signal: PropShaftTorque, latency_s: 0}");
+  if (!compensate) {
+    for (const char* s : {"TransInputSpeed", "TransOutputSpeed", "DiffSpeed", "WheelSpeedRL", "WheelSpeedRR",
+                          "EngineSpeed"})
+      text = replace_all(text, std::string("signal: ") + s + "}", std::string("signal: ") + s + ", latency_s: 0}");
+  }
+  const std::string path = temp_path(compensate ? "latency_on.yaml" : "latency_off.yaml");
+  std::ofstream(path) << text;
+  return path;
+}
+
+struct Recording {
+  std::string log, truth;
+};
+
+const Recording& recording(const std::string& scenario) {
+  static std::map<std::string, Recording> made;
+  if (auto it = made.find(scenario); it != made.end()) return it->second;
+  std::string text = read_file(source_dir + "/config/scenarios/" + scenario + ".yaml");
+  text = replace_all(text, "duration_s: 60", "duration_s: 180");
+  text += "\noverrides:\n  sensors:\n    prop_torque_bandwidth_hz: 0\n";
+  const std::string yaml = temp_path(scenario + "_instant.yaml");
+  std::ofstream(yaml) << text;
+  Recording r{temp_path(scenario + "_instant.log"), temp_path(scenario + "_instant.truth.json")};
+  const Run sim = driveline("sim --config " + source_dir + "/config/vehicle.yaml --scenario " + yaml + " --out " +
+                            r.log + " --truth " + r.truth + " --dbc " + source_dir + "/dbc/vehicle.dbc");
+  INFO(sim.err);
+  REQUIRE(sim.exit_code == 0);
+  return made.emplace(scenario, r).first->second;
+}
+
+struct Lash {
+  double value = NAN, lo = NAN, hi = NAN, truth = NAN;
+  [[nodiscard]] double error() const { return value / truth - 1.0; }
+  [[nodiscard]] bool covers() const { return lo <= truth && truth <= hi; }
+};
+
+Lash lash(const std::string& scenario, const std::string& config, const std::string& gear) {
+  const Recording& r = recording(scenario);
+  const std::string out = temp_path(scenario + "_latency.json");
+  const Run a = driveline("analyze --config " + config + " --log " + r.log + " --json " + out + " -q");
+  INFO(a.err);
+  REQUIRE(a.exit_code == 0);
+  const json j = json::parse(read_file(out));
+  std::filesystem::remove(out);
+  const json& rom = j["rom"][gear];
+  REQUIRE(rom["lash_deg"].is_number());
+  Lash l;
+  l.value = rom["lash_deg"].get<double>();
+  l.lo = rom["lash_ci95_deg"][0].get<double>();
+  l.hi = rom["lash_ci95_deg"][1].get<double>();
+  l.truth = json::parse(read_file(r.truth))["gears"][gear]["lash_deg"].get<double>();
+  return l;
+}
+
+}  // namespace
+
+TEST_CASE("lash with an unfiltered bridge: the speeds' half-cycle latency compensated, and removing it shows",
+          "[analyze][accuracy][latency]") {
+  const std::string on = analyzer(true), off = analyzer(false);
+  for (const auto& [scenario, gear] : {std::pair<std::string, std::string>{"road_g3_56", "3"}, {"road_g4_73", "4"}}) {
+    const Lash with = lash(scenario, on, gear), without = lash(scenario, off, gear);
+    INFO(scenario << ": truth " << with.truth << " deg; compensated " << with.value << " [" << with.lo << ", "
+                  << with.hi << "]; not compensated " << without.value << " [" << without.lo << ", " << without.hi
+                  << "]");
+    // Measured: 3rd -0.2 % / -7.4 %, 4th -0.7 % / -2.0 % (14 tip-ins each).
+    CHECK(std::abs(with.error()) <= 0.02);
+    CHECK(with.covers());
+    CHECK_FALSE(without.covers());   // 5 ms of lag: the interval no longer holds the truth
+    CHECK(without.error() < with.error());  // the speeds late against the torque: the loop shrinks
+    if (gear == "3") CHECK(without.error() < -0.05);
+  }
+  std::filesystem::remove(on);
+  std::filesystem::remove(off);
+}
