@@ -39,22 +39,23 @@ struct Result {
   json truth;
 };
 
-// Analyses one bundled recording (decompressed through a pipe), once per test run.
-const Result& analysed(const std::string& name) {
+// Analyses one bundled recording (decompressed through a pipe) with an analyzer file (the
+// bundled one unless given), once per test run.
+const Result& analysed(const std::string& name, const std::string& with = config) {
   static std::map<std::string, Result> cache;
-  auto it = cache.find(name);
+  const std::string key = name + "|" + with;
+  auto it = cache.find(key);
   if (it != cache.end()) return it->second;
   const std::string base = source_dir + "/data/recordings/" + name;
   const std::string out = temp_path(name + ".json");
-  const Run r =
-      driveline("analyze --config " + config + " --log - --json " + out + " -q", "xz -dc " + base + ".log.xz");
+  const Run r = driveline("analyze --config " + with + " --log - --json " + out + " -q", "xz -dc " + base + ".log.xz");
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   Result res;
   res.out = json::parse(read_file(out));
   res.truth = json::parse(read_file(base + ".truth.json"));
   std::filesystem::remove(out);
-  return cache.emplace(name, std::move(res)).first->second;
+  return cache.emplace(key, std::move(res)).first->second;
 }
 
 const std::vector<std::string> road_runs{"road_g3_56", "road_g4_73", "road_g5_73", "road_g6_88"};
@@ -298,14 +299,7 @@ TEST_CASE(
   int tis_short = 0;
   for (const auto& name : rough_runs) {
     const Result& r = analysed(name);
-    const std::string base = source_dir + "/data/recordings/" + name;
-    const std::string out = temp_path(name + "_tis.json");
-    const Run tis =
-        driveline("analyze --config " + tis_only + " --log - --json " + out + " -q", "xz -dc " + base + ".log.xz");
-    INFO(tis.err);
-    REQUIRE(tis.exit_code == 0);
-    const json tis_json = json::parse(read_file(out));
-    std::filesystem::remove(out);
+    const json& tis_json = analysed(name, tis_only).out;
     for (const auto& [gear, t] : r.truth["gears"].items()) {
       for (const std::string kind : {"ti", "to"}) {
         const json& rom = r.out["rom"][gear][kind];
