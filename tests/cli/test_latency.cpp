@@ -39,8 +39,8 @@ std::string analyzer(bool compensate) {
   REQUIRE(text.find(bridge) != std::string::npos);
   text = replace_all(text, bridge, "signal: PropShaftTorque, latency_s: 0}");
   if (!compensate) {
-    for (const char* s : {"TransInputSpeed", "TransOutputSpeed", "DiffSpeed", "WheelSpeedRL", "WheelSpeedRR",
-                          "EngineSpeed"})
+    for (const char* s :
+         {"TransInputSpeed", "TransOutputSpeed", "DiffSpeed", "WheelSpeedRL", "WheelSpeedRR", "EngineSpeed"})
       text = replace_all(text, std::string("signal: ") + s + "}", std::string("signal: ") + s + ", latency_s: 0}");
   }
   const std::string path = temp_path(compensate ? "latency_on.yaml" : "latency_off.yaml");
@@ -105,7 +105,7 @@ TEST_CASE("lash with an unfiltered bridge: the speeds' half-cycle latency compen
     // Measured: 3rd -0.2 % / -7.4 %, 4th -0.7 % / -2.0 % (14 tip-ins each).
     CHECK(std::abs(with.error()) <= 0.02);
     CHECK(with.covers());
-    CHECK_FALSE(without.covers());   // 5 ms of lag: the interval no longer holds the truth
+    CHECK_FALSE(without.covers());          // 5 ms of lag: the interval no longer holds the truth
     CHECK(without.error() < with.error());  // the speeds late against the torque: the loop shrinks
     if (gear == "3") CHECK(without.error() < -0.05);
   }
