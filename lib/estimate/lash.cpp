@@ -79,6 +79,9 @@ std::string_view check(const LashConfig& c) {
     return "0 < k_min_nm_per_deg < k_max_nm_per_deg";
   if (!(c.r2_accept >= 0.0 && c.r2_accept <= 1.0)) return "r2_accept must be in [0, 1]";
   if (!(c.max_rel_sigma > 0.0 && c.max_rel_sigma <= 10.0)) return "max_rel_sigma must be in (0, 10]";
+  if (!(c.sigma_scale_floor_deg >= 0.0 && c.sigma_scale_floor_deg <= 30.0))
+    return "sigma_scale_floor_deg must be in [0, 30]";
+  if (!(c.zero_sigmas >= 0.0 && c.zero_sigmas <= 10.0)) return "zero_sigmas must be in [0, 10]";
   return {};
 }
 
@@ -253,7 +256,10 @@ LashEstimate LashEstimator::estimate(const LashWindow& w) noexcept {
   fit_regions(e);
   if (e.coast.size() > 0 && e.drive.size() > 0) {
     uncertainty(w, e);
-    if (e.ok() && e.lash_sigma_deg > config_.max_rel_sigma * e.lash_deg) e.status = LashStatus::too_uncertain;
+    if (e.status == LashStatus::bad_order && e.lash_deg >= -config_.zero_sigmas * e.lash_sigma_deg)
+      e.status = LashStatus::ok;  // consistent with no lash at all
+    const double scale = std::max(std::abs(e.lash_deg), config_.sigma_scale_floor_deg);
+    if (e.ok() && e.lash_sigma_deg > config_.max_rel_sigma * scale) e.status = LashStatus::too_uncertain;
   }
   return e;
 }

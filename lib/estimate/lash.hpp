@@ -77,8 +77,11 @@
 //         five times that gear's lash, which such a sensor cannot resolve in one event. The
 //         walk term (a) then sees the count's noise as speed noise too, so the sigma is
 //         conservative (a 3 deg count on the synthetic loop: sigma 2.8 deg, rms error 1.05 deg).
-//  10. rejected as too_uncertain when lash_sigma_deg > max_rel_sigma * lash_deg: a value whose
-//     own noise is comparable to it carries no information the per-gear figure could use.
+//  10. rejected as too_uncertain when lash_sigma_deg > max_rel_sigma * max(|lash_deg|,
+//     sigma_scale_floor_deg): a value whose own noise is comparable to it carries no information
+//     the per-gear figure could use. A lash at or below zero within zero_sigmas of it is kept (a
+//     driveline without free play measures about 0, half the time below): rejecting the negative
+//     half would bias the per-gear mean upward.
 //
 // configure() allocates the window-sized buffers; estimate() allocates nothing and is noexcept.
 #pragma once
@@ -103,7 +106,7 @@ enum class LashStatus : std::uint8_t {
   no_drive_contact,        // no drive torque at the overshoot, or too few samples in the drive band
   poor_fit,                // a line's r² below r2_accept
   stiffness_out_of_range,  // a contact stiffness outside [k_min, k_max] (or a negative slope)
-  bad_order,               // drive intercept not above the coast intercept
+  bad_order,               // drive intercept below the coast one by more than zero_sigmas sigmas
   too_uncertain,           // lash_sigma_deg above max_rel_sigma * lash_deg
 };
 [[nodiscard]] std::string_view to_string(LashStatus s) noexcept;
@@ -125,7 +128,14 @@ struct LashConfig {
   double k_min_nm_per_deg = 2.0;
   double k_max_nm_per_deg = 1000.0;
   double r2_accept = 0.2;
-  double max_rel_sigma = 0.5;  // reject when lash_sigma_deg > this * lash_deg, (0, 10]
+  double max_rel_sigma = 0.5;  // reject when lash_sigma_deg > this * max(|lash_deg|, sigma_scale_floor_deg), (0, 10]
+  // A lash near zero is a measurement too (a driveline without free play, or a twin with its lash
+  // switched off): its sigma is judged against this floor instead of the value itself, [0, 30].
+  double sigma_scale_floor_deg = 1.0;
+  // A drive intercept below the coast one by at most this many sigmas is a lash consistent with
+  // zero, kept with its (negative) value so the per-gear mean stays unbiased; further below, it is
+  // bad_order, [0, 10].
+  double zero_sigmas = 2.0;
 };
 
 struct LashRegion {

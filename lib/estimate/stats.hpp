@@ -97,6 +97,8 @@ struct RobustStatsConfig {
   // A ROM value whose 95 % half-width exceeds this fraction of it is reported not converged
   // (used by rom::RomStore::snapshot()), (0, 10].
   double max_lash_ci95_rel = 0.25;
+  // ... or whose half-width is within this (deg): a lash near zero has no relative width, [0, 30].
+  double lash_ci95_floor_deg = 0.5;
   double max_freq_ci95_rel = 0.05;
 };
 

@@ -12,6 +12,11 @@ bool within(const estimate::Interval& i, double value, double max_rel) noexcept 
          value <= i.hi;
 }
 
+// The same with an absolute width: a lash near zero is converged on a narrow enough interval.
+bool within_deg(const estimate::Interval& i, double value, double max_half_width) noexcept {
+  return i.valid && std::isfinite(value) && i.half_width() <= max_half_width && i.lo <= value && value <= i.hi;
+}
+
 ShuffleParams shuffle_params(const estimate::ShuffleStatsSummary& s, double max_rel) noexcept {
   ShuffleParams p;
   p.n = s.freq_hz.n;
@@ -65,7 +70,8 @@ RomSnapshot RomStore::snapshot() const noexcept {
     p.lash.lash_deg = l.lash_deg.mean;
     p.lash.lash_ci95_deg = l.lash_ci95_deg;
     p.lash.birge_ratio = l.birge_ratio;
-    p.lash.converged = within(l.lash_ci95_deg, l.lash_deg.mean, config_.max_lash_ci95_rel);
+    p.lash.converged = within(l.lash_ci95_deg, l.lash_deg.mean, config_.max_lash_ci95_rel) ||
+                       within_deg(l.lash_ci95_deg, l.lash_deg.mean, config_.lash_ci95_floor_deg);
     p.lash.lash_std_deg = l.lash_deg.std;
     p.lash.k_drive_nm_per_deg = l.k_drive_nm_per_deg.median;
     p.lash.k_coast_nm_per_deg = l.k_coast_nm_per_deg.median;

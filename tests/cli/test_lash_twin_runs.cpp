@@ -1,8 +1,10 @@
-// test_latency.cpp — the channels' measurement latency (issue 8): a tone-wheel speed describes the
-// message cycle before its frame (half a cycle late), a strain bridge without a filter the instant
-// of its frame. The lash estimator integrates the relative speed against the torque, so a lag
-// between them biases the loop. Recordings: the bundled road procedure for 180 s in 3rd and 4th,
-// with the prop-shaft bridge read without its filter (the rough set's bridge), made by the twin.
+// test_lash_twin_runs.cpp — the lash on recordings the twin makes for the purpose (issue 8, 10):
+//  - the channels' measurement latency: a tone-wheel speed describes the message cycle before its
+//    frame (half a cycle late), a strain bridge without a filter the instant of its frame. The
+//    lash estimator integrates the relative speed against the torque, so a lag between them
+//    biases the loop. The road procedure for 180 s in 3rd and 4th, the bridge read unfiltered;
+//  - a driveline without lash (effects.lash off): the analyzer reports about 0 with its interval,
+//    not nothing (the explainer needs that number).
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -52,20 +54,21 @@ struct Recording {
   std::string log, truth;
 };
 
-const Recording& recording(const std::string& scenario) {
+// A bundled road scenario run for 180 s with `overrides` (YAML lines under `overrides:`).
+const Recording& recording(const std::string& scenario, const std::string& overrides, const std::string& tag) {
   static std::map<std::string, Recording> made;
-  if (auto it = made.find(scenario); it != made.end()) return it->second;
+  if (auto it = made.find(scenario + tag); it != made.end()) return it->second;
   std::string text = read_file(source_dir + "/config/scenarios/" + scenario + ".yaml");
   text = replace_all(text, "duration_s: 60", "duration_s: 180");
-  text += "\noverrides:\n  sensors:\n    prop_torque_bandwidth_hz: 0\n";
-  const std::string yaml = temp_path(scenario + "_instant.yaml");
+  text += "\noverrides:\n" + overrides;
+  const std::string yaml = temp_path(scenario + tag + ".yaml");
   std::ofstream(yaml) << text;
-  Recording r{temp_path(scenario + "_instant.log"), temp_path(scenario + "_instant.truth.json")};
+  Recording r{temp_path(scenario + tag + ".log"), temp_path(scenario + tag + ".truth.json")};
   const Run sim = driveline("sim --config " + source_dir + "/config/vehicle.yaml --scenario " + yaml + " --out " +
                             r.log + " --truth " + r.truth + " --dbc " + source_dir + "/dbc/vehicle.dbc");
   INFO(sim.err);
   REQUIRE(sim.exit_code == 0);
-  return made.emplace(scenario, r).first->second;
+  return made.emplace(scenario + tag, r).first->second;
 }
 
 struct Lash {
@@ -74,8 +77,11 @@ struct Lash {
   [[nodiscard]] bool covers() const { return lo <= truth && truth <= hi; }
 };
 
-Lash lash(const std::string& scenario, const std::string& config, const std::string& gear) {
-  const Recording& r = recording(scenario);
+const Recording& instant_bridge(const std::string& scenario) {
+  return recording(scenario, "  sensors:\n    prop_torque_bandwidth_hz: 0\n", "_instant");
+}
+
+Lash lash(const Recording& r, const std::string& scenario, const std::string& config, const std::string& gear) {
   const std::string out = temp_path(scenario + "_latency.json");
   const Run a = driveline("analyze --config " + config + " --log " + r.log + " --json " + out + " -q");
   INFO(a.err);
@@ -98,7 +104,8 @@ TEST_CASE("lash with an unfiltered bridge: the speeds' half-cycle latency compen
           "[analyze][accuracy][latency]") {
   const std::string on = analyzer(true), off = analyzer(false);
   for (const auto& [scenario, gear] : {std::pair<std::string, std::string>{"road_g3_56", "3"}, {"road_g4_73", "4"}}) {
-    const Lash with = lash(scenario, on, gear), without = lash(scenario, off, gear);
+    const Recording& r = instant_bridge(scenario);
+    const Lash with = lash(r, scenario, on, gear), without = lash(r, scenario, off, gear);
     INFO(scenario << ": truth " << with.truth << " deg; compensated " << with.value << " [" << with.lo << ", "
                   << with.hi << "]; not compensated " << without.value << " [" << without.lo << ", " << without.hi
                   << "]");
@@ -111,4 +118,27 @@ TEST_CASE("lash with an unfiltered bridge: the speeds' half-cycle latency compen
   }
   std::filesystem::remove(on);
   std::filesystem::remove(off);
+}
+
+TEST_CASE("a driveline without lash: about 0 with its interval, not nothing", "[analyze][accuracy]") {
+  // effects.lash off: every lash element a plain spring-damper. Measured: -0.26 deg, interval
+  // [-0.44, -0.09] from 9 of 14 tip-ins (the other five more than 2 sigma below zero: bad_order);
+  // before, all 14 were bad_order and the gear had no lash at all.
+  const Recording& r = recording("road_g4_73", "  effects:\n    lash: false\n", "_nolash");
+  const std::string out = temp_path("nolash.json");
+  const Run a =
+      driveline("analyze --config " + source_dir + "/config/analyzer.yaml --log " + r.log + " --json " + out + " -q");
+  INFO(a.err);
+  REQUIRE(a.exit_code == 0);
+  const json j = json::parse(read_file(out));
+  std::filesystem::remove(out);
+  CHECK(json::parse(read_file(r.truth))["gears"]["4"]["lash_deg"].get<double>() == 0.0);
+  const json& rom = j["rom"]["4"];
+  INFO(rom.dump());
+  CHECK(rom["lash_status"] == "ok");
+  REQUIRE(rom["lash_deg"].is_number());
+  CHECK(std::abs(rom["lash_deg"].get<double>()) < 0.5);  // against 11.6 deg with the lash on
+  CHECK(rom["lash_n"].get<int>() >= 5);
+  REQUIRE(rom["lash_ci95_deg"].is_array());
+  CHECK(rom["lash_ci95_deg"][1].get<double>() - rom["lash_ci95_deg"][0].get<double>() < 1.0);
 }
