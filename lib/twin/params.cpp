@@ -636,6 +636,14 @@ void load_messages(VehicleParams& p, const YAML::Node& node, const std::string& 
 }
 
 // "NAME: {cycle_s: 0.01, latency_s: 0.001}", the fields it sets.
+// A string as a YAML double-quoted scalar, escaped by yaml-cpp: a vehicle or message name may hold
+// quotes, '#', ': ' or line breaks (fuzz_vehicle_config found a name that broke the round trip).
+std::string yaml_quoted(const std::string& text) {
+  YAML::Emitter e;
+  e << YAML::DoubleQuoted << text;
+  return e.c_str();
+}
+
 std::string message_yaml(MessageTiming m) {
   std::string fields;
   std::size_t n = 0;
@@ -643,7 +651,7 @@ std::string message_yaml(MessageTiming m) {
     if (const auto& v = message_field(m, i))
       append_item(fields, n++, std::string(message_rows[i].key) + ": " + format_number(*v));
   }
-  return m.message + ": {" + fields + "}";
+  return yaml_quoted(m.message) + ": {" + fields + "}";
 }
 
 void load_leaf(const Spec& s, VehicleParams& p, const YAML::Node& node, const std::string& at,
@@ -870,7 +878,7 @@ std::string to_yaml(const VehicleParams& params, std::string_view header_comment
                "\n";
         break;
       case Kind::text:
-        out += indent + leaf + ": \"" + s.text_ref(p) + "\"  # " + std::string(s.row.meaning) + "\n";
+        out += indent + leaf + ": " + yaml_quoted(s.text_ref(p)) + "  # " + std::string(s.row.meaning) + "\n";
         break;
       case Kind::choice:
         out += indent + leaf + ": " + std::string(speed_method_names[static_cast<std::size_t>(s.method_ref(p))]) +

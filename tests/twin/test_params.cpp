@@ -46,6 +46,10 @@ TEST_CASE("to_yaml reads back to the same parameters", "[twin][params]") {
   CHECK(q.transmission.stiffness_nm_per_deg[3] == 123.456789012345);
   CHECK(q.effects.awd_split);
   CHECK(q.vehicle.name == "round trip");
+  // Names are quoted and escaped: quotes, comment marks, colons, backslashes and line breaks.
+  p.vehicle.name = "a \"pickup\" # not a comment: x\\y\nsecond line";
+  const VehicleParams r = load_vehicle_yaml_text(to_yaml(p), "round-trip");
+  CHECK(r.vehicle.name == p.vehicle.name);
 }
 
 TEST_CASE("the committed vehicle loads and is the calibrated one", "[twin][params]") {
