@@ -158,11 +158,7 @@ const std::vector<BadInput> cases = {
 };
 // clang-format on
 
-std::string replace_all(std::string text, const std::string& key, const std::string& value) {
-  for (auto at = text.find(key); at != std::string::npos; at = text.find(key, at + value.size()))
-    text.replace(at, key.size(), value);
-  return text;
-}
+using run_tool::replace_all;
 
 std::string replace_line(const std::string& text, const std::string& starts_with, const std::string& line) {
   std::istringstream in(text);

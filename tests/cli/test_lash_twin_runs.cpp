@@ -21,16 +21,11 @@ namespace {
 using json = nlohmann::json;
 using run_tool::driveline;
 using run_tool::read_file;
+using run_tool::replace_all;
 using run_tool::Run;
 using run_tool::temp_path;
 
 const std::string source_dir = DRIVELINE_SOURCE_DIR;
-
-std::string replace_all(std::string text, const std::string& from, const std::string& to) {
-  for (auto at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
-    text.replace(at, from.size(), to);
-  return text;
-}
 
 // config/analyzer.yaml for an unfiltered bridge (latency 0); with `compensate` false every
 // tone-wheel speed is declared latency_s: 0 as well (the compensation removed).

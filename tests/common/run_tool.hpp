@@ -28,6 +28,13 @@ inline std::string read_file(const std::string& path) {
   return s.str();
 }
 
+// `text` with every `key` replaced by `value` (left to right, replacements not searched again).
+inline std::string replace_all(std::string text, const std::string& key, const std::string& value) {
+  for (auto at = text.find(key); at != std::string::npos; at = text.find(key, at + value.size()))
+    text.replace(at, key.size(), value);
+  return text;
+}
+
 // A per-process path in the temporary directory (test executables may run in parallel).
 inline std::string temp_path(const std::string& name) {
   return (std::filesystem::temp_directory_path() / ("dl_test_" + std::to_string(::getpid()) + "_" + name)).string();
