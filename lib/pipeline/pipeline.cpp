@@ -38,8 +38,9 @@ detect::WindowSignal shuffle_window_signal(ShuffleSignal s) noexcept {
   return WindowSignal::tis_rpm;
 }
 
-bool lash_window(const PipelineConfig& config, const detect::EventWindow& w, int gear, std::span<double> torque_scratch,
-                 estimate::LashWindow& out) noexcept {
+bool lash_window(const PipelineConfig& config, const detect::EventWindow& w, const EventResult& r,
+                 std::span<double> torque_scratch, estimate::LashWindow& out) noexcept {
+  const int gear = r.event.gear;
   const WindowSignal down =
       config.lash_downstream == LashDownstream::wheel ? WindowSignal::wheel_rpm : WindowSignal::diff_rpm;
   const double ratio = config.detector.ratios.gear_ratio(gear);
@@ -53,6 +54,7 @@ bool lash_window(const PipelineConfig& config, const detect::EventWindow& w, int
   out.downstream_rpm = w[down];
   out.torque_nm = torque_scratch.first(w.size);
   out.trigger = w.trigger;
+  out.downstream_count_deg = r.downstream_count_deg;
   return true;
 }
 
@@ -653,11 +655,10 @@ estimate::ShuffleEstimate Pipeline::estimate_shuffle(const detect::EventWindow& 
 void Pipeline::run_lash(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept {
   if (!config_.lash_enabled || r.event.type != detect::EventType::ti) return;
   estimate::LashWindow lw;
-  if (!lash_window(config_, w, r.event.gear, lash_torque_, lw)) {
+  if (!lash_window(config_, w, r, lash_torque_, lw)) {
     f.lash_skipped = true;
     return;
   }
-  lw.downstream_count_deg = r.downstream_count_deg;
   r.lash = lash_.estimate(lw);
   r.lash_run = true;
 }

@@ -254,10 +254,10 @@ using RowObserver = void (*)(void* context, const detect::DetectorRow& row, int 
 [[nodiscard]] detect::WindowSignal shuffle_window_signal(ShuffleSignal s) noexcept;
 
 // The lash estimator's input for one TI event's window, as the pipeline builds it: TIS speed, the
-// configured downstream speed (already TIS-plane in the window) and the prop-shaft torque divided
-// by the gear's ratio into `torque_scratch` (at least w.size long). False when one of them is not
-// clean or the gear has no ratio: the pipeline then counts the lash as skipped.
-[[nodiscard]] bool lash_window(const PipelineConfig& config, const detect::EventWindow& w, int gear,
+// configured downstream speed (already TIS-plane in the window, with the event's count) and the
+// prop-shaft torque divided by the event gear's ratio into `torque_scratch` (at least w.size
+// long). False when one of them is not clean or the gear has no ratio: the lash is then skipped.
+[[nodiscard]] bool lash_window(const PipelineConfig& config, const detect::EventWindow& w, const EventResult& r,
                                std::span<double> torque_scratch, estimate::LashWindow& out) noexcept;
 
 // Offline consumers of the grid itself (the explainer's replay, which compares a recording with a

@@ -141,8 +141,7 @@ void RunRecorder::record_event(const pipeline::EventResult& r, const detect::Eve
   j["lash"] = nullptr;
   estimate::LashWindow lw;
   if (lash_torque_.size() < w.size) lash_torque_.resize(w.size);
-  if (r.lash_run && pipeline::lash_window(cfg, w, r.event.gear, lash_torque_, lw)) {
-    lw.downstream_count_deg = r.downstream_count_deg;
+  if (r.lash_run && pipeline::lash_window(cfg, w, r, lash_torque_, lw)) {
     const estimate::LashEstimate e = lash_.estimate(lw);
     // The same input through the same configuration: anything else means the curves would not be
     // the ones behind the reported value, so none are drawn.
