@@ -352,10 +352,17 @@ void Pipeline::ingest(const can::CanFrame& frame, std::uint64_t ordinal) noexcep
     double x = slot_scale_[v.slot] * v.value + slot_offset_[v.slot];
     if (slot_map_[v.slot].n > 0 && !map_value(v.slot, v.value, x)) continue;
     track_step(slot_channel_[v.slot], x);
-    bank_.push(slot_channel_[v.slot], frame.timestamp_ns - slot_latency_ns_[v.slot], x);
+    bank_.push(slot_channel_[v.slot], measured_at_ns(frame.timestamp_ns, slot_latency_ns_[v.slot]), x);
   }
   dsp::GridRow row;
   while (bank_.next_row(row)) process_row(row);
+}
+
+// The latency is in [0, 0.2 s]; a frame stamped near the lowest int64 saturates there instead of
+// wrapping to the far future (the clock then treats it as the glitch it is).
+std::int64_t Pipeline::measured_at_ns(std::int64_t frame_ns, std::int64_t latency_ns) noexcept {
+  std::int64_t t = 0;
+  return __builtin_sub_overflow(frame_ns, latency_ns, &t) ? std::numeric_limits<std::int64_t>::min() : t;
 }
 
 void Pipeline::track_step(dsp::Channel c, double x) noexcept {

@@ -403,6 +403,7 @@ class Pipeline {
   };
   std::array<StepTracker, dsp::channel_count> steps_{};
   void track_step(dsp::Channel c, double x) noexcept;
+  static std::int64_t measured_at_ns(std::int64_t frame_ns, std::int64_t latency_ns) noexcept;
   std::vector<can::SlotValue> slot_values_;  // one frame's decoded bound signals
 
   dsp::ChannelBank bank_;
