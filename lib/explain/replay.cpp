@@ -6,6 +6,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <memory>
 #include <stdexcept>
 
 #include "can/candump.hpp"
@@ -58,6 +59,16 @@ struct ChannelGrid {
 // process, as any allocation failure of the tool would.
 void on_row(void* context, const dsp::GridRow& row) noexcept { static_cast<ChannelGrid*>(context)->add(row); }
 
+ReplayEvent replay_event(const pipeline::EventResult& r) {
+  ReplayEvent e{r.event.type, r.event.t_ns, r.event.gear, r.event.decay_lockup};
+  if (r.shuffle_run && r.shuffle.ok()) {
+    e.shuffle_hz = r.shuffle.freq_hz;
+    e.shuffle_zeta = r.shuffle.zeta;
+  }
+  if (r.lash_run && r.lash.ok()) e.lash_deg = r.lash.lash_deg;
+  return e;
+}
+
 using FrameFeed = std::function<void(const std::function<void(const can::CanFrame&)>&)>;
 
 struct PipelineRun {
@@ -76,7 +87,7 @@ PipelineRun read_grid(const can::Codec& codec, const pipeline::PipelineConfig& c
   PipelineRun run;
   const auto drain = [&] {
     pipeline::EventResult r;
-    while (p.pop_event(r)) run.events.push_back({r.event.type, r.event.t_ns, r.event.gear});
+    while (p.pop_event(r)) run.events.push_back(replay_event(r));
   };
   feed([&](const can::CanFrame& f) {
     run.first_ns.try_emplace(f.id | (f.is_extended() ? 1ULL << 32 : 0ULL), f.timestamp_ns);
@@ -253,29 +264,6 @@ struct Recorded {
   PipelineRun run;
 };
 
-// One simulation of the recording's input, read `advance_s` ahead, into `out` (all but events).
-void simulate(const Recorded& rec, const can::Codec& codec, const pipeline::AnalyzerConfig& analyzer,
-              const twin::VehicleParams& vehicle, const std::string& origin, double advance_s,
-              const ReplayOptions& options, Replay& out) {
-  out.input_advance_s = advance_s;
-  out.input = build_input(rec.grid, rec.run, analyzer, vehicle, origin, advance_s, options);
-  out.torque_input = out.input.scenario.profile->request;
-  twin::RecorderOptions ro{static_cast<double>(rec.run.first_frame_ns) * 1e-9, {}};
-  for (const auto& [key, t_ns] : rec.run.first_ns) {  // the recording's own bus slots
-    ro.first_frames.push_back(
-        {static_cast<std::uint32_t>(key), (key >> 32) != 0, static_cast<double>(t_ns - rec.run.first_frame_ns) * 1e-9});
-  }
-  twin::Recorder recorder(out.input, analyzer.dbc, ro);
-  ChannelGrid sim_grid;
-  sim_grid.t0_ns = rec.grid.t0_ns;  // the recording's grid, tick for tick
-  sim_grid.have_origin = true;
-  const PipelineRun sim = read_grid(
-      codec, analyzer.pipeline, [&](const auto& sink) { (void)recorder.run(sink); }, sim_grid);
-  sim_grid.resize(rec.grid.size());
-  out.simulated_frames = sim.frames;
-  out.simulated = project(sim_grid, analyzer.pipeline.detector.ratios);
-}
-
 // What the input alignment minimises: the speeds' and the prop torque's NRMSE^2 over the events.
 double misfit(const Replay& r) {
   const auto fit = fit_over_events(r);
@@ -284,53 +272,6 @@ double misfit(const Replay& r) {
     if (fit[index(t)].samples > 0) sum += fit[index(t)].nrmse * fit[index(t)].nrmse;
   }
   return sum;
-}
-
-// The input's sampling phase (see the note), fitted: the advance in [0, one input cycle] with the
-// least misfit, from five replays a quarter cycle apart and the vertex of a parabola through the
-// best three. Bounded to one cycle, so it cannot stand in for a longer torque delay.
-Replay fit_advance(const Recorded& rec, const can::Codec& codec, const pipeline::AnalyzerConfig& analyzer,
-                   const twin::VehicleParams& vehicle, const std::string& origin, const ReplayOptions& options,
-                   const Replay& base) {
-  const double cycle = input_cycle_s(analyzer.pipeline);
-  std::array<double, 5> cost{};
-  std::size_t best = 0;
-  Replay out = base;
-  Replay best_run = base;
-  for (std::size_t k = 0; k < cost.size(); ++k) {
-    simulate(rec, codec, analyzer, vehicle, origin, cycle * static_cast<double>(k) / 4.0, options, out);
-    cost[k] = misfit(out);
-    if (k == 0 || cost[k] < cost[best]) {
-      best = k;
-      best_run = out;
-    }
-  }
-  best_run.input_advance_fitted = true;
-  if (best == 0 || best + 1 == cost.size()) return best_run;
-  const double curvature = cost[best - 1] - 2.0 * cost[best] + cost[best + 1];
-  if (!(curvature > 0.0)) return best_run;
-  const double shift = 0.5 * (cost[best - 1] - cost[best + 1]) / curvature;  // in quarter cycles, |shift| <= 0.5
-  simulate(rec, codec, analyzer, vehicle, origin, cycle * (static_cast<double>(best) + shift) / 4.0, options, out);
-  out.input_advance_fitted = true;
-  return misfit(out) < cost[best] ? out : best_run;
-}
-
-Replay replay_feed(const FrameFeed& feed, const std::string& origin, const pipeline::AnalyzerConfig& analyzer,
-                   const twin::VehicleParams& vehicle, const ReplayOptions& options) {
-  const can::Codec codec(analyzer.dbc);
-  Recorded rec;
-  rec.run = read_grid(codec, analyzer.pipeline, feed, rec.grid);
-  if (rec.grid.size() < 2) throw std::runtime_error(origin + ": replay: the recording gave no analysis grid rows");
-  Replay out;
-  out.events = rec.run.events;
-  out.recorded_frames = rec.run.frames;
-  out.recorded = project(rec.grid, analyzer.pipeline.detector.ratios);
-  const double cycle = input_cycle_s(analyzer.pipeline);
-  if (options.input_advance_s || !options.fit_input_advance || out.events.empty() || !(cycle > 0.0)) {
-    simulate(rec, codec, analyzer, vehicle, origin, options.input_advance_s.value_or(0.5 * cycle), options, out);
-    return out;
-  }
-  return fit_advance(rec, codec, analyzer, vehicle, origin, options, out);
 }
 
 }  // namespace
@@ -355,30 +296,156 @@ std::string_view trace_name(Trace t) noexcept {
   return "?";
 }
 
-Replay replay_frames(std::span<const can::CanFrame> frames, const std::string& origin,
-                     const pipeline::AnalyzerConfig& analyzer, const twin::VehicleParams& vehicle,
-                     const ReplayOptions& options) {
-  return replay_feed(
+struct Replayer::State {
+  State(const pipeline::AnalyzerConfig& a, const ReplayOptions& o, std::string name)
+      : analyzer(a), codec(analyzer.dbc), options(o), origin(std::move(name)) {}
+  pipeline::AnalyzerConfig analyzer;
+  can::Codec codec;
+  ReplayOptions options;
+  std::string origin;
+  Recorded rec;
+  GridTraces recorded;
+};
+
+namespace {
+
+Replayer::State* read_state(const FrameFeed& feed, const std::string& origin, const pipeline::AnalyzerConfig& analyzer,
+                            const ReplayOptions& options) {
+  auto st = std::make_unique<Replayer::State>(analyzer, options, origin);
+  st->rec.run = read_grid(st->codec, analyzer.pipeline, feed, st->rec.grid);
+  if (st->rec.grid.size() < 2) throw std::runtime_error(origin + ": replay: the recording gave no analysis grid rows");
+  st->recorded = project(st->rec.grid, analyzer.pipeline.detector.ratios);
+  return st.release();
+}
+
+}  // namespace
+
+Replayer Replayer::from_frames(std::span<const can::CanFrame> frames, const std::string& origin,
+                               const pipeline::AnalyzerConfig& analyzer, const ReplayOptions& options) {
+  return Replayer(std::shared_ptr<const State>(read_state(
       [&](const auto& sink) {
         for (const can::CanFrame& f : frames) sink(f);
       },
-      origin, analyzer, vehicle, options);
+      origin, analyzer, options)));
 }
 
-Replay replay_log(const std::string& log_path, const pipeline::AnalyzerConfig& analyzer,
-                  const twin::VehicleParams& vehicle, const ReplayOptions& options) {
+Replayer Replayer::from_log(const std::string& log_path, const pipeline::AnalyzerConfig& analyzer,
+                            const ReplayOptions& options) {
   can::CandumpReader reader(log_path);
-  Replay r = replay_feed(
+  std::shared_ptr<const State> st(read_state(
       [&](const auto& sink) {
         can::CanFrame f;
         while (reader.next(f)) sink(f);
       },
-      log_path, analyzer, vehicle, options);
+      log_path, analyzer, options));
   if (reader.error_count() > 0 && !reader.diagnostics().empty()) {
     throw std::runtime_error(reader.diagnostics().front().to_string() + " (" + std::to_string(reader.error_count()) +
                              " bad lines; the replay needs the whole log)");
   }
-  return r;
+  return Replayer(std::move(st));
+}
+
+const GridTraces& Replayer::recorded() const noexcept { return state_->recorded; }
+const std::vector<ReplayEvent>& Replayer::events() const noexcept { return state_->rec.run.events; }
+const std::string& Replayer::origin() const noexcept { return state_->origin; }
+const pipeline::AnalyzerConfig& Replayer::analyzer() const noexcept { return state_->analyzer; }
+
+twin::ScenarioRun Replayer::input(const twin::VehicleParams& vehicle, double advance_s) const {
+  return build_input(state_->rec.grid, state_->rec.run, state_->analyzer, vehicle, state_->origin, advance_s,
+                     state_->options);
+}
+
+Simulation Replayer::simulate(const twin::VehicleParams& vehicle, double advance_s) const {
+  const State& st = *state_;
+  const twin::ScenarioRun run = input(vehicle, advance_s);
+  twin::RecorderOptions ro{static_cast<double>(st.rec.run.first_frame_ns) * 1e-9, {}};
+  for (const auto& [key, t_ns] : st.rec.run.first_ns) {  // the recording's own bus slots
+    ro.first_frames.push_back({static_cast<std::uint32_t>(key), (key >> 32) != 0,
+                               static_cast<double>(t_ns - st.rec.run.first_frame_ns) * 1e-9});
+  }
+  twin::Recorder recorder(run, st.analyzer.dbc, ro);
+  ChannelGrid sim_grid;
+  sim_grid.t0_ns = st.rec.grid.t0_ns;  // the recording's grid, tick for tick
+  sim_grid.have_origin = true;
+  const PipelineRun sim = read_grid(
+      st.codec, st.analyzer.pipeline, [&](const auto& sink) { (void)recorder.run(sink); }, sim_grid);
+  sim_grid.resize(st.rec.grid.size());
+  Simulation out;
+  out.frames = sim.frames;
+  out.events = sim.events;
+  out.traces = project(sim_grid, st.analyzer.pipeline.detector.ratios);
+  return out;
+}
+
+namespace {
+
+// The input's sampling phase (see the note), fitted: the advance in [0, one input cycle] with the
+// least misfit, from five replays a quarter cycle apart and the vertex of a parabola through the
+// best three. Bounded to one cycle, so it cannot stand in for a longer torque delay.
+Replay fit_advance(const Replayer& r, const twin::VehicleParams& vehicle, const Replay& base) {
+  const double cycle = input_cycle_s(r.analyzer().pipeline);
+  const auto run_at = [&](double advance_s) {
+    Replay out = base;
+    Simulation sim = r.simulate(vehicle, advance_s);
+    out.input = r.input(vehicle, advance_s);
+    out.torque_input = out.input.scenario.profile->request;
+    out.input_advance_s = advance_s;
+    out.input_advance_fitted = true;
+    out.simulated = std::move(sim.traces);
+    out.simulated_frames = sim.frames;
+    return out;
+  };
+  std::array<double, 5> cost{};
+  std::size_t best = 0;
+  Replay best_run = base;
+  for (std::size_t k = 0; k < cost.size(); ++k) {
+    Replay out = run_at(cycle * static_cast<double>(k) / 4.0);
+    cost[k] = misfit(out);
+    if (k == 0 || cost[k] < cost[best]) {
+      best = k;
+      best_run = std::move(out);
+    }
+  }
+  if (best == 0 || best + 1 == cost.size()) return best_run;
+  const double curvature = cost[best - 1] - 2.0 * cost[best] + cost[best + 1];
+  if (!(curvature > 0.0)) return best_run;
+  const double shift = 0.5 * (cost[best - 1] - cost[best + 1]) / curvature;  // in quarter cycles, |shift| <= 0.5
+  Replay out = run_at(cycle * (static_cast<double>(best) + shift) / 4.0);
+  return misfit(out) < cost[best] ? out : best_run;
+}
+
+}  // namespace
+
+Replay Replayer::replay(const twin::VehicleParams& vehicle) const {
+  const State& st = *state_;
+  Replay out;
+  out.events = st.rec.run.events;
+  out.recorded_frames = st.rec.run.frames;
+  out.recorded = st.recorded;
+  const double cycle = input_cycle_s(st.analyzer.pipeline);
+  const ReplayOptions& o = st.options;
+  if (o.input_advance_s || !o.fit_input_advance || out.events.empty() || !(cycle > 0.0)) {
+    const double advance_s = o.input_advance_s.value_or(0.5 * cycle);
+    Simulation sim = simulate(vehicle, advance_s);
+    out.input = input(vehicle, advance_s);
+    out.torque_input = out.input.scenario.profile->request;
+    out.input_advance_s = advance_s;
+    out.simulated = std::move(sim.traces);
+    out.simulated_frames = sim.frames;
+    return out;
+  }
+  return fit_advance(*this, vehicle, out);
+}
+
+Replay replay_frames(std::span<const can::CanFrame> frames, const std::string& origin,
+                     const pipeline::AnalyzerConfig& analyzer, const twin::VehicleParams& vehicle,
+                     const ReplayOptions& options) {
+  return Replayer::from_frames(frames, origin, analyzer, options).replay(vehicle);
+}
+
+Replay replay_log(const std::string& log_path, const pipeline::AnalyzerConfig& analyzer,
+                  const twin::VehicleParams& vehicle, const ReplayOptions& options) {
+  return Replayer::from_log(log_path, analyzer, options).replay(vehicle);
 }
 
 }  // namespace dl::explain

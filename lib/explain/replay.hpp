@@ -43,6 +43,8 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -77,6 +79,10 @@ struct ReplayEvent {
   detect::EventType type = detect::EventType::ti;
   std::int64_t t_ns = 0;  // the analyzer's trigger time
   int gear = 0;
+  detect::LockupState lockup = detect::LockupState::unknown;     // during the decay (Event::decay_lockup)
+  double shuffle_hz = std::numeric_limits<double>::quiet_NaN();  // the analyzer's accepted estimate, else NaN
+  double shuffle_zeta = std::numeric_limits<double>::quiet_NaN();
+  double lash_deg = std::numeric_limits<double>::quiet_NaN();  // TIS plane
 };
 
 struct ReplayOptions {
@@ -96,6 +102,43 @@ struct Replay {
   std::vector<ReplayEvent> events;  // the analyzer's events on the recording
   std::uint64_t recorded_frames = 0;
   std::uint64_t simulated_frames = 0;
+};
+
+// One simulation of the replayed input over a vehicle (Replayer::simulate).
+struct Simulation {
+  GridTraces traces;                // on the recording's grid, tick for tick
+  std::vector<ReplayEvent> events;  // the analyzer's events on the simulated recording
+  std::uint64_t frames = 0;
+};
+
+// A recording read once (its grid, events and bus slots), then simulated as often as a fit needs:
+// every member is const and builds its own twin, recorder and pipeline, so simulations of one
+// Replayer may run on several threads at once. Cheap to copy (the recording is shared).
+class Replayer {
+ public:
+  // Reads the candump log (xz / gzip as the reader takes them); errors as replay_log's.
+  [[nodiscard]] static Replayer from_log(const std::string& log_path, const pipeline::AnalyzerConfig& analyzer,
+                                         const ReplayOptions& options = {});
+  [[nodiscard]] static Replayer from_frames(std::span<const can::CanFrame> frames, const std::string& origin,
+                                            const pipeline::AnalyzerConfig& analyzer,
+                                            const ReplayOptions& options = {});
+
+  // The replay as replay_log gives it: the input advance given, fitted or half a cycle (the note).
+  [[nodiscard]] Replay replay(const twin::VehicleParams& vehicle) const;
+  // One simulation with the input read `advance_s` ahead.
+  [[nodiscard]] Simulation simulate(const twin::VehicleParams& vehicle, double advance_s) const;
+  [[nodiscard]] twin::ScenarioRun input(const twin::VehicleParams& vehicle, double advance_s) const;
+
+  [[nodiscard]] const GridTraces& recorded() const noexcept;
+  [[nodiscard]] const std::vector<ReplayEvent>& events() const noexcept;
+  [[nodiscard]] const std::string& origin() const noexcept;
+  [[nodiscard]] const pipeline::AnalyzerConfig& analyzer() const noexcept;
+
+  struct State;
+
+ private:
+  explicit Replayer(std::shared_ptr<const State> state) : state_(std::move(state)) {}
+  std::shared_ptr<const State> state_;
 };
 
 // Replays the candump log at `log_path` (xz / gzip as the reader takes them). Throws
