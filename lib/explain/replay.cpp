@@ -392,6 +392,7 @@ Replay fit_advance(const Replayer& r, const twin::VehicleParams& vehicle, const 
     out.input_advance_s = advance_s;
     out.input_advance_fitted = true;
     out.simulated = std::move(sim.traces);
+    out.simulated_events = std::move(sim.events);
     out.simulated_frames = sim.frames;
     return out;
   };
@@ -431,6 +432,7 @@ Replay Replayer::replay(const twin::VehicleParams& vehicle) const {
     out.torque_input = out.input.scenario.profile->request;
     out.input_advance_s = advance_s;
     out.simulated = std::move(sim.traces);
+    out.simulated_events = std::move(sim.events);
     out.simulated_frames = sim.frames;
     return out;
   }

@@ -98,8 +98,9 @@ struct Replay {
   double input_advance_s = 0.0;
   bool input_advance_fitted = false;
   GridTraces recorded;
-  GridTraces simulated;             // same t0_ns, rate and length as `recorded`
-  std::vector<ReplayEvent> events;  // the analyzer's events on the recording
+  GridTraces simulated;                       // same t0_ns, rate and length as `recorded`
+  std::vector<ReplayEvent> events;            // the analyzer's events on the recording
+  std::vector<ReplayEvent> simulated_events;  // and on the simulated recording
   std::uint64_t recorded_frames = 0;
   std::uint64_t simulated_frames = 0;
 };
