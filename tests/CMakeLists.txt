@@ -39,6 +39,8 @@ driveline_test(estimate)
 driveline_test(pipeline driveline_counting_new)
 driveline_test(twin driveline_counting_new)
 driveline_test(explain)
+# The explainer's proof on concealed effects: minutes of twin replays, so not under ASan (CMakePresets).
+driveline_test(explain_proof)
 driveline_test(cli)
 driveline_test(report driveline_report)
 # The run report in a real browser (issue 11): Debian's chromium driven by playwright-core

@@ -345,19 +345,22 @@ Replayer Replayer::from_log(const std::string& log_path, const pipeline::Analyze
   return Replayer(std::move(st));
 }
 
+double Replayer::input_cycle_s() const noexcept { return explain::input_cycle_s(state_->analyzer.pipeline); }
 const GridTraces& Replayer::recorded() const noexcept { return state_->recorded; }
 const std::vector<ReplayEvent>& Replayer::events() const noexcept { return state_->rec.run.events; }
 const std::string& Replayer::origin() const noexcept { return state_->origin; }
 const pipeline::AnalyzerConfig& Replayer::analyzer() const noexcept { return state_->analyzer; }
 
-twin::ScenarioRun Replayer::input(const twin::VehicleParams& vehicle, double advance_s) const {
-  return build_input(state_->rec.grid, state_->rec.run, state_->analyzer, vehicle, state_->origin, advance_s,
-                     state_->options);
+twin::ScenarioRun Replayer::input(const twin::VehicleParams& vehicle, double advance_s, double grade_pct) const {
+  twin::ScenarioRun run = build_input(state_->rec.grid, state_->rec.run, state_->analyzer, vehicle, state_->origin,
+                                      advance_s, state_->options);
+  if (grade_pct != 0.0) run.scenario.grade = twin::GradeSpec{false, {0.0}, {grade_pct}};
+  return run;
 }
 
-Simulation Replayer::simulate(const twin::VehicleParams& vehicle, double advance_s) const {
+Simulation Replayer::simulate(const twin::VehicleParams& vehicle, double advance_s, double grade_pct) const {
   const State& st = *state_;
-  const twin::ScenarioRun run = input(vehicle, advance_s);
+  const twin::ScenarioRun run = input(vehicle, advance_s, grade_pct);
   twin::RecorderOptions ro{static_cast<double>(st.rec.run.first_frame_ns) * 1e-9, {}};
   for (const auto& [key, t_ns] : st.rec.run.first_ns) {  // the recording's own bus slots
     ro.first_frames.push_back({static_cast<std::uint32_t>(key), (key >> 32) != 0,
@@ -423,7 +426,7 @@ Replay Replayer::replay(const twin::VehicleParams& vehicle) const {
   out.events = st.rec.run.events;
   out.recorded_frames = st.rec.run.frames;
   out.recorded = st.recorded;
-  const double cycle = input_cycle_s(st.analyzer.pipeline);
+  const double cycle = input_cycle_s();
   const ReplayOptions& o = st.options;
   if (o.input_advance_s || !o.fit_input_advance || out.events.empty() || !(cycle > 0.0)) {
     const double advance_s = o.input_advance_s.value_or(0.5 * cycle);

@@ -126,10 +126,14 @@ class Replayer {
 
   // The replay as replay_log gives it: the input advance given, fitted or half a cycle (the note).
   [[nodiscard]] Replay replay(const twin::VehicleParams& vehicle) const;
-  // One simulation with the input read `advance_s` ahead.
-  [[nodiscard]] Simulation simulate(const twin::VehicleParams& vehicle, double advance_s) const;
-  [[nodiscard]] twin::ScenarioRun input(const twin::VehicleParams& vehicle, double advance_s) const;
+  // One simulation with the input read `advance_s` ahead, on a road of constant `grade_pct` (the
+  // recording does not measure the grade; 0 drives the level road the replay assumes).
+  [[nodiscard]] Simulation simulate(const twin::VehicleParams& vehicle, double advance_s, double grade_pct = 0.0) const;
+  [[nodiscard]] twin::ScenarioRun input(const twin::VehicleParams& vehicle, double advance_s,
+                                        double grade_pct = 0.0) const;
 
+  // The input message's cycle (the DBC's GenMsgCycleTime; 0 without one): the range of the advance.
+  [[nodiscard]] double input_cycle_s() const noexcept;
   [[nodiscard]] const GridTraces& recorded() const noexcept;
   [[nodiscard]] const std::vector<ReplayEvent>& events() const noexcept;
   [[nodiscard]] const std::string& origin() const noexcept;

@@ -4,6 +4,7 @@
 // issue (locating by band, candidate effects, findings, a verdict) are not built; this command
 // states so instead of printing anything that would look like them.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <optional>
 #include <stdexcept>
@@ -15,6 +16,7 @@
 #include "commands.hpp"
 #include "detect/event.hpp"
 #include "explain/replay.hpp"
+#include "explain/select.hpp"
 #include "pipeline/pipeline_config.hpp"
 #include "twin/params.hpp"
 
@@ -24,6 +26,8 @@ namespace {
 struct ExplainOptions {
   std::string vehicle_path, analyzer_path, log_path, json_path;
   bool quiet = false;
+  unsigned threads = 0;
+  bool replay_only = false;
 };
 
 struct EventClass {
@@ -85,18 +89,171 @@ nlohmann::ordered_json explain_json(const explain::Replay& r, const std::array<F
           {"residual", residual}};
 }
 
+// The held-out misfit of one replay as one figure: the rms over the compared channels of their
+// NRMSE on the held-out events (each channel's NRMSE as fit_over_events defines it).
+double pooled_nrmse(const std::array<explain::TraceFit, explain::trace_count>& f) {
+  double s = 0.0;
+  int n = 0;
+  for (const explain::TraceFit& t : f) {
+    if (t.samples == 0 || !std::isfinite(t.nrmse)) continue;
+    s += t.nrmse * t.nrmse;
+    ++n;
+  }
+  return n > 0 ? std::sqrt(s / n) : std::nan("");
+}
+
+std::array<explain::TraceFit, explain::trace_count> heldout(const explain::Replayer& rp, const explain::Selection& sel,
+                                                            const explain::GridTraces& sim) {
+  explain::Replay tmp;
+  tmp.recorded = rp.recorded();
+  tmp.simulated = sim;
+  for (std::size_t i = 0; i < rp.events().size(); ++i) {
+    if (sel.heldout_event[i]) tmp.events.push_back(rp.events()[i]);
+  }
+  return explain::fit_over_events(tmp);
+}
+
+struct Finding {
+  std::string effect;
+  std::vector<explain::FittedParam> params;
+  double nrmse_before = 0.0, nrmse_after = 0.0, validation_gain = 0.0;
+  std::string rival;
+};
+
+// One finding per added effect, in the order added: its parameters as finally fitted, the
+// held-out NRMSE before and after the round that added it.
+std::vector<Finding> findings(const explain::Replayer& rp, const explain::Selection& sel) {
+  std::vector<Finding> out;
+  double before = pooled_nrmse(sel.heldout_before);
+  std::size_t param = 0;
+  for (std::size_t r = 0; r < sel.rounds.size() && r < sel.after_round.size(); ++r) {
+    const double after = pooled_nrmse(heldout(rp, sel, sel.after_round[r].traces));
+    for (const std::string& name : sel.rounds[r].added) {
+      Finding f{name, {}, before, after, 0.0, sel.rounds[r].rival};
+      for (const auto& c : sel.rounds[r].candidates) {
+        if (c.effect == name) f.validation_gain = c.validation_gain;
+      }
+      const explain::Effect* e = explain::find_effect(name);
+      for (std::size_t k = 0; e != nullptr && k < e->param_count; ++k)
+        f.params.push_back(sel.final_model.params[param++]);
+      out.push_back(f);
+    }
+    before = after;
+  }
+  return out;
+}
+
+void print_selection(const explain::Selection& sel, const std::vector<Finding>& found) {
+  std::printf("\nbase (the vehicle file, nuisances fitted):");
+  for (const auto& p : sel.base.nuisance) std::printf(" %s %.4g", p.name.c_str(), p.value);
+  std::printf("; held-out NRMSE %.4f\n", pooled_nrmse(sel.heldout_before));
+  for (std::size_t r = 0; r < sel.rounds.size(); ++r) {
+    std::printf("round %zu: %-20s %9s %8s %6s  %s\n", r + 1, "candidate", "dBIC", "gain", "pass", "fitted");
+    for (const auto& c : sel.rounds[r].candidates) {
+      std::printf("         %-20s %9.1f %7.1f%% %6s ", c.effect.c_str(), c.delta_bic, 100.0 * c.validation_gain,
+                  c.passes ? "yes" : (c.above_floor ? "no" : "floor"));
+      for (std::size_t k = c.fit.params.size() - std::min<std::size_t>(c.fit.params.size(), 2); k < c.fit.params.size();
+           ++k)
+        std::printf(" %s %.4g +- %.2g", c.fit.params[k].name.c_str(), c.fit.params[k].value, c.fit.params[k].sigma);
+      std::printf("\n");
+    }
+  }
+  for (const Finding& f : found) {
+    std::printf("finding: %s:", f.effect.c_str());
+    for (const auto& p : f.params)
+      std::printf(" %s = %.4g +- %.2g%s", p.name.c_str(), p.value, p.sigma, p.at_bound ? " (at its bound)" : "");
+    std::printf("; held-out NRMSE %.4f -> %.4f (gain %.1f %%)%s%s\n", f.nrmse_before, f.nrmse_after,
+                100.0 * f.validation_gain, f.rival.empty() ? "" : "; nearly as good: ", f.rival.c_str());
+    if (const explain::Effect* e = explain::find_effect(f.effect)) std::printf("  %s\n", e->explanation.data());
+  }
+  for (const std::string& d : sel.drifting)
+    std::printf(
+        "warning: %s differs between event classes or gears beyond its uncertainty: it may be compensating for "
+        "something else\n",
+        d.c_str());
+  std::printf("verdict: %s; final held-out NRMSE %.4f (%d replays, %.1f s)\n",
+              found.empty() ? "no_significant_mismatch" : "missing_physics", pooled_nrmse(sel.heldout_after),
+              sel.evaluations, sel.wall_s);
+}
+
+nlohmann::ordered_json selection_json(const explain::Selection& sel, const std::vector<Finding>& found) {
+  nlohmann::ordered_json f = nlohmann::ordered_json::array();
+  for (const Finding& x : found) {
+    nlohmann::ordered_json params = nlohmann::ordered_json::object();
+    nlohmann::ordered_json sigma = nlohmann::ordered_json::object();
+    for (const auto& p : x.params) {
+      params[p.name] = p.value;
+      sigma[p.name] = p.sigma;
+    }
+    const explain::Effect* e = explain::find_effect(x.effect);
+    f.push_back({{"effect", x.effect},
+                 {"params", params},
+                 {"params_sigma", sigma},
+                 {"explanation", e != nullptr ? std::string(e->explanation) : ""},
+                 {"nrmse_before", x.nrmse_before},
+                 {"nrmse_after", x.nrmse_after},
+                 {"validation_gain", x.validation_gain}});
+  }
+  nlohmann::ordered_json rounds = nlohmann::ordered_json::array();
+  for (const auto& r : sel.rounds) {
+    nlohmann::ordered_json c = nlohmann::ordered_json::array();
+    for (const auto& k : r.candidates) {
+      nlohmann::ordered_json params = nlohmann::ordered_json::object();
+      for (const auto& p : k.fit.params) params[p.name] = p.value;
+      for (const auto& p : k.fit.nuisance) params[p.name] = p.value;
+      c.push_back({{"effect", k.effect},
+                   {"delta_bic", k.delta_bic},
+                   {"validation_gain", k.validation_gain},
+                   {"above_floor", k.above_floor},
+                   {"passes", k.passes},
+                   {"params", params}});
+    }
+    rounds.push_back({{"candidates", c}, {"added", r.added}, {"rival", r.rival}});
+  }
+  nlohmann::ordered_json drift = nlohmann::ordered_json::array();
+  for (const auto& d : sel.drift)
+    drift.push_back(
+        {{"effect", d.effect}, {"param", d.param}, {"subset", d.subset}, {"value", d.value}, {"sigma", d.sigma}});
+  return {{"findings", f},
+          {"verdict", found.empty() ? "no_significant_mismatch" : "missing_physics"},
+          {"final_nrmse", pooled_nrmse(sel.heldout_after)},
+          {"base_nrmse", pooled_nrmse(sel.heldout_before)},
+          {"rounds", rounds},
+          {"consistency", drift},
+          {"drifting", sel.drifting},
+          {"replays", sel.evaluations},
+          {"wall_s", sel.wall_s}};
+}
+
 int run_explain(const ExplainOptions& o) {
   const twin::VehicleParams vehicle = twin::load_vehicle_yaml(o.vehicle_path);
   const pipeline::AnalyzerConfig analyzer = pipeline::load_analyzer_config(o.analyzer_path);
   const auto start = std::chrono::steady_clock::now();
-  const explain::Replay r = explain::replay_log(o.log_path, analyzer, vehicle);
+  const explain::Replayer rp = explain::Replayer::from_log(o.log_path, analyzer);
+  const explain::Replay r = rp.replay(vehicle);
   std::array<Fits, 4> fits{};
   for (std::size_t c = 0; c < fits.size(); ++c) fits[c] = explain::fit_over_events(r, event_classes[c].type);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!o.quiet) print_table(r, fits);
+  explain::SelectOptions so;
+  so.threads = o.threads;
+  explain::Selection sel;
+  std::vector<Finding> found;
+  if (!o.replay_only) {
+    sel = explain::select_effects(rp, vehicle, so);
+    found = findings(rp, sel);
+    if (!o.quiet) print_selection(sel, found);
+  }
   std::fprintf(stderr, "%s: %.1f s of recording replayed in %.2f s wall time\n", o.log_path.c_str(),
                static_cast<double>(r.recorded.size()) / r.recorded.rate_hz, wall_s);
-  if (!o.json_path.empty() && !write_output(o.json_path, explain_json(r, fits).dump(2) + "\n")) {
+  if (!o.json_path.empty() && !write_output(o.json_path,
+                                            [&] {
+                                              nlohmann::ordered_json j = explain_json(r, fits);
+                                              if (!o.replay_only) j.update(selection_json(sel, found));
+                                              return j;
+                                            }()
+                                                    .dump(2) +
+                                                "\n")) {
     std::fprintf(stderr, "%s: cannot write\n", o.json_path.c_str());
     return exit_usage;
   }
@@ -122,6 +279,8 @@ void register_explain_commands(CLI::App& app) {
   cmd->add_option("--json", opt.json_path, "write the replay residuals as JSON here ('-' for standard output)")
       ->check(output_file());
   cmd->add_flag("-q,--quiet", opt.quiet, "no table on standard output");
+  cmd->add_flag("--replay-only", opt.replay_only, "the replay's residual table only: no search for missing physics");
+  cmd->add_option("--threads", opt.threads, "replays run at once (default: one per core)")->check(CLI::Range(1, 256));
   cmd->callback([] {
     const int rc = run_explain(opt);
     if (rc != exit_ok) throw CLI::RuntimeError(rc);

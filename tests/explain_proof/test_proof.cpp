@@ -1,0 +1,189 @@
+// The explainer's proof on concealed effects (issue 10): twin recordings in which an effect is on
+// that the vehicle file handed to the explainer switches off, under default sensor noise and
+// quantisation, with other parameters perturbed by a few per cent so nothing matches exactly.
+// Each case prints one row of the per-scenario table (truth, verdict, fitted values, held-out
+// NRMSE before and after); `ctest -R '^explain_proof:' -V` shows the table.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "explain/replay.hpp"
+#include "explain/select.hpp"
+#include "pipeline/pipeline_config.hpp"
+#include "twin/params.hpp"
+#include "twin/recorder.hpp"
+#include "twin/scenario.hpp"
+
+using namespace dl;
+
+namespace {
+
+const std::string source_dir = DRIVELINE_SOURCE_DIR;
+
+const twin::VehicleParams& vehicle() {
+  static const twin::VehicleParams p = twin::load_vehicle_yaml(source_dir + "/config/vehicle.yaml");
+  return p;
+}
+
+const pipeline::AnalyzerConfig& analyzer() {
+  static const pipeline::AnalyzerConfig a = pipeline::load_analyzer_config(source_dir + "/config/analyzer.yaml");
+  return a;
+}
+
+// The calibration error every truth carries: a few per cent on parameters no candidate owns.
+void perturb(twin::VehicleParams& v) {
+  v.prop_shaft.stiffness_nm_per_rad *= 1.03;
+  v.half_shaft.stiffness_nm_per_rad *= 0.97;
+  v.engine.inertia_kgm2 *= 1.02;
+  v.body.mount_damping_ns_per_m *= 1.05;
+  v.transmission.output_inertia_kgm2 *= 0.97;
+}
+
+struct Case {
+  std::string name;
+  std::vector<std::string> off;                    // switched off in the believed file
+  std::vector<std::pair<std::string, double>> on;  // the truth's values (keys of the vehicle file)
+  double grade_pct = 0.0;                          // the truth's road
+  std::vector<std::string> expected;               // the effects that must be found (any order)
+  std::map<std::string, double> truth;             // fitted parameter name -> true value
+  std::string procedure =
+      "gear: 4\nprocedure: {centre_speed_kph: 73, band_kph: 6, tip_in_pedal: 0.35, stab_pedal: 0.5, stab_s: 0.5}\n";
+  double duration_s = 40.0;
+};
+
+std::vector<can::CanFrame> record(const Case& c) {
+  twin::VehicleParams truth = vehicle();
+  perturb(truth);
+  for (const std::string& e : c.off) twin::set_param(truth, "effects." + e, 1.0);
+  for (const auto& [key, value] : c.on) twin::set_param(truth, key, value);
+  std::string text = "name: " + c.name + "\nduration_s: " + std::to_string(c.duration_s) +
+                     "\nstart_speed_kph: 73\nseed: 11\ncalibration: normal\n" + c.procedure;
+  if (c.grade_pct != 0.0) text += "grade: {t_s: [0], percent: [" + std::to_string(c.grade_pct) + "]}\n";
+  const twin::ScenarioRun run = twin::load_scenario_text(text, c.name + ".yaml", truth);
+  twin::Recorder rec(run, analyzer().dbc);
+  std::vector<can::CanFrame> frames;
+  (void)rec.run([&](const can::CanFrame& f) { frames.push_back(f); });
+  return frames;
+}
+
+double pooled(const std::array<explain::TraceFit, explain::trace_count>& f) {
+  double s = 0.0;
+  int n = 0;
+  for (const auto& t : f) {
+    if (t.samples == 0) continue;
+    s += t.nrmse * t.nrmse;
+    ++n;
+  }
+  return std::sqrt(s / n);
+}
+
+struct Outcome {
+  explain::Selection sel;
+  std::vector<std::string> found;
+  std::map<std::string, double> fitted;
+  double gain = 0.0;       // held-out: 1 - cost(final) / cost(base)
+  double cell_gain = 0.0;  // held-out NRMSE improvement in the base model's worst cell
+};
+
+Outcome run(const Case& c) {
+  const std::vector<can::CanFrame> frames = record(c);
+  twin::VehicleParams believed = vehicle();
+  for (const std::string& e : c.off) twin::set_param(believed, "effects." + e, 0.0);
+  const explain::Replayer rp = explain::Replayer::from_frames(frames, c.name, analyzer());
+  Outcome o{explain::select_effects(rp, believed), {}, {}, 0.0};
+  for (const auto& r : o.sel.rounds)
+    for (const auto& a : r.added) o.found.push_back(a);
+  for (const auto& p : o.sel.final_model.params) o.fitted[p.name] = p.value;
+  o.gain = 1.0 - o.sel.final_model.heldout_cost / o.sel.base.heldout_cost;
+  const explain::Selection::Cell& w = o.sel.worst_cell;
+  o.cell_gain = 1.0 - w.nrmse_after / w.nrmse_before;
+  std::string truth, fitted;
+  for (const auto& [k, v] : c.truth) truth += k + "=" + std::to_string(v) + " ";
+  for (const auto& p : o.sel.final_model.params) fitted += p.name + "=" + std::to_string(p.value) + " ";
+  std::string found;
+  for (const auto& f : o.found) found += f + " ";
+  std::printf("| %s | %s| %s | %s| %s| %.4f -> %.4f | %s %s %.4f -> %.4f (%.0f %%) | %.0f %% | %d, %.1f s |\n",
+              c.name.c_str(), truth.c_str(), o.found.empty() ? "no_significant_mismatch" : "missing_physics",
+              found.c_str(), fitted.c_str(), pooled(o.sel.heldout_before), pooled(o.sel.heldout_after),
+              detect::to_string(w.type).data(), explain::trace_name(w.channel).data(), w.nrmse_before, w.nrmse_after,
+              100.0 * o.cell_gain, 100.0 * o.gain, o.sel.evaluations, o.sel.wall_s);
+  return o;
+}
+
+void check_single(const Case& c) {
+  const Outcome o = run(c);
+  REQUIRE(!o.found.empty());
+  CHECK(o.found.front() == c.expected.front());
+  for (const auto& [k, v] : c.truth) {
+    INFO(k << " fitted " << (o.fitted.count(k) ? o.fitted.at(k) : std::nan("")) << ", truth " << v);
+    REQUIRE(o.fitted.count(k) == 1);
+    CHECK(std::abs(o.fitted.at(k) - v) <= 0.2 * std::abs(v));
+  }
+  // "Held-out NRMSE improves by at least 30 %" where the mismatch is: in the cell the base model
+  // missed most (chosen before any candidate was fitted). The pooled figure carries every channel's
+  // sensor noise, which no physics removes; it is printed beside.
+  CHECK(o.cell_gain >= 0.3);
+}
+
+}  // namespace
+
+TEST_CASE("single: stiffness asymmetry, the file's 0.63 coast/drive ratio") {
+  check_single(
+      {"asymmetry_063", {"stiffness_asymmetry"}, {}, 0.0, {"stiffness_asymmetry"}, {{"coast_stiffness_ratio", 0.63}}});
+}
+
+TEST_CASE("single: lash, the file's gaps") {
+  check_single({"lash_1", {"lash"}, {}, 0.0, {"lash"}, {{"lash_scale", 1.0}}});
+}
+
+TEST_CASE("single: torque delay 30 ms") {
+  check_single({"delay_30ms", {"torque_delay"}, {}, 0.0, {"torque_delay"}, {{"torque_delay_s", 0.03}}});
+}
+
+TEST_CASE("single: damper hysteresis 40 Nm") {
+  check_single({"hysteresis_40",
+                {"damper_hysteresis"},
+                {{"torque_converter.damper.hysteresis_torque_nm", 40.0}},
+                0.0,
+                {"damper_hysteresis"},
+                {{"hysteresis_torque_nm", 40.0}}});
+}
+
+TEST_CASE("single: body coupling") {
+  check_single({"body",
+                {"body_coupling"},
+                {},
+                0.0,
+                {"body_coupling"},
+                {{"body_mount_stiffness_n_per_m", vehicle().body.mount_stiffness_n_per_m}}});
+}
+
+TEST_CASE("single: tire slip") {
+  check_single({"tire_slip", {"tire_slip"}, {}, 0.0, {"tire_slip"}, {{"tire_slip_stiffness_n", 160000.0}}});
+}
+
+TEST_CASE("single: payload 400 kg") {
+  check_single({"payload_400",
+                {},
+                {{"effects.payload_mass", 1.0}, {"payload.mass_kg", 400.0}},
+                0.0,
+                {"payload_mass"},
+                {{"payload_mass_kg", 400.0}}});
+}
+
+TEST_CASE("single: road grade 2 %") { check_single({"grade_2", {}, {}, 2.0, {"road_grade"}, {{"grade_pct", 2.0}}}); }
+
+TEST_CASE("single: 4WD engaged") { check_single({"awd", {}, {{"effects.awd_split", 1.0}}, 0.0, {"awd_split"}, {}}); }
+
+TEST_CASE("single: lock-up slip") {
+  check_single({"tc_slip", {"tc_slip"}, {}, 0.0, {"tc_slip"}, {{"capacity_margin", 1.2}}});
+}
+
+TEST_CASE("negative: nothing missing, calibration perturbed") {
+  const Outcome o = run({"nothing", {}, {}, 0.0, {}, {}});
+  CHECK(o.found.empty());
+}
