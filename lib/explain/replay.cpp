@@ -367,8 +367,13 @@ Simulation Replayer::simulate(const twin::VehicleParams& vehicle, double advance
   ChannelGrid sim_grid;
   sim_grid.t0_ns = st.rec.grid.t0_ns;  // the recording's grid, tick for tick
   sim_grid.have_origin = true;
+  // A torque request drives the twin with its pedal at rest, so the simulated recording's pedal
+  // triggers nothing: its events come from the torque trigger (as for a recording without a pedal).
+  pipeline::PipelineConfig sim_config = st.analyzer.pipeline;
+  if (run.scenario.profile && run.scenario.profile->request)
+    sim_config.channels[dsp::index(Channel::pedal_pct)].reset();
   const PipelineRun sim = read_grid(
-      st.codec, st.analyzer.pipeline, [&](const auto& sink) { (void)recorder.run(sink); }, sim_grid);
+      st.codec, sim_config, [&](const auto& sink) { (void)recorder.run(sink); }, sim_grid);
   sim_grid.resize(st.rec.grid.size());
   Simulation out;
   out.frames = sim.frames;
@@ -422,6 +427,7 @@ Replay Replayer::replay(const twin::VehicleParams& vehicle) const {
   Replay out;
   out.events = st.rec.run.events;
   out.recorded_frames = st.rec.run.frames;
+  out.input_origin_ns = st.rec.run.first_frame_ns;
   out.recorded = st.recorded;
   const double cycle = input_cycle_s(st.analyzer.pipeline);
   const ReplayOptions& o = st.options;

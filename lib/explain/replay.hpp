@@ -97,10 +97,12 @@ struct Replay {
   bool torque_input = false;  // the profile is the recorded torque request (else the pedal)
   double input_advance_s = 0.0;
   bool input_advance_fitted = false;
+  std::int64_t input_origin_ns = 0;  // recording time of the input's t = 0 (its schedules' time base)
   GridTraces recorded;
   GridTraces simulated;                       // same t0_ns, rate and length as `recorded`
   std::vector<ReplayEvent> events;            // the analyzer's events on the recording
-  std::vector<ReplayEvent> simulated_events;  // and on the simulated recording
+  std::vector<ReplayEvent> simulated_events;  // and on the simulated recording (torque-triggered
+                                              // for a torque input: the twin's pedal rests)
   std::uint64_t recorded_frames = 0;
   std::uint64_t simulated_frames = 0;
 };
