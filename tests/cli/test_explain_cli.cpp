@@ -1,5 +1,5 @@
-// test_explain_cli.cpp — `driveline explain` (partial: the replay's residual table, issue 10 step 2
-// of the brief) run as a person runs it on the bundled twin recordings.
+// test_explain_cli.cpp — `driveline explain` (partial: the replay's residual table and the location
+// of the mismatch, issue 10 steps 1-2) run as a person runs it on the bundled twin recordings.
 #include <catch2/catch.hpp>
 
 #include <filesystem>
@@ -25,7 +25,8 @@ json explain(const std::string& recording) {
   const Run r = driveline(common_args + recording + ".log.xz --json " + out);
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
-  CHECK(r.out.find("partial: no location by band") != std::string::npos);
+  CHECK(r.out.find("partial: no candidate effects") != std::string::npos);
+  CHECK(r.out.find("ROM comparison") != std::string::npos);
   CHECK(r.err.find("replayed in") != std::string::npos);
   const json j = json::parse(read_file(out));
   std::filesystem::remove(out);
@@ -49,12 +50,22 @@ TEST_CASE("explain cli: help says it is partial", "[cli][explain]") {
   CHECK(r.out.find("not") != std::string::npos);
 }
 
-TEST_CASE("explain cli: the twin's own recording replays, and nothing beyond the replay is claimed", "[cli][explain]") {
+TEST_CASE("explain cli: the twin's own recording replays and is located, nothing beyond is claimed", "[cli][explain]") {
   const json j = explain("road_g4_73");
   CHECK(j.contains("partial"));
   CHECK_FALSE(j.contains("verdict"));
   CHECK_FALSE(j.contains("findings"));
-  CHECK_FALSE(j.contains("located"));
+  REQUIRE(j["located"].is_array());
+  REQUIRE(j["located"].size() > 0);
+  double share = 0.0;
+  for (const auto& cell : j["located"]) {
+    CHECK(cell.size() == 4);  // the issue's form: channel, event, band, share
+    share += cell["share"].get<double>();
+  }
+  CHECK(share == Approx(1.0).epsilon(1e-9));
+  REQUIRE(j["rom_compare"].is_array());
+  CHECK(j["rom_compare"].size() > 0);
+  CHECK(j["located_detail"]["summary"].is_string());
   CHECK(j["replay"]["input"] == "torque_request");
   CHECK(j["replay"]["events"].get<int>() >= 6);
   CHECK(nrmse(j, "tis_rpm", "all") < 0.01);

@@ -1,8 +1,9 @@
-// cmd_explain.cpp — `driveline explain` (issue 10), PARTIAL: the replay and its residual table only.
-// It replays a recording's measured inputs through the twin (explain/replay.hpp) and prints, per
-// channel and event class, how far the simulation is from the recording. The later steps of the
-// issue (locating by band, candidate effects, findings, a verdict) are not built; this command
-// states so instead of printing anything that would look like them.
+// cmd_explain.cpp — `driveline explain` (issue 10), PARTIAL: the replay, its residual table and the
+// location of the mismatch (steps 1-2). It replays a recording's measured inputs through the twin
+// (explain/replay.hpp), prints per channel and event class how far the simulation is from the
+// recording, then where the residual concentrates by channel x event class x band and the ROM
+// figures side by side (explain/locate.hpp). The later steps (candidate effects, findings, a
+// verdict) are not built; this command states so instead of printing anything like them.
 #include <chrono>
 #include <cstdio>
 #include <optional>
@@ -14,6 +15,7 @@
 #include "args.hpp"
 #include "commands.hpp"
 #include "detect/event.hpp"
+#include "explain/locate.hpp"
 #include "explain/replay.hpp"
 #include "pipeline/pipeline_config.hpp"
 #include "twin/params.hpp"
@@ -57,10 +59,39 @@ void print_table(const explain::Replay& r, const std::array<Fits, 4>& fits) {
     }
     std::printf("   %12.4g\n", fits[0][t].rms_residual);
   }
-  std::printf("partial: no location by band, no candidate effects, no findings or verdict yet (issue 10 steps 2-4)\n");
 }
 
-nlohmann::ordered_json explain_json(const explain::Replay& r, const std::array<Fits, 4>& fits) {
+void print_located(const explain::Location& loc, std::size_t top) {
+  const std::size_t floor_windows = loc.channels[0].floor_windows;
+  std::printf(
+      "\nlocated: residual energy per window class and band as a fraction of the channel's signal energy; "
+      "excess: less the noise floor (%s); the slow band < 0.8 Hz is the open-loop replay's drift\n",
+      floor_windows > 0 ? ("median of " + std::to_string(floor_windows) + " steady segments").c_str()
+                        : "none: no steady segment outside the events, sensor noise included");
+  std::printf("%-16s %-6s %-8s %10s %10s %7s %4s\n", "channel", "event", "band", "value", "excess", "share", "win");
+  std::size_t shown = 0;
+  for (const explain::Cell& c : loc.cells) {
+    if (!c.pooled()) continue;
+    if (shown++ == top) break;
+    std::printf("%-16s %-6s %-8s %10.3e %10.3e %6.1f%% %4zu\n", explain::trace_name(c.channel).data(),
+                explain::event_class_name(c.event).data(), explain::band_name(c.band).data(), c.value, c.excess,
+                100.0 * c.share, c.windows);
+  }
+  std::printf("\nROM comparison (medians of accepted estimates; lock-up pooled)\n");
+  std::printf("%-3s %4s %22s %22s %22s\n", "", "gear", "shuffle Hz rec/sim (n)", "zeta rec/sim", "lash deg rec/sim");
+  for (const explain::RomCompare& c : loc.rom) {
+    if (c.lockup) continue;
+    std::printf("%-3s %4d %8.3f/%-7.3f(%zu) %9.3f/%-9.3f %10.2f/%-8.2f  shuffle %+.1f %%\n",
+                detect::to_string(c.type).data(), c.gear, c.shuffle_hz.recorded, c.shuffle_hz.simulated,
+                c.shuffle_hz.recorded_count, c.shuffle_zeta.recorded, c.shuffle_zeta.simulated, c.lash_deg.recorded,
+                c.lash_deg.simulated, 100.0 * c.shuffle_hz.rel_diff);
+  }
+  std::printf("\n%s\n", loc.summary.c_str());
+  std::printf("partial: no candidate effects, no findings or verdict yet (issue 10 steps 3-4)\n");
+}
+
+nlohmann::ordered_json explain_json(const explain::Replay& r, const std::array<Fits, 4>& fits,
+                                    const explain::Location& loc) {
   nlohmann::ordered_json residual = nlohmann::ordered_json::array();
   for (std::size_t t = 0; t < explain::trace_count; ++t) {
     for (std::size_t c = 0; c < fits.size(); ++c) {
@@ -74,7 +105,10 @@ nlohmann::ordered_json explain_json(const explain::Replay& r, const std::array<F
                           {"samples", f.samples}});
     }
   }
-  return {{"partial", "replay residuals only (issue 10 step 1); no located/findings/verdict yet"},
+  return {{"partial", "replay and location only (issue 10 steps 1-2); no findings/verdict yet (steps 3-4)"},
+          {"located", explain::located_json(loc)},
+          {"rom_compare", explain::rom_compare_json(loc.rom)},
+          {"located_detail", explain::located_detail_json(loc)},
           {"replay",
            {{"input", r.torque_input ? "torque_request" : "pedal"},
             {"input_advance_s", r.input_advance_s},
@@ -92,11 +126,15 @@ int run_explain(const ExplainOptions& o) {
   const explain::Replay r = explain::replay_log(o.log_path, analyzer, vehicle);
   std::array<Fits, 4> fits{};
   for (std::size_t c = 0; c < fits.size(); ++c) fits[c] = explain::fit_over_events(r, event_classes[c].type);
+  const explain::Location loc = explain::locate(r);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (!o.quiet) print_table(r, fits);
+  if (!o.quiet) {
+    print_table(r, fits);
+    print_located(loc, 8);
+  }
   std::fprintf(stderr, "%s: %.1f s of recording replayed in %.2f s wall time\n", o.log_path.c_str(),
                static_cast<double>(r.recorded.size()) / r.recorded.rate_hz, wall_s);
-  if (!o.json_path.empty() && !write_output(o.json_path, explain_json(r, fits).dump(2) + "\n")) {
+  if (!o.json_path.empty() && !write_output(o.json_path, explain_json(r, fits, loc).dump(2) + "\n")) {
     std::fprintf(stderr, "%s: cannot write\n", o.json_path.c_str());
     return exit_usage;
   }
@@ -108,9 +146,9 @@ int run_explain(const ExplainOptions& o) {
 void register_explain_commands(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "explain",
-      "PARTIAL (issue 10, replay only): replay a log's measured inputs through the twin and print the residual "
-      "NRMSE per channel and event class. Locating by band, candidate effects, findings and a verdict are not "
-      "built yet");
+      "PARTIAL (issue 10, replay and locate): replay a log's measured inputs through the twin, print the residual "
+      "NRMSE per channel and event class, where the residual concentrates (channel x event class x band) and the "
+      "ROM figures recorded vs simulated. Candidate effects, findings and a verdict are not built yet");
   static ExplainOptions opt;
   cmd->add_option("--vehicle", opt.vehicle_path, "twin vehicle YAML: the vehicle as you believe it to be")
       ->check(input_file(false))
@@ -119,7 +157,8 @@ void register_explain_commands(CLI::App& app) {
       ->check(input_file(false))
       ->required();
   cmd->add_option("--log", opt.log_path, "candump -l log (xz or gzip accepted)")->check(input_file(false))->required();
-  cmd->add_option("--json", opt.json_path, "write the replay residuals as JSON here ('-' for standard output)")
+  cmd->add_option("--json", opt.json_path,
+                  "write the replay residuals and the location as JSON here ('-' for standard output)")
       ->check(output_file());
   cmd->add_flag("-q,--quiet", opt.quiet, "no table on standard output");
   cmd->callback([] {
