@@ -67,9 +67,9 @@ void print(const char* label, const explain::Location& loc, std::size_t top = 10
   for (const explain::Cell& c : loc.cells) {
     if (!c.pooled()) continue;
     if (shown++ == top) break;
-    std::printf("  %-16s %-6s %-8s value %.3e excess %.3e share %6.3f windows %zu\n", explain::trace_name(c.channel).data(),
-                explain::event_class_name(c.event).data(), explain::band_name(c.band).data(), c.value, c.excess, c.share,
-                c.windows);
+    std::printf("  %-16s %-6s %-8s value %.3e excess %.3e share %6.3f windows %zu\n",
+                explain::trace_name(c.channel).data(), explain::event_class_name(c.event).data(),
+                explain::band_name(c.band).data(), c.value, c.excess, c.share, c.windows);
   }
 }
 
@@ -201,6 +201,22 @@ TEST_CASE("locate: a vehicle without the recording's stiffness asymmetry is loca
   CHECK(std::abs(to->shuffle_hz.rel_diff) > 3.0 * std::abs(ti->shuffle_hz.rel_diff));
   CHECK(std::abs(to->shuffle_hz.rel_diff) > 0.01);
   CHECK(loc.summary.find("shuffle band") != std::string::npos);
+  // The split cells partition the pooled ones: by gear, and by gear x lock-up, their values add up.
+  std::size_t locked_to = 0;
+  for (const explain::Cell& whole : loc.cells) {
+    if (!whole.pooled()) continue;
+    double by_gear = 0.0, by_lockup = 0.0;
+    for (const explain::Cell& c : loc.cells) {
+      if (c.pooled() || c.channel != whole.channel || c.event != whole.event || c.band != whole.band) continue;
+      (c.lockup ? by_lockup : by_gear) += c.value;
+      if (c.lockup == detect::LockupState::locked && c.gear == 4 && c.event == EventClass::to) ++locked_to;
+    }
+    CHECK(by_gear == Approx(whole.value).epsilon(1e-12));
+    CHECK(by_lockup == Approx(whole.value).epsilon(1e-12));
+  }
+  CHECK(locked_to == explain::trace_count * explain::band_count);  // every TO event: gear 4, locked
+  const auto detail = explain::located_detail_json(loc);
+  CHECK(detail["split"].size() + explain::located_json(loc).size() == loc.cells.size());
   const auto json = explain::located_json(loc);
   REQUIRE(json.size() > 0);
   CHECK(json[0]["band"] == "shuffle");
