@@ -160,7 +160,8 @@ void add_segments(const Replay& r, std::size_t len, const std::vector<bool>& in_
       ++loc.unclassed_segments;
       continue;
     }
-    const auto mid_ns = g.t0_ns + static_cast<std::int64_t>((static_cast<double>(begin) + 0.5 * static_cast<double>(len)) * period_ns);
+    const auto mid_ns =
+        g.t0_ns + static_cast<std::int64_t>((static_cast<double>(begin) + 0.5 * static_cast<double>(len)) * period_ns);
     const auto [gear, lockup] = input_state(r, mid_ns);
     out.push_back({static_cast<std::int64_t>(begin), sum >= 0.0 ? EventClass::drive : EventClass::coast, gear, lockup});
     ++loc.segments;
@@ -178,7 +179,8 @@ std::vector<Window> make_windows(const Replay& r, std::size_t len, std::int64_t 
     out.push_back({begin, event_class(e.type), e.gear, e.lockup});
     ++loc.event_windows;
     const auto lo = static_cast<std::int64_t>(std::clamp<std::int64_t>(begin, 0, static_cast<std::int64_t>(g.size())));
-    const auto hi = std::clamp<std::int64_t>(begin + static_cast<std::int64_t>(len), 0, static_cast<std::int64_t>(g.size()));
+    const auto hi =
+        std::clamp<std::int64_t>(begin + static_cast<std::int64_t>(len), 0, static_cast<std::int64_t>(g.size()));
     for (std::int64_t i = lo; i < hi; ++i) in_event[static_cast<std::size_t>(i)] = true;
   }
   add_segments(r, len, in_event, out, loc);
@@ -294,8 +296,15 @@ std::vector<Cell> ranked_cells(const std::map<CellKey, Sum>& sums, const Locatio
     const ChannelEnergy& ch = loc.channels[c];
     if (!(ch.signal_energy > 0.0) || !std::isfinite(s.energy)) continue;  // a flat or absent channel
     const double floor = ch.noise_floor[b] * static_cast<double>(s.windows);
-    Cell cell{static_cast<Trace>(c), static_cast<EventClass>(cls), static_cast<Band>(b), gear, std::nullopt,
-              s.energy / ch.signal_energy, std::max(0.0, s.energy - floor) / ch.signal_energy, 0.0, s.windows};
+    Cell cell{static_cast<Trace>(c),
+              static_cast<EventClass>(cls),
+              static_cast<Band>(b),
+              gear,
+              std::nullopt,
+              s.energy / ch.signal_energy,
+              std::max(0.0, s.energy - floor) / ch.signal_energy,
+              0.0,
+              s.windows};
     if (lock >= 0) cell.lockup = static_cast<detect::LockupState>(lock);
     if (cell.pooled()) pooled_total += cell.excess;
     cells.push_back(cell);
@@ -346,8 +355,12 @@ std::vector<RomCompare> rom_compare(const Replay& replay) {
   std::vector<RomCompare> out;
   for (const auto& [key, v] : values) {
     const auto [type, gear, lock] = key;
-    RomCompare c{static_cast<detect::EventType>(type), gear, std::nullopt, rom_stat(v.hz[0], v.hz[1]),
-                 rom_stat(v.zeta[0], v.zeta[1]), rom_stat(v.lash[0], v.lash[1])};
+    RomCompare c{static_cast<detect::EventType>(type),
+                 gear,
+                 std::nullopt,
+                 rom_stat(v.hz[0], v.hz[1]),
+                 rom_stat(v.zeta[0], v.zeta[1]),
+                 rom_stat(v.lash[0], v.lash[1])};
     if (lock >= 0) c.lockup = static_cast<detect::LockupState>(lock);
     out.push_back(c);
   }
@@ -415,8 +428,8 @@ std::string rom_sentence(const std::vector<RomCompare>& rom, double agree_rel) {
     if (std::abs(c->shuffle_hz.rel_diff) <= agree_rel) {
       s += format("%s agrees within %.1f %%", type, 100.0 * agree_rel);
     } else {
-      s += format("recorded %s shuffle %.2f Hz vs simulated %.2f Hz (%+.1f %%)", type,
-                       c->shuffle_hz.recorded, c->shuffle_hz.simulated, 100.0 * c->shuffle_hz.rel_diff);
+      s += format("recorded %s shuffle %.2f Hz vs simulated %.2f Hz (%+.1f %%)", type, c->shuffle_hz.recorded,
+                  c->shuffle_hz.simulated, 100.0 * c->shuffle_hz.rel_diff);
     }
   }
   return format("gear %d: %s", (*best)[0] ? (*best)[0]->gear : (*best)[1]->gear, s.c_str());
@@ -433,16 +446,16 @@ Location locate(const Replay& replay, const LocateOptions& options) {
     loc.rom = rom_compare(replay);
     return loc;
   }
-  const std::vector<Window> windows =
-      make_windows(replay, len, std::llround(options.window.pre_s * g.rate_hz), loc);
+  const std::vector<Window> windows = make_windows(replay, len, std::llround(options.window.pre_s * g.rate_hz), loc);
   const Sums sums = residual_sums(replay, windows, len, options, loc);
   noise_floor(sums, loc);
   loc.cells = ranked_cells(sums.cells, loc);
   loc.rom = rom_compare(replay);
   if (loc.cells.empty() || !(loc.cells.front().share > 0.0)) {
-    loc.summary = format("nothing located: no window with comparable channels (%zu event windows, %zu segments, "
-                         "%zu unclassed)",
-                              loc.event_windows, loc.segments, loc.unclassed_segments);
+    loc.summary = format(
+        "nothing located: no window with comparable channels (%zu event windows, %zu segments, "
+        "%zu unclassed)",
+        loc.event_windows, loc.segments, loc.unclassed_segments);
     return loc;
   }
   loc.summary = where_sentence(loc.cells) + "; " + rom_sentence(loc.rom, options.agree_rel);
@@ -500,12 +513,9 @@ nlohmann::ordered_json located_detail_json(const Location& location) {
                         {"noise_floor_windows", e.floor_windows},
                         {"skipped_windows", e.skipped}});
   }
-  return {{"summary", location.summary},
-          {"event_windows", location.event_windows},
-          {"segments", location.segments},
-          {"unclassed_segments", location.unclassed_segments},
-          {"channels", channels},
-          {"split", split}};
+  return {{"summary", location.summary},   {"event_windows", location.event_windows},
+          {"segments", location.segments}, {"unclassed_segments", location.unclassed_segments},
+          {"channels", channels},          {"split", split}};
 }
 
 nlohmann::ordered_json rom_compare_json(const std::vector<RomCompare>& rom) {

@@ -73,7 +73,7 @@ struct BandEdges {
 
 enum class EventClass : std::uint8_t { ti, to, sb, drive, coast };
 inline constexpr std::size_t event_class_count = 5;
-[[nodiscard]] std::string_view event_class_name(EventClass c) noexcept;  // "TI", "TO", "SB", "drive", "coast"
+[[nodiscard]] std::string_view event_class_name(EventClass c) noexcept;      // "TI", "TO", "SB", "drive", "coast"
 [[nodiscard]] std::string_view lockup_name(detect::LockupState s) noexcept;  // "unknown", "locked", "open"
 
 // One window's band energies (the note's definition); `total` sums every one-sided bin. Fewer than
@@ -113,21 +113,21 @@ struct RomCompare {
 };
 
 struct ChannelEnergy {
-  double signal_energy = 0.0;  // the normaliser: 0 when the channel had no kept window
-  std::size_t windows = 0;     // kept
-  std::size_t skipped = 0;     // too few finite pairs
+  double signal_energy = 0.0;                    // the normaliser: 0 when the channel had no kept window
+  std::size_t windows = 0;                       // kept
+  std::size_t skipped = 0;                       // too few finite pairs
   std::array<double, band_count> noise_floor{};  // residual energy per window (the note); 0: none
   std::size_t floor_windows = 0;                 // the segments it is the median of
 };
 
 struct LocateOptions {
-  WindowSpec window{};                // event windows; their length is every window's
-  double min_finite_fraction = 0.9;   // of a window's samples, else skipped
-  double agree_rel = 0.005;           // the summary calls ROM figures within this "agreeing"
+  WindowSpec window{};               // event windows; their length is every window's
+  double min_finite_fraction = 0.9;  // of a window's samples, else skipped
+  double agree_rel = 0.005;          // the summary calls ROM figures within this "agreeing"
 };
 
 struct Location {
-  std::vector<Cell> cells;  // pooled cells ranked by value, then the split cells ranked
+  std::vector<Cell> cells;  // pooled cells ranked by excess, then the split cells ranked
   std::vector<RomCompare> rom;
   std::array<ChannelEnergy, trace_count> channels{};
   std::size_t event_windows = 0;
