@@ -225,13 +225,16 @@ bool window_signals(const std::vector<double>& x, const std::vector<double>& y, 
   return true;
 }
 
+// Into the pooled cell and, with a known gear, the gear and gear x lock-up cells (gear 0 would
+// fall into the pooled key twice).
 void add_energies(const BandEnergy& e, std::size_t c, const Window& w, double weight, std::map<CellKey, Sum>& sums) {
-  const auto lock = static_cast<int>(w.lockup);
+  const auto cls = static_cast<std::size_t>(w.cls);
+  const std::size_t keys = w.gear > 0 ? 3 : 1;
   for (std::size_t b = 0; b < band_count; ++b) {
-    for (const CellKey& key : {CellKey{c, static_cast<std::size_t>(w.cls), b, 0, -1},
-                               CellKey{c, static_cast<std::size_t>(w.cls), b, w.gear, -1},
-                               CellKey{c, static_cast<std::size_t>(w.cls), b, w.gear, lock}}) {
-      Sum& s = sums[key];
+    const std::array<CellKey, 3> key = {CellKey{c, cls, b, 0, -1}, CellKey{c, cls, b, w.gear, -1},
+                                        CellKey{c, cls, b, w.gear, static_cast<int>(w.lockup)}};
+    for (std::size_t k = 0; k < keys; ++k) {
+      Sum& s = sums[key[k]];
       s.energy += weight * e.band[b];
       ++s.windows;
     }

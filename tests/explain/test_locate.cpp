@@ -236,6 +236,26 @@ TEST_CASE("locate: a vehicle without the body coupling is located in the seat's 
   CHECK(peaks(loc).all > outstanding_excess);
 }
 
+// Events without a gear (0: unknown) count in the pooled cells once and in no gear split.
+TEST_CASE("locate: events of unknown gear are pooled only", "[explain][locate]") {
+  explain::Replay r = replay_with(vehicle());
+  const explain::Location known = explain::locate(r);
+  for (explain::ReplayEvent& e : r.events) e.gear = 0;
+  const explain::Location unknown = explain::locate(r);
+  REQUIRE(known.cells.size() > unknown.cells.size());
+  std::size_t compared = 0;
+  for (const explain::Cell& u : unknown.cells) {
+    const bool event = u.event == EventClass::ti || u.event == EventClass::to || u.event == EventClass::sb;
+    CHECK((u.pooled() || !event));
+    for (const explain::Cell& k : known.cells) {
+      if (!u.pooled() || !k.pooled() || k.channel != u.channel || k.event != u.event || k.band != u.band) continue;
+      CHECK(u.value == Approx(k.value).epsilon(1e-12));
+      ++compared;
+    }
+  }
+  CHECK(compared == explain::located_json(known).size());
+}
+
 TEST_CASE("locate: no events and an all-NaN channel give a flagged result, no crash", "[explain][locate]") {
   explain::Replay r = replay_with(vehicle());
   r.events.clear();
