@@ -178,7 +178,7 @@ std::vector<Window> make_windows(const Replay& r, std::size_t len, std::int64_t 
     const std::int64_t begin = at - pre_rows;
     out.push_back({begin, event_class(e.type), e.gear, e.lockup});
     ++loc.event_windows;
-    const auto lo = static_cast<std::int64_t>(std::clamp<std::int64_t>(begin, 0, static_cast<std::int64_t>(g.size())));
+    const auto lo = std::clamp<std::int64_t>(begin, 0, static_cast<std::int64_t>(g.size()));
     const auto hi =
         std::clamp<std::int64_t>(begin + static_cast<std::int64_t>(len), 0, static_cast<std::int64_t>(g.size()));
     for (std::int64_t i = lo; i < hi; ++i) in_event[static_cast<std::size_t>(i)] = true;
