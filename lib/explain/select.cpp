@@ -1,6 +1,8 @@
 // select.cpp — misfit, model fits and greedy forward selection (select.hpp).
 #include "explain/select.hpp"
 
+#include "explain/locate.hpp"
+
 #include <unsupported/Eigen/NonLinearOptimization>
 
 #include <algorithm>
@@ -618,27 +620,29 @@ std::array<TraceFit, trace_count> heldout_fit(const Replayer& r, const std::vect
   return fit_over_events(tmp);
 }
 
-// The worst cell of the base model (select.hpp, Selection::worst_cell), on the held-out events.
+// The worst cell of the base model (Selection::worst_cell), on the held-out events.
 Selection::Cell worst_cell(const Replayer& r, const Selection& sel) {
-  Selection::Cell best;
-  for (detect::EventType type : {detect::EventType::ti, detect::EventType::to, detect::EventType::sb}) {
-    Replay tmp;
-    tmp.recorded = r.recorded();
-    for (std::size_t i = 0; i < r.events().size(); ++i) {
-      if (sel.heldout_event[i] && r.events()[i].type == type) tmp.events.push_back(r.events()[i]);
-    }
-    if (tmp.events.empty()) continue;
-    tmp.simulated = sel.before.traces;
-    const auto before = fit_over_events(tmp);
-    tmp.simulated = sel.after.traces;
-    const auto after = fit_over_events(tmp);
-    for (std::size_t c = 0; c < trace_count; ++c) {
-      if (sel.channel_weight[c] == 0.0 || before[c].samples == 0) continue;
-      const double share = std::pow(before[c].rms_residual * sel.channel_weight[c], 2.0);
-      if (share > best.share) best = {static_cast<Trace>(c), type, share, before[c].nrmse, after[c].nrmse};
-    }
+  Replay tmp;
+  tmp.recorded = r.recorded();
+  for (std::size_t i = 0; i < r.events().size(); ++i) {
+    if (sel.heldout_event[i]) tmp.events.push_back(r.events()[i]);
   }
-  return best;
+  tmp.simulated = sel.before.traces;
+  const Location before = locate(tmp);
+  tmp.simulated = sel.after.traces;
+  const Location after = locate(tmp);
+  Selection::Cell out;
+  for (const Cell& c : before.cells) {
+    if (!c.pooled() || c.band == Band::slow || !(c.excess > 0.0)) continue;
+    out = {c.channel, std::string(event_class_name(c.event)), std::string(band_name(c.band)), std::sqrt(c.excess), 0.0,
+           true};
+    for (const Cell& d : after.cells) {
+      if (d.pooled() && d.channel == c.channel && d.event == c.event && d.band == c.band)
+        out.nrmse_after = std::sqrt(d.excess);
+    }
+    break;
+  }
+  return out;
 }
 
 void prepare(Search& s, const Replayer& r) {

@@ -112,13 +112,13 @@ struct Selection {
   std::array<TraceFit, trace_count> heldout_before{};  // the base model, held-out events
   std::array<TraceFit, trace_count> heldout_after{};   // the final model
   // Where the base model misses most, chosen from the base alone (before any candidate is fitted):
-  // the channel x event class (TI, TO, SB) of the held-out events whose residual per sample, over
-  // the channel's base rms, is largest; and its NRMSE there before and after.
+  // the top pooled cell of locate() (locate.hpp, the slow drift band aside) over the held-out
+  // events, and its band-limited NRMSE above the noise floor, sqrt(excess), before and after.
   struct Cell {
     Trace channel = Trace::tis_rpm;
-    detect::EventType type = detect::EventType::ti;
-    double share = 0.0;  // its normalised residual per sample (1: the channel's average)
+    std::string event, band;  // locate's names
     double nrmse_before = 0.0, nrmse_after = 0.0;
+    bool found = false;  // false: nothing stood above the noise floor
   };
   Cell worst_cell;
   Simulation before, after;                          // the two replays, for plots

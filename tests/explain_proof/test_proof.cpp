@@ -100,7 +100,7 @@ Outcome run(const Case& c) {
   for (const auto& p : o.sel.final_model.params) o.fitted[p.name] = p.value;
   o.gain = 1.0 - o.sel.final_model.heldout_cost / o.sel.base.heldout_cost;
   const explain::Selection::Cell& w = o.sel.worst_cell;
-  o.cell_gain = 1.0 - w.nrmse_after / w.nrmse_before;
+  o.cell_gain = w.found ? 1.0 - w.nrmse_after / w.nrmse_before : 0.0;
   std::string truth, fitted;
   for (const auto& [k, v] : c.truth) truth += k + "=" + std::to_string(v) + " ";
   for (const auto& p : o.sel.final_model.params) fitted += p.name + "=" + std::to_string(p.value) + " ";
@@ -109,7 +109,7 @@ Outcome run(const Case& c) {
   std::printf("| %s | %s| %s | %s| %s| %.4f -> %.4f | %s %s %.4f -> %.4f (%.0f %%) | %.0f %% | %d, %.1f s |\n",
               c.name.c_str(), truth.c_str(), o.found.empty() ? "no_significant_mismatch" : "missing_physics",
               found.c_str(), fitted.c_str(), pooled(o.sel.heldout_before), pooled(o.sel.heldout_after),
-              detect::to_string(w.type).data(), explain::trace_name(w.channel).data(), w.nrmse_before, w.nrmse_after,
+              (w.event + " " + w.band).c_str(), explain::trace_name(w.channel).data(), w.nrmse_before, w.nrmse_after,
               100.0 * o.cell_gain, 100.0 * o.gain, o.sel.evaluations, o.sel.wall_s);
   return o;
 }
@@ -124,8 +124,8 @@ void check_single(const Case& c) {
     CHECK(std::abs(o.fitted.at(k) - v) <= 0.2 * std::abs(v));
   }
   // "Held-out NRMSE improves by at least 30 %" where the mismatch is: in the cell the base model
-  // missed most (chosen before any candidate was fitted). The pooled figure carries every channel's
-  // sensor noise, which no physics removes; it is printed beside.
+  // missed most (located before any candidate was fitted), above the noise floor. The pooled
+  // figure carries every channel's sensor noise, which no physics removes; it is printed beside.
   CHECK(o.cell_gain >= 0.3);
 }
 
