@@ -404,9 +404,9 @@ void install_signal_handlers() {
   std::signal(SIGPIPE, SIG_IGN);
 }
 
+// The flags are not cleared here: a SIGTERM that arrives while the configuration loads (the
+// handlers are installed first, main.cpp) stops the run as soon as it starts, drained and saved.
 int run_daemon(const DaemonConfig& config, const RunOptions& options) {
-  stop_flag.store(false);
-  reload_flag.store(false);
   Processor p(config, options);
   return p.run();
 }

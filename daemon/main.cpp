@@ -62,6 +62,9 @@ int main(int argc, char** argv) {
     return exit_config;
   }
   opt.persist = !no_state;
+  // Before the configuration loads (a DBC and an analyzer file take a while on a slow logger): a
+  // SIGTERM from then on is a drained stop, never a kill mid-start.
+  dl::daemon::install_signal_handlers();
 
   dl::daemon::DaemonConfig config;
   try {
@@ -77,7 +80,6 @@ int main(int argc, char** argv) {
   }
   dl::daemon::setup_log(config.log, config.log.json_file);
   for (const auto& n : config.analyzer.notes) spdlog::info("config: {}", n);
-  dl::daemon::install_signal_handlers();
   int rc = 0;
   try {
     rc = dl::daemon::run_daemon(config, opt);
