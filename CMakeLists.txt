@@ -11,6 +11,7 @@ option(DRIVELINE_WERROR "Treat compiler warnings as errors" ON)
 option(DRIVELINE_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(DRIVELINE_TESTS "Build the tests" ON)
 option(DRIVELINE_BENCH "Build the benchmarks" ON)
+option(DRIVELINE_PROOF_TESTS "Build the explainer's proof on concealed effects (minutes of twin replays)" ON)
 
 include(cmake/warnings.cmake)
 

@@ -39,8 +39,11 @@ driveline_test(estimate)
 driveline_test(pipeline driveline_counting_new)
 driveline_test(twin driveline_counting_new)
 driveline_test(explain)
-# The explainer's proof on concealed effects: minutes of twin replays, so not under ASan (CMakePresets).
-driveline_test(explain_proof)
+# The explainer's proof on concealed effects: minutes of twin replays, so not under ASan (its preset
+# turns DRIVELINE_PROOF_TESTS off; the explain library's own tests still run there).
+if(DRIVELINE_PROOF_TESTS)
+  driveline_test(explain_proof)
+endif()
 driveline_test(cli)
 driveline_test(report driveline_report)
 # The run report in a real browser (issue 11): Debian's chromium driven by playwright-core

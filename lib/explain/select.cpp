@@ -620,26 +620,54 @@ std::array<TraceFit, trace_count> heldout_fit(const Replayer& r, const std::vect
   return fit_over_events(tmp);
 }
 
-// The worst cell of the base model (Selection::worst_cell), on the held-out events.
+// Band energy of recorded - simulated over the held-out windows of one event type, less the
+// noise floor per window (locate's, from the steady segments), over the channel's signal energy.
+double heldout_excess(const Replayer& r, const Selection& sel, const GridTraces& sim, const Cell& cell,
+                      const ChannelEnergy& energy) {
+  const GridTraces& g = r.recorded();
+  const std::vector<double>& x = g.value[index(cell.channel)];
+  const std::vector<double>& y = sim.value[index(cell.channel)];
+  const WindowSpec w;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < r.events().size(); ++i) {
+    const ReplayEvent& e = r.events()[i];
+    if (!sel.heldout_event[i] || event_class_name(cell.event) != detect::to_string(e.type)) continue;
+    const double at = static_cast<double>(e.t_ns - g.t0_ns) * 1e-9 * g.rate_hz;
+    const auto lo = static_cast<std::ptrdiff_t>(std::floor(at - w.pre_s * g.rate_hz));
+    const auto hi = static_cast<std::ptrdiff_t>(std::ceil(at + w.post_s * g.rate_hz));
+    if (lo < 0 || hi > static_cast<std::ptrdiff_t>(g.size())) continue;
+    std::vector<double> d;
+    for (auto k = static_cast<std::size_t>(lo); k < static_cast<std::size_t>(hi); ++k) {
+      if (std::isfinite(x[k] - y[k])) d.push_back(x[k] - y[k]);
+    }
+    if (d.size() < static_cast<std::size_t>(0.9 * static_cast<double>(hi - lo))) continue;
+    sum += band_energy(d, g.rate_hz).band[static_cast<std::size_t>(cell.band)] -
+           energy.noise_floor[static_cast<std::size_t>(cell.band)];
+  }
+  return energy.signal_energy > 0.0 ? std::max(0.0, sum) / energy.signal_energy : 0.0;
+}
+
+// The worst cell of the base model (Selection::worst_cell): located over all events (so the steady
+// segments and their noise floor are the recording's own), measured on the held-out ones.
 Selection::Cell worst_cell(const Replayer& r, const Selection& sel) {
   Replay tmp;
   tmp.recorded = r.recorded();
-  for (std::size_t i = 0; i < r.events().size(); ++i) {
-    if (sel.heldout_event[i]) tmp.events.push_back(r.events()[i]);
-  }
+  tmp.events = r.events();
   tmp.simulated = sel.before.traces;
   const Location before = locate(tmp);
-  tmp.simulated = sel.after.traces;
-  const Location after = locate(tmp);
   Selection::Cell out;
   for (const Cell& c : before.cells) {
-    if (!c.pooled() || c.band == Band::slow || !(c.excess > 0.0)) continue;
-    out = {c.channel, std::string(event_class_name(c.event)), std::string(band_name(c.band)), std::sqrt(c.excess), 0.0,
+    const bool event = c.event == EventClass::ti || c.event == EventClass::to || c.event == EventClass::sb;
+    // The driveline's bands: below them is the open-loop drift, above them tooth and sensor noise.
+    const bool physics = c.band == Band::body || c.band == Band::shuffle || c.band == Band::pitch;
+    if (!c.pooled() || !event || !physics || !(c.excess > 0.0)) continue;
+    const ChannelEnergy& energy = before.channels[index(c.channel)];
+    out = {c.channel,
+           std::string(event_class_name(c.event)),
+           std::string(band_name(c.band)),
+           std::sqrt(heldout_excess(r, sel, sel.before.traces, c, energy)),
+           std::sqrt(heldout_excess(r, sel, sel.after.traces, c, energy)),
            true};
-    for (const Cell& d : after.cells) {
-      if (d.pooled() && d.channel == c.channel && d.event == c.event && d.band == c.band)
-        out.nrmse_after = std::sqrt(d.excess);
-    }
     break;
   }
   return out;

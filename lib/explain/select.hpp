@@ -112,8 +112,9 @@ struct Selection {
   std::array<TraceFit, trace_count> heldout_before{};  // the base model, held-out events
   std::array<TraceFit, trace_count> heldout_after{};   // the final model
   // Where the base model misses most, chosen from the base alone (before any candidate is fitted):
-  // the top pooled cell of locate() (locate.hpp, the slow drift band aside) over the held-out
-  // events, and its band-limited NRMSE above the noise floor, sqrt(excess), before and after.
+  // the top pooled TI/TO/SB cell of locate() (locate.hpp) in the body, shuffle or pitch band
+  // (below them is the open-loop drift, above them tooth and sensor noise), and on the held-out
+  // events of that class its band-limited NRMSE above the noise floor, sqrt(excess), before and after.
   struct Cell {
     Trace channel = Trace::tis_rpm;
     std::string event, band;  // locate's names

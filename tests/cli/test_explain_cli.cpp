@@ -1,5 +1,5 @@
-// test_explain_cli.cpp — `driveline explain` (partial: the replay's residual table and the location
-// of the mismatch, issue 10 steps 1-2) run as a person runs it on the bundled twin recordings.
+// test_explain_cli.cpp — `driveline explain`: the replay's residual table, the location of the
+// mismatch and the search for missing physics, run as a person runs it on the bundled recordings.
 #include <catch2/catch.hpp>
 
 #include <filesystem>
@@ -20,13 +20,13 @@ const std::string source_dir = DRIVELINE_SOURCE_DIR;
 const std::string common_args = "explain --vehicle " + source_dir + "/config/vehicle.yaml --analyzer " + source_dir +
                                 "/config/analyzer.yaml --log " + source_dir + "/data/recordings/";
 
-json explain(const std::string& recording) {
+json explain(const std::string& recording, const std::string& extra = "") {
   const std::string out = temp_path(recording + ".explain.json");
-  const Run r = driveline(common_args + recording + ".log.xz --json " + out);
+  const Run r = driveline(common_args + recording + ".log.xz --json " + out + extra);
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
-  CHECK(r.out.find("partial: no candidate effects") != std::string::npos);
   CHECK(r.out.find("ROM comparison") != std::string::npos);
+  CHECK((r.out.find("verdict: ") != std::string::npos) == extra.empty());
   CHECK(r.err.find("replayed in") != std::string::npos);
   const json j = json::parse(read_file(out));
   std::filesystem::remove(out);
@@ -43,18 +43,23 @@ double nrmse(const json& j, const std::string& channel, const std::string& event
 
 }  // namespace
 
-TEST_CASE("explain cli: help says it is partial", "[cli][explain]") {
+TEST_CASE("explain cli: help names the search and the verdict", "[cli][explain]") {
   const Run r = driveline("explain --help");
   CHECK(r.exit_code == 0);
-  CHECK(r.out.find("PARTIAL") != std::string::npos);
-  CHECK(r.out.find("not") != std::string::npos);
+  CHECK(r.out.find("verdict") != std::string::npos);
+  CHECK(r.out.find("--replay-only") != std::string::npos);
+  CHECK(r.out.find("PARTIAL") == std::string::npos);
 }
 
-TEST_CASE("explain cli: the twin's own recording replays and is located, nothing beyond is claimed", "[cli][explain]") {
+TEST_CASE("explain cli: the twin's own recording through its own vehicle file: nothing missing", "[cli][explain]") {
   const json j = explain("road_g4_73");
-  CHECK(j.contains("partial"));
-  CHECK_FALSE(j.contains("verdict"));
-  CHECK_FALSE(j.contains("findings"));
+  CHECK(j["verdict"] == "no_significant_mismatch");
+  REQUIRE(j["findings"].is_array());
+  CHECK(j["findings"].empty());
+  CHECK(std::isfinite(j["final_nrmse"].get<double>()));
+  CHECK(j["final_nrmse"].get<double>() == Approx(j["base_nrmse"].get<double>()));
+  REQUIRE(j["rounds"].size() >= 1);
+  for (const auto& c : j["rounds"][0]["candidates"]) CHECK_FALSE(c["passes"].get<bool>());
   REQUIRE(j["located"].is_array());
   REQUIRE(j["located"].size() > 0);
   double share = 0.0;
@@ -73,10 +78,35 @@ TEST_CASE("explain cli: the twin's own recording replays and is located, nothing
   CHECK(nrmse(j, "prop_torque_nm", "all") < 0.05);
 }
 
+TEST_CASE("explain cli: without the stiffness asymmetry in the vehicle file it is found", "[cli][explain]") {
+  std::string yaml = read_file(source_dir + "/config/vehicle.yaml");
+  const std::string on = "  stiffness_asymmetry: true";
+  REQUIRE(yaml.find(on) != std::string::npos);
+  yaml.replace(yaml.find(on), on.size(), "  stiffness_asymmetry: false");
+  const std::string path = temp_path("no_asymmetry.yaml");
+  run_tool::write_file(path, yaml);
+  const std::string out = temp_path("no_asymmetry.explain.json");
+  const Run r = driveline("explain --vehicle " + path + " --analyzer " + source_dir + "/config/analyzer.yaml --log " +
+                          source_dir + "/data/recordings/road_g4_73.log.xz -q --json " + out);
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const json j = json::parse(read_file(out));
+  std::filesystem::remove(out);
+  std::filesystem::remove(path);
+  CHECK(j["verdict"] == "missing_physics");
+  REQUIRE(j["findings"].size() == 1);
+  const json& f = j["findings"][0];
+  CHECK(f["effect"] == "stiffness_asymmetry");
+  CHECK(f["params"]["coast_stiffness_ratio"].get<double>() == Approx(0.63).epsilon(0.1));
+  CHECK(f["explanation"].get<std::string>().find("coast") != std::string::npos);
+  CHECK(f["validation_gain"].get<double>() > 0.2);
+  CHECK(f["nrmse_after"].get<double>() < f["nrmse_before"].get<double>());
+}
+
 TEST_CASE("explain cli: a recording on a hill shows the replay's level road in its speed residual", "[cli][explain]") {
   // mixed_drive climbs a 2.5 % grade the replay does not know (the road is not measured): the
   // speeds drift off within each window while the torque, which the request drives, still fits.
-  const json j = explain("mixed_drive");
+  const json j = explain("mixed_drive", " --replay-only");
   CHECK(nrmse(j, "tis_rpm", "all") > 0.05);
   CHECK(nrmse(j, "prop_torque_nm", "all") < 0.06);
 }

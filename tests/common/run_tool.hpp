@@ -28,6 +28,12 @@ inline std::string read_file(const std::string& path) {
   return s.str();
 }
 
+inline void write_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  REQUIRE(out.good());
+}
+
 // `text` with every `key` replaced by `value` (left to right, replacements not searched again).
 inline std::string replace_all(std::string text, const std::string& key, const std::string& value) {
   for (auto at = text.find(key); at != std::string::npos; at = text.find(key, at + value.size()))

@@ -14,6 +14,7 @@
 #include "args.hpp"
 #include "commands.hpp"
 #include "detect/event.hpp"
+#include "explain/evidence.hpp"
 #include "explain/locate.hpp"
 #include "explain/replay.hpp"
 #include "explain/select.hpp"
@@ -201,9 +202,38 @@ void print_selection(const explain::Selection& sel, const std::vector<Finding>& 
         "warning: %s differs between event classes or gears beyond its uncertainty: it may be compensating for "
         "something else\n",
         d.c_str());
+  const explain::Selection::Cell& w = sel.worst_cell;
+  if (w.found)
+    std::printf(
+        "where the file missed most (held-out %s events, %s band, %s): NRMSE above the noise floor %.4f -> %.4f\n",
+        w.event.c_str(), w.band.c_str(), explain::trace_name(w.channel).data(), w.nrmse_before, w.nrmse_after);
   std::printf("verdict: %s; final held-out NRMSE %.4f (%d replays, %.1f s)\n",
               found.empty() ? "no_significant_mismatch" : "missing_physics", pooled_nrmse(sel.heldout_after),
               sel.evaluations, sel.wall_s);
+}
+
+// The worst held-out events, recorded against before and after, and their residual spectra:
+// what tools/explain/plot_explain.py draws (the fit improving, shown).
+nlohmann::ordered_json evidence_json(const explain::Replayer& rp, const explain::Selection& sel) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::array();
+  for (const explain::EventEvidence& e : explain::worst_heldout_events(rp, sel)) {
+    nlohmann::ordered_json traces = nlohmann::ordered_json::array();
+    for (const auto& t : e.traces)
+      traces.push_back({{"channel", t.channel}, {"recorded", t.recorded}, {"before", t.before}, {"after", t.after}});
+    nlohmann::ordered_json spectra = nlohmann::ordered_json::array();
+    for (const auto& sp : e.spectra)
+      spectra.push_back({{"channel", sp.channel}, {"freq_hz", sp.freq_hz}, {"before", sp.before}, {"after", sp.after}});
+    out.push_back({{"event", e.event},
+                   {"type", detect::to_string(e.type)},
+                   {"gear", e.gear},
+                   {"t_event_s", e.t_event_s},
+                   {"score_before", e.score_before},
+                   {"score_after", e.score_after},
+                   {"t_s", e.t_s},
+                   {"traces", traces},
+                   {"spectra", spectra}});
+  }
+  return out;
 }
 
 nlohmann::ordered_json selection_json(const explain::Selection& sel, const std::vector<Finding>& found) {
@@ -248,6 +278,13 @@ nlohmann::ordered_json selection_json(const explain::Selection& sel, const std::
           {"verdict", found.empty() ? "no_significant_mismatch" : "missing_physics"},
           {"final_nrmse", pooled_nrmse(sel.heldout_after)},
           {"base_nrmse", pooled_nrmse(sel.heldout_before)},
+          {"worst_cell",
+           {{"channel", explain::trace_name(sel.worst_cell.channel)},
+            {"event", sel.worst_cell.event},
+            {"band", sel.worst_cell.band},
+            {"found", sel.worst_cell.found},
+            {"nrmse_before", sel.worst_cell.nrmse_before},
+            {"nrmse_after", sel.worst_cell.nrmse_after}}},
           {"rounds", rounds},
           {"consistency", drift},
           {"drifting", sel.drifting},
@@ -281,7 +318,10 @@ int run_explain(const ExplainOptions& o) {
   std::fprintf(stderr, "%s: %.1f s of recording replayed in %.2f s wall time\n", o.log_path.c_str(),
                static_cast<double>(r.recorded.size()) / r.recorded.rate_hz, wall_s);
   nlohmann::ordered_json j = explain_json(r, fits, loc);
-  if (!o.replay_only) j.update(selection_json(sel, found));
+  if (!o.replay_only) {
+    j.update(selection_json(sel, found));
+    j["evidence"] = evidence_json(rp, sel);
+  }
   if (!o.json_path.empty() && !write_output(o.json_path, j.dump(2) + "\n")) {
     std::fprintf(stderr, "%s: cannot write\n", o.json_path.c_str());
     return exit_usage;
