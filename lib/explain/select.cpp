@@ -479,7 +479,11 @@ CandidateScore score(const Search& s, const Current& cur, const Model& m, const 
   c.delta_bic = f.ok ? c.fit.bic - cur_bic : std::numeric_limits<double>::infinity();
   c.validation_gain = f.ok && cur.fit.heldout_cost > 0.0 ? 1.0 - f.heldout_cost / cur.fit.heldout_cost : 0.0;
   c.above_floor = f.ok && above_floor(m, f.x, cur.model.effect_param_count());
-  c.passes = c.delta_bic < s.o.max_delta_bic && c.validation_gain >= s.o.min_validation_gain && c.above_floor;
+  const double n_eff = effective_n(s.misfit, s.o, s.misfit.residual_count(true));
+  c.heldout_delta = f.ok && cur.fit.heldout_cost > 0.0 && f.heldout_cost > 0.0
+                        ? n_eff * std::log(f.heldout_cost / cur.fit.heldout_cost)
+                        : std::numeric_limits<double>::infinity();
+  c.passes = c.delta_bic < s.o.max_delta_bic && c.heldout_delta < s.o.max_heldout_delta && c.above_floor;
   return c;
 }
 
@@ -689,6 +693,85 @@ void prepare(Search& s, const Replayer& r) {
 }
 
 }  // namespace
+
+namespace {
+
+// A typical size for a candidate's first parameter (Isolability's note).
+double typical_value(const ParamSpec& p, const twin::VehicleParams& believed) {
+  if (std::isnan(p.neutral)) return start_value(p, believed);
+  const double up = p.neutral + 5.0 * p.floor;
+  return up <= p.hi ? up : p.neutral - 5.0 * p.floor;
+}
+
+// The weighted residual vector of `sim` over both halves.
+Eigen::VectorXd residual_vector(const Misfit& m, const Simulation& sim) {
+  Eigen::VectorXd r(static_cast<Eigen::Index>(m.residual_count(false) + m.residual_count(true)));
+  m.residuals(sim.traces, false, r.data());
+  m.residuals(sim.traces, true, r.data() + m.residual_count(false));
+  return r;
+}
+
+}  // namespace
+
+Isolability isolability(const Replayer& replayer, const twin::VehicleParams& believed, const SelectOptions& options) {
+  Search s;
+  s.replayer = &replayer;
+  s.believed = &believed;
+  s.o = options;
+  s.threads = options.threads > 0 ? options.threads : std::max(1U, std::thread::hardware_concurrency());
+  prepare(s, replayer);
+  const Model base = s.model({});
+  const std::vector<double> x0 = start_of(base, nullptr, nullptr, believed);
+  const Simulation base_sim = base.simulate(x0);
+  set_weights(s.misfit, base_sim.traces);
+  // A signature is the change of the residual, r0 - r = the simulation's change, weighted.
+  const Eigen::VectorXd r0 = residual_vector(s.misfit, base_sim);
+  Isolability out;
+  for (std::size_t c = 0; c < trace_count; ++c) {
+    if (s.misfit.weight[c] != 0.0) out.channels.emplace_back(trace_name(static_cast<Trace>(c)));
+  }
+  // Nuisance directions: each moved by a fifth of its range.
+  std::vector<Eigen::VectorXd> nuisance(base.specs.size());
+  parallel_for(base.specs.size(), s.threads, [&](std::size_t i) {
+    std::vector<double> x = x0;
+    const double step = 0.2 * (base.specs[i].hi - base.specs[i].lo);
+    x[i] += x[i] + step <= base.specs[i].hi ? step : -step;
+    nuisance[i] = r0 - residual_vector(s.misfit, base.simulate(x));
+  });
+  Eigen::MatrixXd q(r0.size(), static_cast<Eigen::Index>(nuisance.size()));
+  for (std::size_t i = 0; i < nuisance.size(); ++i) q.col(static_cast<Eigen::Index>(i)) = nuisance[i];
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(q);
+  const Eigen::MatrixXd basis = qr.householderQ() * Eigen::MatrixXd::Identity(q.rows(), q.cols());
+  std::vector<const Effect*> cands;
+  for (const Effect& e : effect_library()) {
+    if (!effect_present(believed, e.name)) cands.push_back(&e);
+  }
+  std::vector<Eigen::VectorXd> sig(cands.size());
+  out.typical.assign(cands.size(), std::nan(""));
+  parallel_for(cands.size(), s.threads, [&](std::size_t k) {
+    const Model m = s.model({cands[k]});
+    std::vector<double> x = start_of(m, &base, &x0, believed);
+    if (cands[k]->param_count > 0) x[0] = out.typical[k] = typical_value(m.specs[0], believed);
+    try {
+      const Eigen::VectorXd v = r0 - residual_vector(s.misfit, m.simulate(x));
+      sig[k] = v - basis * (basis.transpose() * v);
+    } catch (const std::exception&) {
+      sig[k] = Eigen::VectorXd::Zero(r0.size());
+    }
+  });
+  const double scale = effective_n(s.misfit, s.o, static_cast<std::size_t>(r0.size())) / static_cast<double>(r0.size());
+  for (std::size_t k = 0; k < cands.size(); ++k) {
+    out.effects.emplace_back(cands[k]->name);
+    out.visibility.push_back(scale * sig[k].squaredNorm());
+    std::vector<double> row;
+    for (std::size_t j = 0; j < cands.size(); ++j) {
+      const double d = sig[k].norm() * sig[j].norm();
+      row.push_back(d > 0.0 ? std::abs(sig[k].dot(sig[j])) / d : 0.0);
+    }
+    out.cosine.push_back(row);
+  }
+  return out;
+}
 
 Selection select_effects(const Replayer& replayer, const twin::VehicleParams& believed, const SelectOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();

@@ -17,8 +17,11 @@
 //   - dBIC < max_delta_bic on the training half: BIC = n_eff ln(cost / n) + k ln(n_eff), with
 //     n_eff = n * min(1, 2 info_bandwidth_hz / sample rate) (neighbouring residuals of a
 //     band-limited misfit are not independent, so the plain count would accept anything);
-//   - its held-out cost falls by at least min_validation_gain (relative) against the current
-//     model's: the gain must show on events the fit never saw;
+//   - on the held-out half, which the fit never saw, the cost falls by more than noise would
+//     make it: n_eff ln(cost_new / cost_current) < max_heldout_delta (no parameter charge there:
+//     the held-out half already charges for overfitting). A relative threshold would not do: the
+//     cost holds the recording's sensor noise, which no physics removes, so a real 10 %
+//     asymmetry lowers it by under 1 %;
 //   - a parameter departs from its neutral value by at least its floor (effects.hpp);
 //   - a clear margin over the runner-up: its gain exceeds the runner-up's by min_margin of its own.
 //     Without it the two are fitted together; if the pair passes against the better one alone,
@@ -49,7 +52,7 @@ struct SelectOptions {
   double sample_rate_hz = 50.0;     // the misfit's sampling (a stride of the grid)
   double info_bandwidth_hz = 10.0;  // for n_eff
   double max_delta_bic = -10.0;
-  double min_validation_gain = 0.05;
+  double max_heldout_delta = -10.0;
   double min_margin = 0.3;
   std::size_t max_effects = 3;
   int max_evaluations = 24;      // twin replays per Levenberg-Marquardt fit
@@ -86,6 +89,7 @@ struct CandidateScore {
   ModelFit fit;
   double delta_bic = 0.0;
   double validation_gain = 0.0;  // 1 - heldout(model + candidate) / heldout(model)
+  double heldout_delta = 0.0;    // n_eff ln(heldout(model + candidate) / heldout(model))
   bool above_floor = false;
   bool passes = false;  // dBIC, gain and floor (the margin is judged over the round)
 };
@@ -129,6 +133,25 @@ struct Selection {
   int evaluations = 0;
   double wall_s = 0.0;
 };
+
+// Isolability: before any data is fitted, which candidates this vehicle's mapped channels can see
+// and tell apart. On a replay of a recording the twin made of `believed` itself (the caller makes
+// it: the same drive, the vehicle file's sensors), each candidate's signature is the change of
+// the misfit's residual vector (as the selection weighs it, so in units of the recording's own
+// noise) when the effect is switched on at a typical size (its file value, or its neutral value
+// plus five floors), less its projection on the nuisances' signatures (they are co-fitted, so
+// what they can mimic is no evidence). `visibility` is the signature's energy in effective
+// samples (n_eff / n of its sum of squares): under ~25 (5 sigma) the data cannot show the effect.
+// Two visible candidates whose signatures' |cosine| exceeds 0.9 cannot be told apart.
+struct Isolability {
+  std::vector<std::string> effects;  // the candidates
+  std::vector<double> typical;       // the size each was switched on at (its first parameter)
+  std::vector<double> visibility;
+  std::vector<std::vector<double>> cosine;  // |cos| between signatures, effects x effects
+  std::vector<std::string> channels;        // compared (mapped and carrying a signal)
+};
+[[nodiscard]] Isolability isolability(const Replayer& replayer, const twin::VehicleParams& believed,
+                                      const SelectOptions& options = {});
 
 // Runs the selection over the candidates absent from `believed` (effect_present). Throws
 // std::runtime_error when the recording has fewer than two events (nothing to hold out).

@@ -3,7 +3,9 @@
 #include <catch2/catch.hpp>
 
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 
 #include "run_tool.hpp"
@@ -13,6 +15,7 @@ namespace {
 using nlohmann::json;
 using run_tool::driveline;
 using run_tool::read_file;
+using run_tool::replace_all;
 using run_tool::Run;
 using run_tool::temp_path;
 
@@ -109,6 +112,57 @@ TEST_CASE("explain cli: a recording on a hill shows the replay's level road in i
   const json j = explain("mixed_drive", " --replay-only");
   CHECK(nrmse(j, "tis_rpm", "all") > 0.05);
   CHECK(nrmse(j, "prop_torque_nm", "all") < 0.06);
+}
+
+// Isolability before any data: every candidate the file leaves out, each seen by the mapped
+// channels; dropping the seat accelerometer (and the DAQ's diff, wheel and prop channels) must
+// blind the body mode far more than the driveline effects.
+TEST_CASE("explain cli: --isolability rates the candidates by the channels the analyzer maps", "[cli][explain]") {
+  std::string vehicle = read_file(source_dir + "/config/vehicle.yaml");
+  for (const char* e : {"stiffness_asymmetry", "lash", "torque_delay", "body_coupling"})
+    vehicle = replace_all(vehicle, std::string("  ") + e + ": true", std::string("  ") + e + ": false");
+  const std::string vpath = temp_path("iso_vehicle.yaml");
+  run_tool::write_file(vpath, vehicle);
+  std::string analyzer = replace_all(read_file(source_dir + "/config/analyzer.yaml"), "../dbc/", source_dir + "/dbc/");
+  const std::string full_path = temp_path("iso_full.yaml");
+  run_tool::write_file(full_path, analyzer);
+  std::string lean;
+  std::istringstream lines(analyzer);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.find("seat_accel_x_g:") == std::string::npos && line.find("diff_speed_rpm:") == std::string::npos &&
+        line.find("wheel_r") == std::string::npos && line.find("prop_torque_nm:") == std::string::npos)
+      lean += line + "\n";
+  }
+  const std::string lean_path = temp_path("iso_lean.yaml");
+  run_tool::write_file(lean_path, lean);
+  const auto rate = [&](const std::string& analyzer_path) {
+    const std::string out = temp_path("iso.json");
+    const Run r =
+        driveline("explain --isolability -q --vehicle " + vpath + " --analyzer " + analyzer_path + " --json " + out);
+    INFO(r.err);
+    REQUIRE(r.exit_code == 0);
+    const json j = json::parse(read_file(out))["isolability"];
+    std::filesystem::remove(out);
+    std::map<std::string, double> v;
+    for (const auto& e : j["effects"]) {
+      v[e["effect"]] = e["visibility"].get<double>();
+      CHECK(e["cosine"][e["effect"].get<std::string>()].get<double>() == Approx(1.0));
+    }
+    return std::make_pair(v, j["channels"].size());
+  };
+  const auto [full, full_channels] = rate(full_path);
+  const auto [few, few_channels] = rate(lean_path);
+  CHECK(full_channels == 7);
+  CHECK(few_channels == 3);
+  for (const char* e : {"stiffness_asymmetry", "lash", "torque_delay", "body_coupling", "road_grade", "payload_mass"}) {
+    INFO(e);
+    REQUIRE(full.count(e) == 1);
+    CHECK(full.at(e) > 25.0);
+  }
+  CHECK(full.count("tire_slip") == 0);  // on in the file: not a candidate
+  CHECK(full.at("body_coupling") / few.at("body_coupling") > 10.0);
+  CHECK(full.at("body_coupling") / few.at("body_coupling") > 3.0 * full.at("lash") / few.at("lash"));
+  for (const auto& p : {vpath, full_path, lean_path}) std::filesystem::remove(p);
 }
 
 TEST_CASE("explain cli: an unreadable log is a usage error naming it", "[cli][explain]") {

@@ -20,6 +20,8 @@
 #include "explain/select.hpp"
 #include "pipeline/pipeline_config.hpp"
 #include "twin/params.hpp"
+#include "twin/recorder.hpp"
+#include "twin/scenario.hpp"
 
 namespace dl::cli {
 namespace {
@@ -29,6 +31,8 @@ struct ExplainOptions {
   bool quiet = false;
   unsigned threads = 0;
   bool replay_only = false;
+  bool isolability = false;
+  std::string scenario_path;
 };
 
 struct EventClass {
@@ -179,10 +183,11 @@ void print_selection(const explain::Selection& sel, const std::vector<Finding>& 
   for (const auto& p : sel.base.nuisance) std::printf(" %s %.4g", p.name.c_str(), p.value);
   std::printf("; held-out NRMSE %.4f\n", pooled_nrmse(sel.heldout_before));
   for (std::size_t r = 0; r < sel.rounds.size(); ++r) {
-    std::printf("round %zu: %-20s %9s %8s %6s  %s\n", r + 1, "candidate", "dBIC", "gain", "pass", "fitted");
+    std::printf("round %zu: %-20s %9s %10s %8s %6s  %s\n", r + 1, "candidate", "dBIC", "held-out d", "gain", "pass",
+                "fitted");
     for (const auto& c : sel.rounds[r].candidates) {
-      std::printf("         %-20s %9.1f %7.1f%% %6s ", c.effect.c_str(), c.delta_bic, 100.0 * c.validation_gain,
-                  c.passes ? "yes" : (c.above_floor ? "no" : "floor"));
+      std::printf("         %-20s %9.1f %10.1f %7.1f%% %6s ", c.effect.c_str(), c.delta_bic, c.heldout_delta,
+                  100.0 * c.validation_gain, c.passes ? "yes" : (c.above_floor ? "no" : "floor"));
       for (std::size_t k = c.fit.params.size() - std::min<std::size_t>(c.fit.params.size(), 2); k < c.fit.params.size();
            ++k)
         std::printf(" %s %.4g +- %.2g", c.fit.params[k].name.c_str(), c.fit.params[k].value, c.fit.params[k].sigma);
@@ -292,9 +297,70 @@ nlohmann::ordered_json selection_json(const explain::Selection& sel, const std::
           {"wall_s", sel.wall_s}};
 }
 
+// The drive the isolability is judged on: the dissertation's road procedure (Table 2) in 4th.
+constexpr const char* isolability_drive =
+    "name: isolability\nduration_s: 40\ngear: 4\nstart_speed_kph: 73\nseed: 7\ncalibration: normal\n"
+    "procedure: {centre_speed_kph: 73, band_kph: 6, tip_in_pedal: 0.35, stab_pedal: 0.5, stab_s: 0.5}\n";
+
+int run_isolability(const ExplainOptions& o, const twin::VehicleParams& vehicle,
+                    const pipeline::AnalyzerConfig& analyzer) {
+  const twin::ScenarioRun run = o.scenario_path.empty()
+                                    ? twin::load_scenario_text(isolability_drive, "isolability drive", vehicle)
+                                    : twin::load_scenario(o.scenario_path, vehicle);
+  twin::Recorder rec(run, analyzer.dbc);
+  std::vector<can::CanFrame> frames;
+  (void)rec.run([&](const can::CanFrame& f) { frames.push_back(f); });
+  const explain::Replayer rp = explain::Replayer::from_frames(frames, run.scenario.name, analyzer);
+  explain::SelectOptions so;
+  so.threads = o.threads;
+  const explain::Isolability iso = explain::isolability(rp, vehicle, so);
+  constexpr double visible = 25.0, alike = 0.9;
+  if (!o.quiet) {
+    std::printf("isolability on a %s drive of the vehicle file (%zu events), channels:", run.scenario.name.c_str(),
+                rp.events().size());
+    for (const auto& c : iso.channels) std::printf(" %s", c.c_str());
+    std::printf("\n%-20s %10s %12s  %-24s %s\n", "candidate", "at", "visibility", "most alike (|cos|)",
+                "cannot be told apart from");
+    for (std::size_t k = 0; k < iso.effects.size(); ++k) {
+      std::string twins;
+      std::size_t near = k;
+      for (std::size_t j = 0; j < iso.effects.size(); ++j) {
+        if (j == k) continue;
+        if (near == k || iso.cosine[k][j] > iso.cosine[k][near]) near = j;
+        if (iso.cosine[k][j] > alike && iso.visibility[j] >= visible) twins += iso.effects[j] + " ";
+      }
+      const std::string alike_text =
+          near == k ? "-" : iso.effects[near] + " (" + std::to_string(iso.cosine[k][near]).substr(0, 4) + ")";
+      std::printf("%-20s %10.4g %12.1f  %-24s %s%s\n", iso.effects[k].c_str(), iso.typical[k], iso.visibility[k],
+                  alike_text.c_str(), iso.visibility[k] < visible ? "(not visible in these channels) " : "",
+                  twins.empty() ? (iso.visibility[k] < visible ? "" : "none") : twins.c_str());
+    }
+  }
+  nlohmann::ordered_json j = {{"channels", iso.channels}, {"effects", nlohmann::ordered_json::array()}};
+  for (std::size_t k = 0; k < iso.effects.size(); ++k) {
+    nlohmann::ordered_json cos = nlohmann::ordered_json::object();
+    for (std::size_t m = 0; m < iso.effects.size(); ++m) cos[iso.effects[m]] = iso.cosine[k][m];
+    j["effects"].push_back({{"effect", iso.effects[k]},
+                            {"typical", iso.typical[k]},
+                            {"visibility", iso.visibility[k]},
+                            {"visible", iso.visibility[k] >= visible},
+                            {"cosine", cos}});
+  }
+  if (!o.json_path.empty() && !write_output(o.json_path, nlohmann::ordered_json{{"isolability", j}}.dump(2) + "\n")) {
+    std::fprintf(stderr, "%s: cannot write\n", o.json_path.c_str());
+    return exit_usage;
+  }
+  return exit_ok;
+}
+
 int run_explain(const ExplainOptions& o) {
   const twin::VehicleParams vehicle = twin::load_vehicle_yaml(o.vehicle_path);
   const pipeline::AnalyzerConfig analyzer = pipeline::load_analyzer_config(o.analyzer_path);
+  if (o.isolability) return run_isolability(o, vehicle, analyzer);
+  if (o.log_path.empty()) {
+    std::fprintf(stderr, "explain: --log is required (unless --isolability)\n");
+    return exit_usage;
+  }
   const auto start = std::chrono::steady_clock::now();
   const explain::Replayer rp = explain::Replayer::from_log(o.log_path, analyzer);
   const explain::Replay r = rp.replay(vehicle);
@@ -346,7 +412,13 @@ void register_explain_commands(CLI::App& app) {
   cmd->add_option("--analyzer", opt.analyzer_path, "analyzer YAML: how to read the recording (DBC, channels)")
       ->check(input_file(false))
       ->required();
-  cmd->add_option("--log", opt.log_path, "candump -l log (xz or gzip accepted)")->check(input_file(false))->required();
+  cmd->add_option("--log", opt.log_path, "candump -l log (xz or gzip accepted); required unless --isolability")
+      ->check(input_file(false));
+  cmd->add_flag("--isolability", opt.isolability,
+                "no log: state which candidate effects the mapped channels can see and tell apart, on a twin drive "
+                "of the vehicle file");
+  cmd->add_option("--scenario", opt.scenario_path, "with --isolability: the drive (default: the road procedure in 4th)")
+      ->check(input_file(false));
   cmd->add_option("--json", opt.json_path,
                   "write the replay residuals and the location as JSON here ('-' for standard output)")
       ->check(output_file());

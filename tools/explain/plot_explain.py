@@ -37,16 +37,26 @@ def main():
         spectra = {s["channel"]: s for s in ev["spectra"]}
         if not traces:
             continue
-        fig, axes = plt.subplots(len(traces), 2, figsize=(13, 3.2 * len(traces)), squeeze=False,
+        fig, axes = plt.subplots(len(traces), 2, figsize=(13, 4.4 * len(traces)), squeeze=False,
                                  gridspec_kw={"width_ratios": [2.2, 1]})
         for row, t in enumerate(traces):
             ax = axes[row][0]
             nan = float("nan")
             clean = lambda v: [nan if x is None else x for x in v]  # noqa: E731
-            ax.plot(ev["t_s"], clean(t["recorded"]), color="black", lw=1.2, label="recorded")
-            ax.plot(ev["t_s"], clean(t["before"]), color="tab:red", lw=1.0, ls="--", label="twin as given")
-            ax.plot(ev["t_s"], clean(t["after"]), color="tab:blue", lw=1.0, label="twin + found physics")
+            # The traces overlay within a line width; what the physics changed is in the residual,
+            # drawn below each trace on its own axis.
+            rec, bef, aft = clean(t["recorded"]), clean(t["before"]), clean(t["after"])
+            ax.plot(ev["t_s"], rec, color="black", lw=1.2, label="recorded")
+            ax.plot(ev["t_s"], bef, color="tab:red", lw=1.0, ls="--", label="twin as given")
+            ax.plot(ev["t_s"], aft, color="tab:blue", lw=1.0, label="twin + found physics")
             ax.set_ylabel(t["channel"])
+            inset = ax.inset_axes([0.0, -0.42, 1.0, 0.34], sharex=ax)
+            inset.plot(ev["t_s"], [r - b for r, b in zip(rec, bef)], color="tab:red", lw=0.9, ls="--")
+            inset.plot(ev["t_s"], [r - a for r, a in zip(rec, aft)], color="tab:blue", lw=0.9)
+            inset.axhline(0.0, color="0.6", lw=0.5)
+            inset.set_ylabel("residual", fontsize=8)
+            inset.tick_params(labelsize=7)
+            inset.grid(alpha=0.3)
             ax.grid(alpha=0.3)
             if row == 0:
                 ax.legend(loc="best", fontsize=8)
@@ -67,7 +77,7 @@ def main():
         axes[-1][1].set_xlabel("frequency (Hz); bands: body, shuffle, pitch")
         fig.suptitle(f"held-out {ev['type']} in gear {ev['gear']} at {ev['t_event_s']:.1f} s "
                      f"(misfit {ev['score_before']:.2f} -> {ev['score_after']:.2f}); {title_tail}")
-        fig.tight_layout()
+        fig.subplots_adjust(hspace=0.75, left=0.07, right=0.98, top=0.93, bottom=0.12)
         out = f"{a.prefix}_event{ev['event']}.png"
         fig.savefig(out, dpi=90)
         plt.close(fig)
