@@ -94,6 +94,22 @@ TEST_CASE("explain cli: without the stiffness asymmetry in the vehicle file it i
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   const json j = json::parse(read_file(out));
+  // The evidence is drawn: one PNG per worst held-out event (tools/explain/plot_explain.py).
+  const std::string prefix = temp_path("no_asymmetry_plot");
+  const Run plot =
+      run_tool::tool_at("/usr/bin/python3", source_dir + "/tools/explain/plot_explain.py " + out + " " + prefix);
+  INFO(plot.err);
+  CHECK(plot.exit_code == 0);
+  REQUIRE(j["evidence"].size() == 3);
+  for (const auto& e : j["evidence"]) {
+    const std::string png = prefix + "_event" + std::to_string(e["event"].get<int>()) + ".png";
+    CHECK(plot.out.find(png) != std::string::npos);
+    REQUIRE(std::filesystem::exists(png));
+    CHECK(std::filesystem::file_size(png) > 20000);
+    CHECK(read_file(png).substr(1, 3) == "PNG");
+    std::filesystem::remove(png);
+    CHECK(e["score_after"].get<double>() < e["score_before"].get<double>());
+  }
   std::filesystem::remove(out);
   std::filesystem::remove(path);
   CHECK(j["verdict"] == "missing_physics");

@@ -46,11 +46,10 @@ inline std::string temp_path(const std::string& name) {
   return (std::filesystem::temp_directory_path() / ("dl_test_" + std::to_string(::getpid()) + "_" + name)).string();
 }
 
-// `input` (optional) is a shell command whose output becomes standard input.
-inline Run tool(const std::string& name, const std::string& args, const std::string& input = "") {
-  const std::string bin = std::string(DRIVELINE_BIN_DIR) + "/" + name;
-  // A missing binary is a failure that says what to build, not a skipped test.
-  INFO("build the " << name << " target first: " << bin);
+// Runs the program at `bin` with `args`; `input` (optional) is a shell command whose output
+// becomes standard input.
+inline Run tool_at(const std::string& bin, const std::string& args, const std::string& input = "") {
+  INFO("no such program: " << bin);
   REQUIRE(std::filesystem::exists(bin));
   const std::string out = temp_path("run.out");
   const std::string err = temp_path("run.err");
@@ -63,6 +62,14 @@ inline Run tool(const std::string& name, const std::string& args, const std::str
   std::filesystem::remove(out);
   std::filesystem::remove(err);
   return r;
+}
+
+// One of the project's binaries; a missing one is a failure that says what to build, not a skip.
+inline Run tool(const std::string& name, const std::string& args, const std::string& input = "") {
+  const std::string bin = std::string(DRIVELINE_BIN_DIR) + "/" + name;
+  INFO("build the " << name << " target first: " << bin);
+  REQUIRE(std::filesystem::exists(bin));
+  return tool_at(bin, args, input);
 }
 
 inline Run driveline(const std::string& args, const std::string& input = "") { return tool("driveline", args, input); }
