@@ -358,7 +358,8 @@ twin::ScenarioRun Replayer::input(const twin::VehicleParams& vehicle, double adv
   return run;
 }
 
-Simulation Replayer::simulate(const twin::VehicleParams& vehicle, double advance_s, double grade_pct) const {
+Simulation Replayer::simulate(const twin::VehicleParams& vehicle, double advance_s, double grade_pct,
+                              bool with_events) const {
   const State& st = *state_;
   const twin::ScenarioRun run = input(vehicle, advance_s, grade_pct);
   twin::RecorderOptions ro{static_cast<double>(st.rec.run.first_frame_ns) * 1e-9, {}};
@@ -375,6 +376,14 @@ Simulation Replayer::simulate(const twin::VehicleParams& vehicle, double advance
   pipeline::PipelineConfig sim_config = st.analyzer.pipeline;
   if (run.scenario.profile && run.scenario.profile->request)
     sim_config.channels[dsp::index(Channel::pedal_pct)].reset();
+  // With the torque trigger at the top of its range nothing triggers (no passenger-car or pickup
+  // engine reaches 2000 Nm), so no estimator runs: a third of a replay's time, and the compared
+  // traces do not need them.
+  if (!with_events) {
+    sim_config.channels[dsp::index(Channel::pedal_pct)].reset();
+    sim_config.detector.torque_on_nm = 2000.0;
+    sim_config.detector.torque_off_nm = 1999.0;
+  }
   const PipelineRun sim = read_grid(
       st.codec, sim_config, [&](const auto& sink) { (void)recorder.run(sink); }, sim_grid);
   sim_grid.resize(st.rec.grid.size());

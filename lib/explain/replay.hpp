@@ -130,7 +130,10 @@ class Replayer {
   [[nodiscard]] Replay replay(const twin::VehicleParams& vehicle) const;
   // One simulation with the input read `advance_s` ahead, on a road of constant `grade_pct` (the
   // recording does not measure the grade; 0 drives the level road the replay assumes).
-  [[nodiscard]] Simulation simulate(const twin::VehicleParams& vehicle, double advance_s, double grade_pct = 0.0) const;
+  // `with_events` false: the simulated recording's events are neither detected nor estimated
+  // (Simulation::events stays empty; a fit needs the traces alone, a third faster).
+  [[nodiscard]] Simulation simulate(const twin::VehicleParams& vehicle, double advance_s, double grade_pct = 0.0,
+                                    bool with_events = true) const;
   [[nodiscard]] twin::ScenarioRun input(const twin::VehicleParams& vehicle, double advance_s,
                                         double grade_pct = 0.0) const;
 

@@ -189,7 +189,7 @@ struct Model {
     twin::VehicleParams v = *believed;
     InputChange in;
     for (const Slot& s : slots) s.apply(v, in, std::span<const double>(x.data() + s.first, s.count));
-    return replayer->simulate(v, in.advance_s, in.grade_pct);
+    return replayer->simulate(v, in.advance_s, in.grade_pct, false);
   }
 };
 
@@ -438,8 +438,10 @@ int scan_start(const Misfit& misfit, const Model& m, std::vector<double>& x, std
 
 // The model `effects` fitted from the previous model's values, the newest effect's first
 // parameter (or, for the base model, the input phase) started from a scan.
-FitOutcome fit_model(Search& s, const Model& m, const Model* prev, const std::vector<double>* prev_x,
-                     unsigned threads) {
+// `only_new`: the effects `prev` already had stay at its values (scoring a candidate: the
+// winner alone is then refitted whole, refit()); else every parameter moves.
+FitOutcome fit_model(Search& s, const Model& m, const Model* prev, const std::vector<double>* prev_x, unsigned threads,
+                     bool only_new = false) {
   std::vector<double> x = start_of(m, prev, prev_x, *s.believed);
   const std::size_t ne = m.effect_param_count();
   const std::size_t prev_ne = prev != nullptr ? prev->effect_param_count() : 0;
@@ -450,10 +452,20 @@ FitOutcome fit_model(Search& s, const Model& m, const Model* prev, const std::ve
       if (m.specs[i].name == "input_advance_s") scans += scan_start(s.misfit, m, x, i, threads);
     }
   }
-  FitOutcome f = fit(m, s.misfit, x, all_of(m), threads, s.o, false);
+  std::vector<std::size_t> free = all_of(m);
+  if (only_new) std::erase_if(free, [&](std::size_t i) { return i < prev_ne; });
+  FitOutcome f = fit(m, s.misfit, x, free, threads, s.o, false);
   f.evaluations += scans;
   s.evaluations += f.evaluations;
   return f;
+}
+
+// The model refitted whole from `f`'s values (after a round's winner was scored with the earlier
+// effects held); the better of the two is kept.
+FitOutcome refit(Search& s, const Model& m, const FitOutcome& f) {
+  FitOutcome g = fit(m, s.misfit, f.x, all_of(m), s.threads, s.o, false);
+  s.evaluations += g.evaluations;
+  return g.ok && g.train_cost < f.train_cost ? g : f;
 }
 
 bool above_floor(const Model& m, const std::vector<double>& x, std::size_t from) {
@@ -498,7 +510,7 @@ Round run_round(Search& s, Current& cur, std::vector<const Effect*>& remaining) 
   }
   std::vector<FitOutcome> fits(models.size());
   parallel_for(models.size(), s.threads,
-               [&](std::size_t i) { fits[i] = fit_model(s, models[i], &cur.model, &cur.fit.x, 1); });
+               [&](std::size_t i) { fits[i] = fit_model(s, models[i], &cur.model, &cur.fit.x, 1, true); });
   Round round;
   std::vector<std::size_t> order(models.size());
   for (std::size_t i = 0; i < models.size(); ++i) {
@@ -527,7 +539,7 @@ Round run_round(Search& s, Current& cur, std::vector<const Effect*>& remaining) 
       std::vector<const Effect*> pair = models[top].effects;
       pair.push_back(remaining[rival]);
       const Model both = s.model(pair);
-      const FitOutcome f = fit_model(s, both, &models[top], &fits[top].x, s.threads);
+      const FitOutcome f = fit_model(s, both, &models[top], &fits[top].x, s.threads, true);
       const Current top_cur{models[top], fits[top]};
       const CandidateScore sc = score(s, top_cur, both, f);
       if (sc.passes) {
@@ -541,6 +553,7 @@ Round run_round(Search& s, Current& cur, std::vector<const Effect*>& remaining) 
   std::erase_if(remaining, [&](const Effect* e) {
     return std::find(round.added.begin(), round.added.end(), e->name) != round.added.end();
   });
+  if (next.model.effects.size() > 1) next.fit = refit(s, next.model, next.fit);
   cur = std::move(next);
   return round;
 }
@@ -821,6 +834,7 @@ Selection select_effects(const Replayer& replayer, const twin::VehicleParams& be
     set_sigma(fn, fn.free_of(cur.fit.x), cur.fit.train_cost, effective_n(s.misfit, s.o, s.misfit.train_size), cur.fit);
     s.evaluations += fn.evaluations;
   }
+  sel.capped = !remaining.empty() && cur.model.effects.size() >= options.max_effects;
   sel.final_model = to_model_fit(s, cur.model, cur.fit);
   sel.after = cur.fit.sim;
   if (options.consistency && !cur.model.effects.empty()) check_consistency(s, cur, sel);

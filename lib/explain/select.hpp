@@ -54,7 +54,7 @@ struct SelectOptions {
   double max_delta_bic = -10.0;
   double max_heldout_delta = -10.0;
   double min_margin = 0.3;
-  std::size_t max_effects = 3;
+  std::size_t max_effects = 5;   // the search stops there even if more would pass (Selection::capped)
   int max_evaluations = 24;      // twin replays per Levenberg-Marquardt fit
   double drift_tolerance = 0.3;  // relative spread of per-class fits
   unsigned threads = 0;          // 0: std::thread::hardware_concurrency()
@@ -132,6 +132,7 @@ struct Selection {
   std::array<double, trace_count> channel_weight{};  // the misfit's 1 / base rms residual; 0: not compared
   int evaluations = 0;
   double wall_s = 0.0;
+  bool capped = false;  // stopped at max_effects: more may be missing
 };
 
 // Isolability: before any data is fitted, which candidates this vehicle's mapped channels can see

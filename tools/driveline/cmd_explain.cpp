@@ -30,6 +30,7 @@ struct ExplainOptions {
   std::string vehicle_path, analyzer_path, log_path, json_path;
   bool quiet = false;
   unsigned threads = 0;
+  std::size_t max_effects = 5;
   bool replay_only = false;
   bool isolability = false;
   std::string scenario_path;
@@ -212,6 +213,9 @@ void print_selection(const explain::Selection& sel, const std::vector<Finding>& 
     std::printf(
         "where the file missed most (held-out %s events, %s band, %s): NRMSE above the noise floor %.4f -> %.4f\n",
         w.event.c_str(), w.band.c_str(), explain::trace_name(w.channel).data(), w.nrmse_before, w.nrmse_after);
+  if (sel.capped)
+    std::printf("note: the search stopped at %zu effects (--max-effects); more may be missing\n",
+                sel.final_model.effects.size());
   std::printf("verdict: %s; final held-out NRMSE %.4f (%d replays, %.1f s)\n",
               found.empty() ? "no_significant_mismatch" : "missing_physics", pooled_nrmse(sel.heldout_after),
               sel.evaluations, sel.wall_s);
@@ -293,6 +297,7 @@ nlohmann::ordered_json selection_json(const explain::Selection& sel, const std::
           {"rounds", rounds},
           {"consistency", drift},
           {"drifting", sel.drifting},
+          {"capped", sel.capped},
           {"replays", sel.evaluations},
           {"wall_s", sel.wall_s}};
 }
@@ -374,6 +379,7 @@ int run_explain(const ExplainOptions& o) {
   }
   explain::SelectOptions so;
   so.threads = o.threads;
+  so.max_effects = o.max_effects;
   explain::Selection sel;
   std::vector<Finding> found;
   if (!o.replay_only) {
@@ -424,6 +430,9 @@ void register_explain_commands(CLI::App& app) {
       ->check(output_file());
   cmd->add_flag("-q,--quiet", opt.quiet, "no table on standard output");
   cmd->add_flag("--replay-only", opt.replay_only, "the replay's residual table only: no search for missing physics");
+  cmd->add_option("--max-effects", opt.max_effects, "stop the search after adding this many effects")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10));
   cmd->add_option("--threads", opt.threads, "replays run at once (default: one per core)")->check(CLI::Range(1, 256));
   cmd->callback([] {
     const int rc = run_explain(opt);
