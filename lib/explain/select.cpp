@@ -690,7 +690,11 @@ Selection::Cell worst_cell(const Replayer& r, const Selection& sel) {
   return out;
 }
 
-void prepare(Search& s, const Replayer& r) {
+void prepare(Search& s, const Replayer& r, const twin::VehicleParams& believed, const SelectOptions& options) {
+  s.replayer = &r;
+  s.believed = &believed;
+  s.o = options;
+  s.threads = options.threads > 0 ? options.threads : std::max(1U, std::thread::hardware_concurrency());
   s.misfit.recorded = &r.recorded();
   s.misfit.windows = event_windows(r, s.o);
   std::size_t held = 0;
@@ -728,11 +732,7 @@ Eigen::VectorXd residual_vector(const Misfit& m, const Simulation& sim) {
 
 Isolability isolability(const Replayer& replayer, const twin::VehicleParams& believed, const SelectOptions& options) {
   Search s;
-  s.replayer = &replayer;
-  s.believed = &believed;
-  s.o = options;
-  s.threads = options.threads > 0 ? options.threads : std::max(1U, std::thread::hardware_concurrency());
-  prepare(s, replayer);
+  prepare(s, replayer, believed, options);
   const Model base = s.model({});
   const std::vector<double> x0 = start_of(base, nullptr, nullptr, believed);
   const Simulation base_sim = base.simulate(x0);
@@ -789,11 +789,7 @@ Isolability isolability(const Replayer& replayer, const twin::VehicleParams& bel
 Selection select_effects(const Replayer& replayer, const twin::VehicleParams& believed, const SelectOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   Search s;
-  s.replayer = &replayer;
-  s.believed = &believed;
-  s.o = options;
-  s.threads = options.threads > 0 ? options.threads : std::max(1U, std::thread::hardware_concurrency());
-  prepare(s, replayer);
+  prepare(s, replayer, believed, options);
   Current cur{s.model({}), {}};
   const std::vector<double> x0 = start_of(cur.model, nullptr, nullptr, believed);
   set_weights(s.misfit, cur.model.simulate(x0).traces);

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bundled_configs.hpp"
 #include "explain/locate.hpp"
 #include "explain/replay.hpp"
 #include "pipeline/pipeline_config.hpp"
@@ -28,15 +29,8 @@ namespace {
 
 const std::string source_dir = DRIVELINE_SOURCE_DIR;
 
-const twin::VehicleParams& vehicle() {
-  static const twin::VehicleParams p = twin::load_vehicle_yaml(source_dir + "/config/vehicle.yaml");
-  return p;
-}
-
-const pipeline::AnalyzerConfig& analyzer() {
-  static const pipeline::AnalyzerConfig a = pipeline::load_analyzer_config(source_dir + "/config/analyzer.yaml");
-  return a;
-}
+using bundled::analyzer;
+using bundled::vehicle;
 
 // Tip-ins and tip-outs in 4th gear from 60 km/h, default sensors, with 11 s of steady driving and
 // of coasting between them so drive and coast segments exist too (they carry the noise floor).

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "bundled_configs.hpp"
 #include "can/dbc.hpp"
 #include "explain/replay.hpp"
 #include "pipeline/pipeline_config.hpp"
@@ -21,15 +22,8 @@ namespace {
 
 const std::string source_dir = DRIVELINE_SOURCE_DIR;
 
-const twin::VehicleParams& vehicle() {
-  static const twin::VehicleParams p = twin::load_vehicle_yaml(source_dir + "/config/vehicle.yaml");
-  return p;
-}
-
-const pipeline::AnalyzerConfig& analyzer() {
-  static const pipeline::AnalyzerConfig a = pipeline::load_analyzer_config(source_dir + "/config/analyzer.yaml");
-  return a;
-}
+using bundled::analyzer;
+using bundled::vehicle;
 
 // Four tip-ins with their tip-outs in 4th gear from 60 km/h on a level road, default sensors.
 const std::string scenario_text =

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "bundled_configs.hpp"
 #include "explain/replay.hpp"
 #include "explain/select.hpp"
 #include "pipeline/pipeline_config.hpp"
@@ -25,15 +26,8 @@ namespace {
 
 const std::string source_dir = DRIVELINE_SOURCE_DIR;
 
-const twin::VehicleParams& vehicle() {
-  static const twin::VehicleParams p = twin::load_vehicle_yaml(source_dir + "/config/vehicle.yaml");
-  return p;
-}
-
-const pipeline::AnalyzerConfig& analyzer() {
-  static const pipeline::AnalyzerConfig a = pipeline::load_analyzer_config(source_dir + "/config/analyzer.yaml");
-  return a;
-}
+using bundled::analyzer;
+using bundled::vehicle;
 
 // The calibration error every truth carries: a few per cent on parameters no candidate owns.
 void perturb(twin::VehicleParams& v) {
