@@ -5,7 +5,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
 cmake --preset fuzz
-cmake --build --preset fuzz -j"$(nproc)"
+# Only the fuzz targets and what they link (not the explainer, which no input path reaches).
+targets=()
+for src in tests/fuzz/fuzz_*.cpp; do targets+=("$(basename "${src%.cpp}")"); done
+cmake --build --preset fuzz -j"$(nproc)" --target "${targets[@]}"
 shared=${DRIVELINE_SHARED_DIR:-$(cd .. && pwd)/shared}
 status=0
 for target in build/fuzz/fuzz/fuzz_*; do
