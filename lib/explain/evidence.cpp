@@ -19,7 +19,7 @@ struct Span {
 };
 
 Span event_span(const GridTraces& g, const ReplayEvent& e, const EvidenceOptions& o) {
-  const double at = static_cast<double>(e.t_ns - g.t0_ns) * 1e-9 * g.rate_hz;
+  const double at = g.row_of(e.t_ns);
   const double lo = std::max(0.0, std::floor(at - o.pre_s * g.rate_hz));
   const double hi = std::min(static_cast<double>(g.size()), std::ceil(at + o.post_s * g.rate_hz));
   return {static_cast<std::size_t>(lo), static_cast<std::size_t>(std::max(lo, hi))};

@@ -360,8 +360,11 @@ twin::ScenarioRun Replayer::input(const twin::VehicleParams& vehicle, double adv
 
 Simulation Replayer::simulate(const twin::VehicleParams& vehicle, double advance_s, double grade_pct,
                               bool with_events) const {
+  return simulate(input(vehicle, advance_s, grade_pct), with_events);
+}
+
+Simulation Replayer::simulate(const twin::ScenarioRun& run, bool with_events) const {
   const State& st = *state_;
-  const twin::ScenarioRun run = input(vehicle, advance_s, grade_pct);
   twin::RecorderOptions ro{static_cast<double>(st.rec.run.first_frame_ns) * 1e-9, {}};
   for (const auto& [key, t_ns] : st.rec.run.first_ns) {  // the recording's own bus slots
     ro.first_frames.push_back({static_cast<std::uint32_t>(key), (key >> 32) != 0,
@@ -396,21 +399,26 @@ Simulation Replayer::simulate(const twin::VehicleParams& vehicle, double advance
 
 namespace {
 
+// `base` (the recording's side) completed by one simulation with the input read `advance_s` ahead.
+Replay replay_at(const Replayer& r, const twin::VehicleParams& vehicle, double advance_s, Replay base) {
+  base.input = r.input(vehicle, advance_s);
+  Simulation sim = r.simulate(base.input);
+  base.torque_input = base.input.scenario.profile->request;
+  base.input_advance_s = advance_s;
+  base.simulated = std::move(sim.traces);
+  base.simulated_events = std::move(sim.events);
+  base.simulated_frames = sim.frames;
+  return base;
+}
+
 // The input's sampling phase (see the note), fitted: the advance in [0, one input cycle] with the
 // least misfit, from five replays a quarter cycle apart and the vertex of a parabola through the
 // best three. Bounded to one cycle, so it cannot stand in for a longer torque delay.
 Replay fit_advance(const Replayer& r, const twin::VehicleParams& vehicle, const Replay& base) {
   const double cycle = input_cycle_s(r.analyzer().pipeline);
   const auto run_at = [&](double advance_s) {
-    Replay out = base;
-    Simulation sim = r.simulate(vehicle, advance_s);
-    out.input = r.input(vehicle, advance_s);
-    out.torque_input = out.input.scenario.profile->request;
-    out.input_advance_s = advance_s;
+    Replay out = replay_at(r, vehicle, advance_s, base);
     out.input_advance_fitted = true;
-    out.simulated = std::move(sim.traces);
-    out.simulated_events = std::move(sim.events);
-    out.simulated_frames = sim.frames;
     return out;
   };
   std::array<double, 5> cost{};
@@ -444,15 +452,7 @@ Replay Replayer::replay(const twin::VehicleParams& vehicle) const {
   const double cycle = input_cycle_s();
   const ReplayOptions& o = st.options;
   if (o.input_advance_s || !o.fit_input_advance || out.events.empty() || !(cycle > 0.0)) {
-    const double advance_s = o.input_advance_s.value_or(0.5 * cycle);
-    Simulation sim = simulate(vehicle, advance_s);
-    out.input = input(vehicle, advance_s);
-    out.torque_input = out.input.scenario.profile->request;
-    out.input_advance_s = advance_s;
-    out.simulated = std::move(sim.traces);
-    out.simulated_events = std::move(sim.events);
-    out.simulated_frames = sim.frames;
-    return out;
+    return replay_at(*this, vehicle, o.input_advance_s.value_or(0.5 * cycle), std::move(out));
   }
   return fit_advance(*this, vehicle, out);
 }

@@ -73,6 +73,10 @@ struct GridTraces {
   std::array<std::vector<double>, trace_count> value;
   [[nodiscard]] std::size_t size() const noexcept { return value[0].size(); }
   [[nodiscard]] const std::vector<double>& operator[](Trace t) const noexcept { return value[index(t)]; }
+  // The (fractional) sample index of recording time `t_ns`.
+  [[nodiscard]] double row_of(std::int64_t t_ns) const noexcept {
+    return static_cast<double>(t_ns - t0_ns) * 1e-9 * rate_hz;
+  }
 };
 
 struct ReplayEvent {
@@ -134,6 +138,8 @@ class Replayer {
   // (Simulation::events stays empty; a fit needs the traces alone, a third faster).
   [[nodiscard]] Simulation simulate(const twin::VehicleParams& vehicle, double advance_s, double grade_pct = 0.0,
                                     bool with_events = true) const;
+  // The same from an input built by input() (built once when the caller keeps it too).
+  [[nodiscard]] Simulation simulate(const twin::ScenarioRun& input, bool with_events = true) const;
   [[nodiscard]] twin::ScenarioRun input(const twin::VehicleParams& vehicle, double advance_s,
                                         double grade_pct = 0.0) const;
 

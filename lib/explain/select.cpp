@@ -11,7 +11,6 @@
 #include <cmath>
 #include <functional>
 #include <limits>
-#include <mutex>
 #include <stdexcept>
 #include <thread>
 
@@ -52,10 +51,9 @@ std::vector<Window> event_windows(const Replayer& r, const SelectOptions& o) {
   const std::vector<ReplayEvent>& ev = r.events();
   std::vector<Window> out;
   for (std::size_t i = 0; i < ev.size(); ++i) {
-    const double at = static_cast<double>(ev[i].t_ns - g.t0_ns) * 1e-9 * g.rate_hz;
+    const double at = g.row_of(ev[i].t_ns);
     double stop = at + o.post_s * g.rate_hz;
-    if (i + 1 < ev.size())
-      stop = std::min(stop, static_cast<double>(ev[i + 1].t_ns - g.t0_ns) * 1e-9 * g.rate_hz - o.pre_s * g.rate_hz);
+    if (i + 1 < ev.size()) stop = std::min(stop, g.row_of(ev[i + 1].t_ns) - o.pre_s * g.rate_hz);
     const double lo = std::max(0.0, std::floor(at - o.pre_s * g.rate_hz));
     const double hi = std::min(static_cast<double>(g.size()), std::ceil(stop));
     if (hi - lo < g.rate_hz) continue;  // under a second: not a decay
@@ -147,11 +145,10 @@ void set_weights(Misfit& m, const GridTraces& base) {
 // ---- a model: effects and nuisances over the believed vehicle -----------------------------------
 
 struct Slot {
-  ParamSpec spec;
   ApplyFn apply = nullptr;
   std::size_t first = 0;  // of the apply's parameters in the model's vector
   std::size_t count = 0;
-  bool nuisance = false;
+  const Effect* effect = nullptr;  // nullptr: a nuisance
 };
 
 struct Model {
@@ -170,12 +167,12 @@ struct Model {
     const bool pin_phase =
         std::any_of(effects.begin(), effects.end(), [](const Effect* e) { return e->pins_input_phase; });
     for (const Effect* e : effects) {
-      slots.push_back({{}, e->apply, specs.size(), e->param_count, false});
+      slots.push_back({e->apply, specs.size(), e->param_count, e});
       for (const ParamSpec& p : e->parameters()) specs.push_back(p);
     }
     pinned.assign(specs.size(), false);
     for (const Nuisance& n : nuisance) {
-      slots.push_back({n.spec, n.apply, specs.size(), 1, true});
+      slots.push_back({n.apply, specs.size(), 1, nullptr});
       specs.push_back(n.spec);
       pinned.push_back(pin_phase && n.spec.name == "input_advance_s");
     }
@@ -601,10 +598,7 @@ void check_consistency(Search& s, const Current& cur, Selection& sel) {
       if (!f.ok) continue;
       const Effect* e = nullptr;
       for (const Slot& slot : cur.model.slots) {
-        if (!slot.nuisance && i >= slot.first && i < slot.first + slot.count) {
-          for (const Effect* c : cur.model.effects)
-            if (c->apply == slot.apply) e = c;
-        }
+        if (i >= slot.first && i < slot.first + slot.count) e = slot.effect;
       }
       sel.drift.push_back({e != nullptr ? std::string(e->name) : "", std::string(cur.model.specs[i].name), sub.name,
                            f.x[i], f.sigma[i], sub.windows.size()});
@@ -626,17 +620,6 @@ void check_consistency(Search& s, const Current& cur, Selection& sel) {
   }
 }
 
-std::array<TraceFit, trace_count> heldout_fit(const Replayer& r, const std::vector<bool>& heldout,
-                                              const GridTraces& sim) {
-  Replay tmp;
-  tmp.recorded = r.recorded();
-  tmp.simulated = sim;
-  for (std::size_t i = 0; i < r.events().size(); ++i) {
-    if (heldout[i]) tmp.events.push_back(r.events()[i]);
-  }
-  return fit_over_events(tmp);
-}
-
 // Band energy of recorded - simulated over the held-out windows of one event type, less the
 // noise floor per window (locate's, from the steady segments), over the channel's signal energy.
 double heldout_excess(const Replayer& r, const Selection& sel, const GridTraces& sim, const Cell& cell,
@@ -649,7 +632,7 @@ double heldout_excess(const Replayer& r, const Selection& sel, const GridTraces&
   for (std::size_t i = 0; i < r.events().size(); ++i) {
     const ReplayEvent& e = r.events()[i];
     if (!sel.heldout_event[i] || event_class_name(cell.event) != detect::to_string(e.type)) continue;
-    const double at = static_cast<double>(e.t_ns - g.t0_ns) * 1e-9 * g.rate_hz;
+    const double at = g.row_of(e.t_ns);
     const auto lo = static_cast<std::ptrdiff_t>(std::floor(at - w.pre_s * g.rate_hz));
     const auto hi = static_cast<std::ptrdiff_t>(std::ceil(at + w.post_s * g.rate_hz));
     if (lo < 0 || hi > static_cast<std::ptrdiff_t>(g.size())) continue;
@@ -784,6 +767,28 @@ Isolability isolability(const Replayer& replayer, const twin::VehicleParams& bel
     out.cosine.push_back(row);
   }
   return out;
+}
+
+std::array<TraceFit, trace_count> heldout_fit(const Replayer& r, const std::vector<bool>& heldout,
+                                              const GridTraces& sim) {
+  Replay tmp;
+  tmp.recorded = r.recorded();
+  tmp.simulated = sim;
+  for (std::size_t i = 0; i < r.events().size(); ++i) {
+    if (heldout[i]) tmp.events.push_back(r.events()[i]);
+  }
+  return fit_over_events(tmp);
+}
+
+double pooled_nrmse(const std::array<TraceFit, trace_count>& fits) {
+  double s = 0.0;
+  int n = 0;
+  for (const TraceFit& t : fits) {
+    if (t.samples == 0 || !std::isfinite(t.nrmse)) continue;
+    s += t.nrmse * t.nrmse;
+    ++n;
+  }
+  return n > 0 ? std::sqrt(s / n) : std::nan("");
 }
 
 Selection select_effects(const Replayer& replayer, const twin::VehicleParams& believed, const SelectOptions& options) {

@@ -154,6 +154,12 @@ struct Isolability {
 [[nodiscard]] Isolability isolability(const Replayer& replayer, const twin::VehicleParams& believed,
                                       const SelectOptions& options = {});
 
+// fit_over_events of `sim` against the recording over the events flagged in `heldout` only.
+[[nodiscard]] std::array<TraceFit, trace_count> heldout_fit(const Replayer& replayer, const std::vector<bool>& heldout,
+                                                            const GridTraces& sim);
+// A replay's misfit as one figure: the rms over the compared channels of their NRMSE (NaN: none).
+[[nodiscard]] double pooled_nrmse(const std::array<TraceFit, trace_count>& fits);
+
 // Runs the selection over the candidates absent from `believed` (effect_present). Throws
 // std::runtime_error when the recording has fewer than two events (nothing to hold out).
 [[nodiscard]] Selection select_effects(const Replayer& replayer, const twin::VehicleParams& believed,

@@ -72,17 +72,6 @@ std::vector<can::CanFrame> record(const Case& c) {
   return frames;
 }
 
-double pooled(const std::array<explain::TraceFit, explain::trace_count>& f) {
-  double s = 0.0;
-  int n = 0;
-  for (const auto& t : f) {
-    if (t.samples == 0) continue;
-    s += t.nrmse * t.nrmse;
-    ++n;
-  }
-  return std::sqrt(s / n);
-}
-
 struct Outcome {
   explain::Selection sel;
   std::vector<std::string> found;
@@ -110,9 +99,10 @@ Outcome run(const Case& c) {
   for (const auto& f : o.found) found += f + " ";
   std::printf("| %s | %s| %s | %s| %s| %.4f -> %.4f | %s %s %.4f -> %.4f (%.0f %%) | %.0f %% | %d, %.1f s |\n",
               c.name.c_str(), truth.c_str(), o.found.empty() ? "no_significant_mismatch" : "missing_physics",
-              found.c_str(), fitted.c_str(), pooled(o.sel.heldout_before), pooled(o.sel.heldout_after),
-              (w.event + " " + w.band).c_str(), explain::trace_name(w.channel).data(), w.nrmse_before, w.nrmse_after,
-              100.0 * o.cell_gain, 100.0 * o.gain, o.sel.evaluations, o.sel.wall_s);
+              found.c_str(), fitted.c_str(), explain::pooled_nrmse(o.sel.heldout_before),
+              explain::pooled_nrmse(o.sel.heldout_after), (w.event + " " + w.band).c_str(),
+              explain::trace_name(w.channel).data(), w.nrmse_before, w.nrmse_after, 100.0 * o.cell_gain, 100.0 * o.gain,
+              o.sel.evaluations, o.sel.wall_s);
   return o;
 }
 

@@ -125,30 +125,6 @@ nlohmann::ordered_json explain_json(const explain::Replay& r, const std::array<F
           {"residual", residual}};
 }
 
-// The held-out misfit of one replay as one figure: the rms over the compared channels of their
-// NRMSE on the held-out events (each channel's NRMSE as fit_over_events defines it).
-double pooled_nrmse(const std::array<explain::TraceFit, explain::trace_count>& f) {
-  double s = 0.0;
-  int n = 0;
-  for (const explain::TraceFit& t : f) {
-    if (t.samples == 0 || !std::isfinite(t.nrmse)) continue;
-    s += t.nrmse * t.nrmse;
-    ++n;
-  }
-  return n > 0 ? std::sqrt(s / n) : std::nan("");
-}
-
-std::array<explain::TraceFit, explain::trace_count> heldout(const explain::Replayer& rp, const explain::Selection& sel,
-                                                            const explain::GridTraces& sim) {
-  explain::Replay tmp;
-  tmp.recorded = rp.recorded();
-  tmp.simulated = sim;
-  for (std::size_t i = 0; i < rp.events().size(); ++i) {
-    if (sel.heldout_event[i]) tmp.events.push_back(rp.events()[i]);
-  }
-  return explain::fit_over_events(tmp);
-}
-
 struct Finding {
   std::string effect;
   std::vector<explain::FittedParam> params;
@@ -160,10 +136,10 @@ struct Finding {
 // held-out NRMSE before and after the round that added it.
 std::vector<Finding> findings(const explain::Replayer& rp, const explain::Selection& sel) {
   std::vector<Finding> out;
-  double before = pooled_nrmse(sel.heldout_before);
+  double before = explain::pooled_nrmse(sel.heldout_before);
   std::size_t param = 0;
   for (std::size_t r = 0; r < sel.rounds.size() && r < sel.after_round.size(); ++r) {
-    const double after = pooled_nrmse(heldout(rp, sel, sel.after_round[r].traces));
+    const double after = explain::pooled_nrmse(explain::heldout_fit(rp, sel.heldout_event, sel.after_round[r].traces));
     for (const std::string& name : sel.rounds[r].added) {
       Finding f{name, {}, before, after, 0.0, sel.rounds[r].rival};
       for (const auto& c : sel.rounds[r].candidates) {
@@ -182,7 +158,7 @@ std::vector<Finding> findings(const explain::Replayer& rp, const explain::Select
 void print_selection(const explain::Selection& sel, const std::vector<Finding>& found) {
   std::printf("\nbase (the vehicle file, nuisances fitted):");
   for (const auto& p : sel.base.nuisance) std::printf(" %s %.4g", p.name.c_str(), p.value);
-  std::printf("; held-out NRMSE %.4f\n", pooled_nrmse(sel.heldout_before));
+  std::printf("; held-out NRMSE %.4f\n", explain::pooled_nrmse(sel.heldout_before));
   for (std::size_t r = 0; r < sel.rounds.size(); ++r) {
     std::printf("round %zu: %-20s %9s %10s %8s %6s  %s\n", r + 1, "candidate", "dBIC", "held-out d", "gain", "pass",
                 "fitted");
@@ -217,7 +193,7 @@ void print_selection(const explain::Selection& sel, const std::vector<Finding>& 
     std::printf("note: the search stopped at %zu effects (--max-effects); more may be missing\n",
                 sel.final_model.effects.size());
   std::printf("verdict: %s; final held-out NRMSE %.4f (%d replays, %.1f s)\n",
-              found.empty() ? "no_significant_mismatch" : "missing_physics", pooled_nrmse(sel.heldout_after),
+              found.empty() ? "no_significant_mismatch" : "missing_physics", explain::pooled_nrmse(sel.heldout_after),
               sel.evaluations, sel.wall_s);
 }
 
@@ -285,8 +261,8 @@ nlohmann::ordered_json selection_json(const explain::Selection& sel, const std::
         {{"effect", d.effect}, {"param", d.param}, {"subset", d.subset}, {"value", d.value}, {"sigma", d.sigma}});
   return {{"findings", f},
           {"verdict", found.empty() ? "no_significant_mismatch" : "missing_physics"},
-          {"final_nrmse", pooled_nrmse(sel.heldout_after)},
-          {"base_nrmse", pooled_nrmse(sel.heldout_before)},
+          {"final_nrmse", explain::pooled_nrmse(sel.heldout_after)},
+          {"base_nrmse", explain::pooled_nrmse(sel.heldout_before)},
           {"worst_cell",
            {{"channel", explain::trace_name(sel.worst_cell.channel)},
             {"event", sel.worst_cell.event},
