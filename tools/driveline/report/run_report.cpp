@@ -8,7 +8,9 @@
 
 #include "detect/projection.hpp"
 #include "event_plots.hpp"
+#include "page.hpp"
 #include "report_assets.hpp"
+#include "report_json.hpp"
 
 namespace dl::report {
 namespace {
@@ -20,40 +22,6 @@ using nlohmann::ordered_json;
 constexpr std::array<std::string_view, 9> timeline_names = {"pedal_pct",   "engine_rpm",   "tis_rpm",
                                                             "tos_tis_rpm", "diff_tis_rpm", "prop_torque_nm",
                                                             "seat_g",      "tcc_state",    "gear"};
-
-// Plots need 4-5 significant digits; the full 17 would triple an hour's report.
-double rounded(double v, int digits = 5) {
-  if (v == 0.0 || !std::isfinite(v)) return v;
-  const double scale = std::pow(10.0, digits - 1 - static_cast<int>(std::floor(std::log10(std::fabs(v)))));
-  return std::round(v * scale) / scale;
-}
-
-ordered_json numbers(const std::vector<double>& v) {
-  ordered_json a = ordered_json::array();
-  for (double x : v) a.push_back(std::isfinite(x) ? ordered_json(rounded(x)) : ordered_json(nullptr));
-  return a;
-}
-
-ordered_json decimated_json(const MinMaxDecimator& d, std::span<const std::string_view> names) {
-  ordered_json j;
-  j["width_s"] = d.width_s();
-  j["names"] = ordered_json::array();
-  j["min"] = ordered_json::array();
-  j["max"] = ordered_json::array();
-  for (std::size_t c = 0; c < d.channels(); ++c) {
-    j["names"].push_back(std::string(names[c]));
-    ordered_json lo = ordered_json::array();
-    ordered_json hi = ordered_json::array();
-    for (std::size_t b = 0; b < d.buckets(); ++b) {
-      const MinMax& m = d.at(b, c);
-      lo.push_back(m.any ? ordered_json(rounded(m.min)) : ordered_json(nullptr));
-      hi.push_back(m.any ? ordered_json(rounded(m.max)) : ordered_json(nullptr));
-    }
-    j["min"].push_back(std::move(lo));
-    j["max"].push_back(std::move(hi));
-  }
-  return j;
-}
 
 ordered_json line_json(const LashLine& l) {
   return {{"slope_deg_per_nm", l.slope_deg_per_nm},
@@ -177,57 +145,17 @@ ordered_json RunRecorder::data(const ordered_json& analysis, const RunSource& so
                  {"lash_mismatches", lash_mismatches_},
                  {"events_without_plots", dropped_}};
   j["analysis"] = analysis;
-  j["timeline"] = decimated_json(timeline_, timeline_names);
-  constexpr std::array<std::string_view, 2> vdv_names = {"vdv", "twvdv"};
-  j["vdv"] = decimated_json(vdv_, vdv_names);
+  j["timeline"] = decimated_json(timeline_, std::vector<std::string>(timeline_names.begin(), timeline_names.end()));
+  j["vdv"] = decimated_json(vdv_, {"vdv", "twvdv"});
   j["event_plots"] = events_;
   return j;
 }
 
 std::string render_run_report(const ordered_json& data) {
-  // '<' only occurs inside JSON strings, where \u003c means the same: no "</script>" in a file
-  // name can end the data block early.
-  std::string blob;
-  for (char c : data.dump()) {
-    if (c == '<') {
-      blob += "\\u003c";
-    } else {
-      blob += c;
-    }
-  }
-  const std::string page = assets::page_template();
-  struct Part {
-    std::string_view marker;
-    std::string text;
-  };
-  const std::array<Part, 4> parts = {Part{"@@UPLOT_CSS@@", assets::uplot_css()},
-                                     Part{"@@UPLOT_JS@@", assets::uplot_js()},
-                                     Part{"@@REPORT_JS@@", assets::report_js()}, Part{"@@DATA@@", std::move(blob)}};
-  for (const Part& p : parts) {
-    if (p.marker != "@@UPLOT_CSS@@" && p.text.find("</script") != std::string::npos)
-      throw std::runtime_error("report: an embedded script contains </script");
-  }
-  // One pass over the template: inserted text is never searched for markers.
-  std::string out;
-  out.reserve(page.size() + parts[1].text.size() + parts[3].text.size() + parts[2].text.size() + 4096);
-  std::size_t at = 0;
-  while (true) {
-    std::size_t best = std::string::npos;
-    const Part* which = nullptr;
-    for (const Part& p : parts) {
-      const std::size_t k = page.find(p.marker, at);
-      if (k < best) {
-        best = k;
-        which = &p;
-      }
-    }
-    if (which == nullptr) break;
-    out.append(page, at, best - at);
-    out += which->text;
-    at = best + which->marker.size();
-  }
-  out.append(page, at, std::string::npos);
-  return out;
+  const std::array<PagePart, 4> parts = {
+      PagePart{"@@UPLOT_CSS@@", assets::uplot_css(), false}, PagePart{"@@UPLOT_JS@@", assets::uplot_js()},
+      PagePart{"@@REPORT_JS@@", assets::report_js()}, PagePart{"@@DATA@@", script_safe_json(data)}};
+  return fill_page(assets::page_template(), parts);
 }
 
 }  // namespace dl::report
