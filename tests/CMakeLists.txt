@@ -66,6 +66,18 @@ foreach(case rough_g4_73 road_g4_73 hour)
   endif()
   set_tests_properties("${name}" PROPERTIES LABELS browser SKIP_RETURN_CODE 77 TIMEOUT 600)
 endforeach()
+# The explain report in the same browser: a found stiffness asymmetry and the negative control, each
+# one `driveline explain` with its search (10-20 s).
+foreach(case asymmetry control)
+  set(name "report: browser, explain report (${case})")
+  if(DRIVELINE_NODE)
+    add_test(NAME "${name}" COMMAND "${DRIVELINE_NODE}" "${CMAKE_CURRENT_SOURCE_DIR}/report/explain_browser_test.mjs"
+                                    --bin $<TARGET_FILE:driveline_cli> --source "${CMAKE_SOURCE_DIR}" --case ${case})
+  else()
+    add_test(NAME "${name}" COMMAND sh -c "echo 'SKIP: node is not installed (Debian nodejs)'; exit 77")
+  endif()
+  set_tests_properties("${name}" PROPERTIES LABELS browser SKIP_RETURN_CODE 77 TIMEOUT 600)
+endforeach()
 driveline_test(rom driveline_counting_new)
 driveline_test(daemon drivelined_core driveline_counting_new)
 

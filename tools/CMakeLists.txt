@@ -4,7 +4,7 @@ add_executable(driveline_cli ${cli_sources})
 set_target_properties(driveline_cli PROPERTIES OUTPUT_NAME driveline RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 target_link_libraries(driveline_cli PRIVATE driveline CLI11::CLI11 spdlog::spdlog driveline_warnings)
 
-# The run report (--report, issue 11): C++ writes the data, tools/report/ holds the page. Its
+# The run and explain reports (--report, issue 11): C++ writes the data, tools/report/ holds the pages. Their
 # plotting library is the uPlot pinned in tools/report/package-lock.json, inlined at build time.
 set(report_dir "${CMAKE_CURRENT_SOURCE_DIR}/report")
 set(uplot_dist "${report_dir}/node_modules/uplot/dist")
@@ -13,15 +13,17 @@ if(NOT EXISTS "${uplot_dist}/uPlot.iife.min.js" OR NOT EXISTS "${uplot_dist}/uPl
                       "(tools/setup.sh does it; node and npm are Debian's nodejs and npm packages).")
 endif()
 set(report_assets_cpp "${CMAKE_CURRENT_BINARY_DIR}/report_assets.cpp")
-set(report_asset_files "${report_dir}/template.html" "${report_dir}/report.js" "${uplot_dist}/uPlot.iife.min.js"
-                       "${uplot_dist}/uPlot.min.css")
+set(report_asset_files
+    "${report_dir}/template.html" "${report_dir}/report.js" "${report_dir}/explain.html" "${report_dir}/explain.js"
+    "${uplot_dist}/uPlot.iife.min.js" "${uplot_dist}/uPlot.min.css")
 add_custom_command(
   OUTPUT "${report_assets_cpp}"
   COMMAND "${CMAKE_COMMAND}" -DOUT=${report_assets_cpp} -DTEMPLATE=${report_dir}/template.html
           -DREPORT_JS=${report_dir}/report.js -DUPLOT_JS=${uplot_dist}/uPlot.iife.min.js
-          -DUPLOT_CSS=${uplot_dist}/uPlot.min.css -P "${report_dir}/embed.cmake"
+          -DUPLOT_CSS=${uplot_dist}/uPlot.min.css -DEXPLAIN_TEMPLATE=${report_dir}/explain.html
+          -DEXPLAIN_JS=${report_dir}/explain.js -P "${report_dir}/embed.cmake"
   DEPENDS ${report_asset_files} "${report_dir}/embed.cmake"
-  COMMENT "Embedding the run report's page (template, report.js, uPlot)"
+  COMMENT "Embedding the reports' pages (run and explain templates and scripts, uPlot)"
   VERBATIM)
 file(GLOB report_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/driveline/report/*.cpp")
 add_library(driveline_report STATIC ${report_sources} "${report_assets_cpp}")

@@ -494,9 +494,19 @@ nlohmann::ordered_json located_json(const Location& location) {
 }
 
 nlohmann::ordered_json located_detail_json(const Location& location) {
+  nlohmann::ordered_json pooled = nlohmann::ordered_json::array();
   nlohmann::ordered_json split = nlohmann::ordered_json::array();
   for (const Cell& c : location.cells) {
-    if (c.pooled()) continue;
+    if (c.pooled()) {
+      pooled.push_back({{"channel", trace_name(c.channel)},
+                        {"event", event_class_name(c.event)},
+                        {"band", band_name(c.band)},
+                        {"value", c.value},
+                        {"excess", c.excess},
+                        {"share", c.share},
+                        {"windows", c.windows}});
+      continue;
+    }
     split.push_back({{"channel", trace_name(c.channel)},
                      {"event", event_class_name(c.event)},
                      {"band", band_name(c.band)},
@@ -516,9 +526,13 @@ nlohmann::ordered_json located_detail_json(const Location& location) {
                         {"noise_floor_windows", e.floor_windows},
                         {"skipped_windows", e.skipped}});
   }
-  return {{"summary", location.summary},   {"event_windows", location.event_windows},
-          {"segments", location.segments}, {"unclassed_segments", location.unclassed_segments},
-          {"channels", channels},          {"split", split}};
+  return {{"summary", location.summary},
+          {"event_windows", location.event_windows},
+          {"segments", location.segments},
+          {"unclassed_segments", location.unclassed_segments},
+          {"channels", channels},
+          {"pooled", pooled},
+          {"split", split}};
 }
 
 nlohmann::ordered_json rom_compare_json(const std::vector<RomCompare>& rom) {

@@ -143,8 +143,8 @@ struct Location {
 
 // The form: [{"channel", "event", "band", "share"}, ...], the pooled cells ranked.
 [[nodiscard]] nlohmann::ordered_json located_json(const Location& location);
-// The rest: split cells (with gear, lock-up, value, windows), per-channel energies and counts,
-// the summary.
+// The rest: the pooled cells again with their value, excess and windows, the split cells (with
+// gear and lock-up too), per-channel energies and counts, the summary.
 [[nodiscard]] nlohmann::ordered_json located_detail_json(const Location& location);
 // [{"type", "gear", "lockup", "shuffle_hz": {...}, "shuffle_zeta": {...}, "lash_deg": {...}}, ...]
 [[nodiscard]] nlohmann::ordered_json rom_compare_json(const std::vector<RomCompare>& rom);

@@ -187,3 +187,54 @@ TEST_CASE("explain cli: an unreadable log is a usage error naming it", "[cli][ex
   CHECK(r.exit_code == 2);
   CHECK(r.err.find("/nonexistent/rec.log") != std::string::npos);
 }
+
+// The explain report's data blob (the page's own drawing is explain_browser_test.mjs): the
+// --json document whole, the recording's channels before and after, the events. --replay-only
+// keeps it short (no search: the replay is both "before" and "after", no event held out).
+TEST_CASE("explain cli: --report writes one page carrying the --json document and the whole recording",
+          "[cli][explain]") {
+  const std::string out = temp_path("report.explain.json");
+  const std::string html = temp_path("report.explain.html");
+  const Run r = driveline(common_args + "road_g4_73.log.xz --replay-only -q --json " + out + " --report " + html);
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const std::string page = read_file(html);
+  const std::string open = "<script type=\"application/json\" id=\"report-data\">";
+  const std::size_t a = page.find(open);
+  REQUIRE(a != std::string::npos);
+  const std::size_t b = page.find("</script>", a);
+  REQUIRE(b != std::string::npos);
+  const json blob = json::parse(page.substr(a + open.size(), b - a - open.size()));
+  const json doc = json::parse(read_file(out));
+  CHECK(blob["format"] == "driveline-explain-report");
+  CHECK(blob["explain"] == doc);
+  CHECK(blob["source"]["log"].get<std::string>().find("road_g4_73.log.xz") != std::string::npos);
+  CHECK(blob["source"]["dbc"].get<std::string>().find("vehicle.dbc") != std::string::npos);
+  REQUIRE(blob["events"].size() == doc["replay"]["events"].get<std::size_t>());
+  for (const auto& e : blob["events"]) CHECK_FALSE(e["heldout"].get<bool>());
+  // Every channel the analyzer maps, recorded and both residuals; replay-only: before = after.
+  const json& ov = blob["overview"];
+  REQUIRE(ov["names"].size() == 21);
+  CHECK(ov["names"][0] == "tis_rpm/recorded");
+  const std::size_t buckets = ov["min"][0].size();
+  CHECK(buckets > 1000);  // 40 s at 500 Hz: 20000 rows into at most 4096 buckets
+  CHECK(ov["width_s"].get<double>() * static_cast<double>(buckets) == Approx(40.0).epsilon(0.02));
+  CHECK(ov["min"][1] == ov["min"][2]);
+  // The TIS residual is small against the TIS signal (the twin replaying its own recording).
+  double res = 0.0, sig = 0.0;
+  for (std::size_t k = 0; k < buckets; ++k) {
+    if (ov["max"][1][k].is_null()) continue;
+    res = std::max(res, std::fabs(ov["max"][1][k].get<double>()));
+    sig = std::max(sig, ov["max"][0][k].get<double>());
+  }
+  CHECK(res > 0.0);
+  CHECK(res < 0.01 * sig);
+  std::filesystem::remove(out);
+  std::filesystem::remove(html);
+}
+
+TEST_CASE("explain cli: a report path that cannot be written is an error naming it", "[cli][explain]") {
+  const Run r = driveline(common_args + "road_g4_73.log.xz --replay-only -q --report /nonexistent/dir/x.html");
+  CHECK(r.exit_code == 2);
+  CHECK(r.err.find("/nonexistent/dir/x.html") != std::string::npos);
+}

@@ -1,9 +1,11 @@
 // test_report.cpp — the run report's C++ side (tools/driveline/report): the min/max decimator
 // against a brute-force reference, the shuffle and lash curves against closed-form signals, and
-// the page's assembly (markers replaced, the data block unbreakable by a file name). The page in
-// a real browser is browser_test.mjs (CTest label browser).
+// the page's assembly (markers replaced, the data block unbreakable by a file name), and the
+// explain report's whole-recording overview against a brute-force pass. The pages in a real
+// browser are browser_test.mjs and explain_browser_test.mjs (CTest label browser).
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -14,6 +16,7 @@
 
 #include "decimator.hpp"
 #include "event_plots.hpp"
+#include "explain_report.hpp"
 #include "report_assets.hpp"
 #include "run_report.hpp"
 
@@ -189,4 +192,77 @@ TEST_CASE("page: every marker replaced once and a file name cannot end the data 
   CHECK(page.find("var uPlot") != std::string::npos);
   CHECK(page.find(dl::report::assets::report_js()) != std::string::npos);
   CHECK(dl::report::assets::uplot_js().size() > 40000);
+}
+
+TEST_CASE("explain page: every marker replaced once, the blob parses back, a file name cannot end it") {
+  const nlohmann::ordered_json overview = dl::report::explain_overview_json(500.0, {});
+  const std::vector<dl::report::OverviewEvent> events = {{1.5, "TI", 4, true}, {4.25, "TO", 4, false}};
+  const nlohmann::ordered_json doc = {{"verdict", "no_significant_mismatch"},
+                                      {"findings", nlohmann::ordered_json::array()}};
+  const dl::report::ExplainSource source{"v.yaml", "a.yaml", "x.dbc", "r</script><script>alert(1)</script>.log", 2.5};
+  const nlohmann::ordered_json data = dl::report::explain_report_data(doc, source, overview, events);
+  const std::string page = dl::report::render_explain_report(data);
+  for (const char* marker : {"@@DATA@@", "@@UPLOT_JS@@", "@@EXPLAIN_JS@@", "@@UPLOT_CSS@@"}) {
+    INFO(marker);
+    CHECK(page.find(marker) == std::string::npos);
+  }
+  CHECK(page.find("alert(1)</script>") == std::string::npos);
+  const std::string open = "<script type=\"application/json\" id=\"report-data\">";
+  const std::size_t a = page.find(open);
+  REQUIRE(a != std::string::npos);
+  const std::size_t b = page.find("</script>", a);
+  REQUIRE(b != std::string::npos);
+  const auto back = nlohmann::ordered_json::parse(page.substr(a + open.size(), b - a - open.size()));
+  CHECK(back == data);
+  CHECK(back["explain"] == doc);
+  CHECK(back["source"]["log"] == source.log_path);
+  REQUIRE(back["events"].size() == 2);
+  CHECK(back["events"][1]["t_s"].get<double>() == 4.25);
+  CHECK_FALSE(back["events"][1]["heldout"].get<bool>());
+  CHECK(page.find(dl::report::assets::explain_js()) != std::string::npos);
+  CHECK(page.find("<title>driveline explain report</title>") != std::string::npos);
+}
+
+TEST_CASE("explain overview: residuals per bucket equal a brute-force pass, gaps stay gaps, empty channels go") {
+  constexpr double rate_hz = 500.0;
+  constexpr std::size_t rows = 10000;  // 20 s: 4 rows a bucket once 4096 buckets no longer hold it
+  std::vector<double> rec(rows), bef(rows), aft(rows), none(rows, std::nan(""));
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (std::size_t i = 0; i < rows; ++i) {
+    const double t = static_cast<double>(i) / rate_hz;
+    rec[i] = 100.0 * std::sin(2.0 * std::numbers::pi * 4.0 * t);
+    bef[i] = rec[i] - 3.0 * noise(rng);
+    aft[i] = rec[i] - 0.5 * noise(rng);
+    if (i >= 2000 && i < 2400) aft[i] = std::nan("");  // 0.8 s without a simulated value
+  }
+  const std::vector<dl::report::OverviewChannel> channels = {{"tis_rpm", rec, bef, aft}, {"seat", none, none, none}};
+  const nlohmann::ordered_json j = dl::report::explain_overview_json(rate_hz, channels);
+  REQUIRE(j["names"] == nlohmann::ordered_json({"tis_rpm/recorded", "tis_rpm/before", "tis_rpm/after"}));
+  const double width_s = j["width_s"].get<double>();
+  CHECK(width_s == Approx(4.0 / rate_hz));
+  const std::size_t buckets = j["min"][0].size();
+  REQUIRE(buckets == rows / 4);
+  // Each row into bucket floor(t / width) of the final width, t as the overview computes it.
+  std::vector<std::array<dl::report::MinMax, 3>> ref(buckets);
+  for (std::size_t i = 0; i < rows; ++i) {
+    const auto b = static_cast<std::size_t>((static_cast<double>(i) / rate_hz) / width_s);
+    REQUIRE(b < buckets);
+    ref[b][0].add(rec[i]);
+    ref[b][1].add(rec[i] - bef[i]);
+    ref[b][2].add(rec[i] - aft[i]);  // NaN: not added
+  }
+  for (std::size_t b = 0; b < buckets; ++b) {
+    INFO("bucket " << b);
+    for (std::size_t k = 0; k < 3; ++k) {
+      REQUIRE(j["min"][k][b].is_null() == !ref[b][k].any);
+      if (!ref[b][k].any) continue;
+      CHECK(j["min"][k][b].get<double>() == Approx(ref[b][k].min).epsilon(1e-4));  // 5 significant digits kept
+      CHECK(j["max"][k][b].get<double>() == Approx(ref[b][k].max).epsilon(1e-4));
+    }
+  }
+  const std::size_t per = rows / buckets;
+  CHECK(j["min"][2][2000 / per].is_null());
+  CHECK(j["min"][2][2396 / per].is_null());
+  CHECK_FALSE(j["min"][2][2400 / per].is_null());
 }

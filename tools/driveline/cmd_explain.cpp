@@ -19,6 +19,7 @@
 #include "explain/replay.hpp"
 #include "explain/select.hpp"
 #include "pipeline/pipeline_config.hpp"
+#include "report/explain_report.hpp"
 #include "twin/params.hpp"
 #include "twin/recorder.hpp"
 #include "twin/scenario.hpp"
@@ -27,7 +28,7 @@ namespace dl::cli {
 namespace {
 
 struct ExplainOptions {
-  std::string vehicle_path, analyzer_path, log_path, json_path;
+  std::string vehicle_path, analyzer_path, log_path, json_path, report_path;
   bool quiet = false;
   unsigned threads = 0;
   std::size_t max_effects = 5;
@@ -221,6 +222,33 @@ nlohmann::ordered_json evidence_json(const explain::Replayer& rp, const explain:
   return out;
 }
 
+// The held-out events' fit per channel and event class, the believed vehicle against the final
+// model: what the findings' pooled NRMSE is made of.
+nlohmann::ordered_json heldout_json(const explain::Replayer& rp, const explain::Selection& sel) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::array();
+  const auto& events = rp.events();
+  std::array<Fits, 4> before{}, after{};
+  for (std::size_t c = 0; c < before.size(); ++c) {
+    std::vector<bool> mask = sel.heldout_event;
+    for (std::size_t i = 0; i < events.size() && i < mask.size(); ++i) {
+      if (event_classes[c].type && events[i].type != *event_classes[c].type) mask[i] = false;
+    }
+    before[c] = explain::heldout_fit(rp, mask, sel.before.traces);
+    after[c] = explain::heldout_fit(rp, mask, sel.after.traces);
+  }
+  for (std::size_t t = 0; t < explain::trace_count; ++t) {
+    for (std::size_t c = 0; c < before.size(); ++c) {
+      if (before[c][t].samples == 0 || sel.channel_weight[t] == 0.0) continue;  // not bound, or not compared
+      out.push_back({{"channel", explain::trace_name(static_cast<explain::Trace>(t))},
+                     {"event", event_classes[c].name},
+                     {"nrmse_before", before[c][t].nrmse},
+                     {"nrmse_after", after[c][t].nrmse},
+                     {"samples", before[c][t].samples}});
+    }
+  }
+  return out;
+}
+
 nlohmann::ordered_json selection_json(const explain::Selection& sel, const std::vector<Finding>& found) {
   nlohmann::ordered_json f = nlohmann::ordered_json::array();
   for (const Finding& x : found) {
@@ -276,6 +304,28 @@ nlohmann::ordered_json selection_json(const explain::Selection& sel, const std::
           {"capped", sel.capped},
           {"replays", sel.evaluations},
           {"wall_s", sel.wall_s}};
+}
+
+// The report's blob: the --json document, the whole recording before and after (without a search:
+// the replay as both), and the events with their half.
+nlohmann::ordered_json report_data(const explain::Replayer& rp, const explain::Replay& r, const explain::Selection& sel,
+                                   const nlohmann::ordered_json& doc, const report::ExplainSource& source) {
+  const bool searched = !sel.before.traces.value[0].empty();
+  const explain::GridTraces& rec = rp.recorded();
+  const explain::GridTraces& bef = searched ? sel.before.traces : r.simulated;
+  const explain::GridTraces& aft = searched ? sel.after.traces : r.simulated;
+  std::vector<report::OverviewChannel> channels;
+  for (std::size_t t = 0; t < explain::trace_count; ++t) {
+    channels.push_back(
+        {std::string(explain::trace_name(static_cast<explain::Trace>(t))), rec.value[t], bef.value[t], aft.value[t]});
+  }
+  std::vector<report::OverviewEvent> events;
+  for (std::size_t i = 0; i < rp.events().size(); ++i) {
+    const explain::ReplayEvent& e = rp.events()[i];
+    events.push_back({static_cast<double>(e.t_ns - rec.t0_ns) * 1e-9, std::string(detect::to_string(e.type)), e.gear,
+                      i < sel.heldout_event.size() && sel.heldout_event[i]});
+  }
+  return report::explain_report_data(doc, source, report::explain_overview_json(rec.rate_hz, channels), events);
 }
 
 // The drive the isolability is judged on: the dissertation's road procedure (Table 2) in 4th.
@@ -368,11 +418,20 @@ int run_explain(const ExplainOptions& o) {
   nlohmann::ordered_json j = explain_json(r, fits, loc);
   if (!o.replay_only) {
     j.update(selection_json(sel, found));
+    j["heldout"] = heldout_json(rp, sel);
     j["evidence"] = evidence_json(rp, sel);
   }
   if (!o.json_path.empty() && !write_output(o.json_path, j.dump(2) + "\n")) {
     std::fprintf(stderr, "%s: cannot write\n", o.json_path.c_str());
     return exit_usage;
+  }
+  if (!o.report_path.empty()) {
+    const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const report::ExplainSource source{o.vehicle_path, o.analyzer_path, analyzer.dbc_path, o.log_path, total_s};
+    if (!write_output(o.report_path, report::render_explain_report(report_data(rp, r, sel, j, source)))) {
+      std::fprintf(stderr, "%s: cannot write\n", o.report_path.c_str());
+      return exit_usage;
+    }
   }
   return exit_ok;
 }
@@ -403,6 +462,11 @@ void register_explain_commands(CLI::App& app) {
       ->check(input_file(false));
   cmd->add_option("--json", opt.json_path,
                   "write the replay residuals and the location as JSON here ('-' for standard output)")
+      ->check(output_file());
+  cmd->add_option("--report", opt.report_path,
+                  "write the explain report here: one self-contained HTML file (verdict, findings, where the "
+                  "mismatch is as a heat map, the held-out fit before and after, the worst events overlaid, "
+                  "residual spectra, the search rounds)")
       ->check(output_file());
   cmd->add_flag("-q,--quiet", opt.quiet, "no table on standard output");
   cmd->add_flag("--replay-only", opt.replay_only, "the replay's residual table only: no search for missing physics");
