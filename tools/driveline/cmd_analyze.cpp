@@ -1,6 +1,7 @@
 // cmd_analyze.cpp — `driveline analyze`: the daemon's pipeline over a candump log, as fast as the
 // CPU allows; a human summary on stdout, the JSON of pipeline_json.hpp in --json, optionally the
-// per-window VDV/TWVDV as CSV, and the per-gear averaged H1 FRF over the TI windows (--frf).
+// per-window VDV/TWVDV as CSV, and the per-gear averaged H1 FRF over the TI windows (--frf; the
+// collector is the report library's, run_observers.hpp, shared with drivelined --report).
 #include <chrono>
 #include <cinttypes>
 #include <cmath>
@@ -24,6 +25,7 @@
 #include "pipeline/pipeline_config.hpp"
 #include "pipeline/pipeline_json.hpp"
 #include "pipeline/pipeline_warnings.hpp"
+#include "report/run_observers.hpp"
 #include "report/run_report.hpp"
 
 namespace dl::cli {
@@ -37,7 +39,7 @@ struct AnalyzeOptions {
   std::string print_config;
   std::string frf_csv;
   std::string report_path;
-  std::size_t frf_segment = 1024;
+  std::size_t frf_segment = report::default_frf_segment;
   std::size_t max_errors = 20;
   bool quiet = false;
   bool strict = false;
@@ -113,46 +115,7 @@ void print_diagnostics(const pipeline::PipelineDiagnostics& d, double seconds) {
               gaps, stale, d.shuffle_skipped, d.lash_skipped, d.rom_shuffle_rejected, d.rom_lash_rejected);
 }
 
-// The FRF of Fig. 38: seat acceleration (g) over prop-shaft torque (Nm), Welch-averaged per gear
-// over every clean TI window the pipeline analysed (the whole captured window, pre-trigger part
-// included). Fed from the pipeline's event-window observer, so nothing is copied or stored.
-struct FrfCollector {
-  estimate::FrfTable table;
-  std::uint64_t ti_windows = 0;
-  std::uint64_t unclean = 0;    // prop torque or seat acceleration absent or invalid in the window
-  std::uint64_t truncated = 0;  // cut short by the end of the log
-  std::uint64_t refused = 0;    // the accumulator's refusals (too short, gear outside 1..config::max_gears)
-};
-
-void collect_frf(void* context, const pipeline::EventResult& r, const detect::EventWindow& w) noexcept {
-  auto& c = *static_cast<FrfCollector*>(context);
-  if (r.event.type != detect::EventType::ti) return;
-  ++c.ti_windows;
-  if (r.event.truncated) {
-    ++c.truncated;
-    return;
-  }
-  if (!w.clean(detect::WindowSignal::prop_torque_nm) || !w.clean(detect::WindowSignal::seat_g)) {
-    ++c.unclean;
-    return;
-  }
-  if (c.table.add(r.event.gear, w[detect::WindowSignal::prop_torque_nm], w[detect::WindowSignal::seat_g]) == 0)
-    ++c.refused;
-}
-
-// The pipeline has one event-window observer; the FRF and the report share it.
-struct EventObservers {
-  FrfCollector* frf = nullptr;
-  report::RunRecorder* report = nullptr;
-};
-
-void observe_event(void* context, const pipeline::EventResult& r, const detect::EventWindow& w) noexcept {
-  const auto& o = *static_cast<EventObservers*>(context);
-  if (o.frf != nullptr) collect_frf(o.frf, r, w);
-  if (o.report != nullptr) o.report->observe_event(r, w);
-}
-
-bool write_frf(const std::string& path, const FrfCollector& c) {
+bool write_frf(const std::string& path, const report::FrfCollector& c) {
   std::FILE* f = open_output(path);
   if (f == nullptr) return false;
   std::fprintf(f, "gear,f_hz,h1_mag_g_per_nm,h1_phase_deg,coherence,windows,segments\n");
@@ -167,29 +130,7 @@ bool write_frf(const std::string& path, const FrfCollector& c) {
   return close_output(f);
 }
 
-// The report's FRF (Fig. 38): per gear with TI windows, |H1| and coherence up to 20 Hz (the
-// shuffle band and the body modes below it; above, the twin and the road add nothing to read).
-nlohmann::ordered_json frf_json(const FrfCollector& c) {
-  nlohmann::ordered_json j = nlohmann::ordered_json::object();
-  for (int g = 1; g <= config::max_gears; ++g) {
-    const estimate::FrfResult r = c.table.gear(g)->result();
-    if (r.segments == 0) continue;
-    nlohmann::ordered_json f = nlohmann::ordered_json::array(), mag = f, coh = f;
-    for (std::size_t k = 1; k < r.freq_hz.size() && r.freq_hz[k] <= 20.0; ++k) {
-      f.push_back(r.freq_hz[k]);
-      mag.push_back(std::isfinite(std::abs(r.h1[k])) ? nlohmann::ordered_json(std::abs(r.h1[k])) : nullptr);
-      coh.push_back(std::isfinite(r.coherence[k]) ? nlohmann::ordered_json(r.coherence[k]) : nullptr);
-    }
-    j[std::to_string(g)] = {{"windows", r.windows},
-                            {"segments", r.segments},
-                            {"f_hz", std::move(f)},
-                            {"h1_mag_g_per_nm", std::move(mag)},
-                            {"coherence", std::move(coh)}};
-  }
-  return j;
-}
-
-void print_frf(const FrfCollector& c) {
+void print_frf(const report::FrfCollector& c) {
   std::printf("\nFRF seat/prop torque over %" PRIu64 " TI windows (skipped: %" PRIu64 " unclean, %" PRIu64
               " cut short, %" PRIu64 " refused)\n",
               c.ti_windows, c.unclean, c.truncated, c.refused);
@@ -271,28 +212,22 @@ int run_analyze(const AnalyzeOptions& opt) {
     std::fprintf(stderr, "%s: %s\n", opt.config_path.c_str(), e.what());
     return exit_usage;
   }
-  FrfCollector frf;
-  EventObservers observers;
+  report::FrfCollector frf;
+  report::RunObservers observers;
   std::unique_ptr<report::RunRecorder> recorder;
   if (!opt.report_path.empty()) {
     recorder = std::make_unique<report::RunRecorder>(*pipeline);
-    pipeline->set_row_observer(&report::RunRecorder::observe_row, recorder.get());
     observers.report = recorder.get();
   }
   if (!opt.frf_csv.empty() || recorder) {  // the report has the FRF too
-    estimate::FrfConfig fc;
-    fc.sample_rate_hz = pipeline->config().detector.sample_rate_hz;
-    fc.segment_length = opt.frf_segment;
-    fc.overlap_samples = opt.frf_segment / 2;
     std::string_view error;
-    if (!frf.table.configure(fc, &error)) {
+    if (!report::configure_frf(frf, pipeline->config().detector.sample_rate_hz, opt.frf_segment, &error)) {
       std::fprintf(stderr, "--frf-segment %zu: %.*s\n", opt.frf_segment, static_cast<int>(error.size()), error.data());
       return exit_usage;
     }
     observers.frf = &frf;
   }
-  if (observers.frf != nullptr || observers.report != nullptr)
-    pipeline->set_event_window_observer(&observe_event, &observers);
+  report::attach(*pipeline, observers);
   can::CandumpReader reader(opt.log_path);
   std::size_t shown = 0;
   reader.on_diagnostic([&](const can::LogDiagnostic& d) {
@@ -385,12 +320,7 @@ int run_analyze(const AnalyzeOptions& opt) {
   if (recorder) {
     const report::RunSource source{opt.config_path,      config.dbc_path,      reader.path(),
                                    reader.line_number(), reader.error_count(), seconds};
-    nlohmann::ordered_json data = recorder->data(out, source);
-    data["frf"] = frf_json(frf);
-    data["frf_skipped"] = {{"ti_windows", frf.ti_windows},
-                           {"unclean", frf.unclean},
-                           {"truncated", frf.truncated},
-                           {"refused", frf.refused}};
+    const nlohmann::ordered_json data = report::run_report_data(*recorder, frf, out, source);
     if (!write_output(opt.report_path, report::render_run_report(data))) {
       std::fprintf(stderr, "%s: cannot write\n", opt.report_path.c_str());
       return exit_usage;

@@ -7,7 +7,7 @@
 // the rest is what the JSON output has no room for: the timeline (grid channels as min/max per
 // bucket, decimator.hpp), the VDV/TWVDV windows, and per event the curves of event_plots.hpp.
 // A RunRecorder observes the pipeline (rows, event windows) while it runs; it allocates, so it
-// belongs to the offline tool (or the daemon's shutdown), never to the frame path.
+// belongs to the offline tool (or the daemon run with --report), never to the frame path.
 //
 // Blob layout (version 1):
 //   {"format": "driveline-run-report", "version": 1,
