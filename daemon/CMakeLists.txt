@@ -7,7 +7,8 @@ list(REMOVE_ITEM core_sources "${CMAKE_CURRENT_SOURCE_DIR}/main.cpp")
 add_library(drivelined_core STATIC ${core_sources})
 target_include_directories(drivelined_core PUBLIC "${CMAKE_SOURCE_DIR}")
 target_link_libraries(drivelined_core PUBLIC driveline_can driveline_rt driveline_pipeline driveline_rom
-  PRIVATE driveline_warnings spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json yaml-cpp PkgConfig::SYSTEMD ZLIB::ZLIB)
+  PRIVATE driveline_report driveline_warnings spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json yaml-cpp
+          PkgConfig::SYSTEMD ZLIB::ZLIB)
 
 add_executable(drivelined main.cpp)
 set_target_properties(drivelined PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")

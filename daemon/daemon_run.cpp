@@ -26,6 +26,8 @@
 #include "pipeline/pipeline.hpp"
 #include "pipeline/pipeline_json.hpp"
 #include "pipeline/pipeline_warnings.hpp"
+#include "run_observers.hpp"
+#include "run_report.hpp"
 
 namespace dl::daemon {
 namespace {
@@ -120,7 +122,9 @@ class Processor {
         options_(options),
         codec_(config.analyzer.dbc),
         pipeline_(codec_, with_deferred_fits(config.analyzer.pipeline)),
-        ring_(config.input.ring_frames) {
+        ring_(config.input.ring_frames),
+        started_s_(wall_s()) {
+    if (!options.report_path.empty()) start_report();  // before the fit thread touches the pipeline
     // The fits (1-7 ms an event) run here, never on the frame path (pipeline.hpp, deferred_fits).
     fitter_ = std::jthread([this](const std::stop_token& stop) {
       while (!stop.stop_requested()) {
@@ -136,7 +140,7 @@ class Processor {
       if (!entries.empty()) spdlog::info("state: {} of {} entries taken into the ROM", taken, entries.size());
       if (!entries.empty()) log_rom(pipeline_.rom());
     }
-    if (!options.json_path.empty()) events_.reserve(4096);
+    if (keep_events()) events_.reserve(4096);
     for (const auto& w : pipeline::fallback_warnings(pipeline_)) spdlog::warn("config: {}", w.text);
     if (!options.output_log.empty() || !config.publish.interface.empty()) {
       output_ = std::make_unique<FrameOutput>(options.output_log, config.publish.interface);
@@ -220,14 +224,16 @@ class Processor {
         if (r.in_rom_lash) state_->append(r.rom_lash_entry);
       }
       if (publisher_ != nullptr) publisher_->event(r, data_ns_);
-      if (!options_.json_path.empty()) events_.push_back(r);
+      if (keep_events()) events_.push_back(r);
     }
     pipeline::VdvWindowResult w;
     while (pipeline_.pop_window(w)) {
+      if (recorder_ != nullptr) recorder_->add_window(w);
     }
     pipeline::FrameNotice notice;
     while (pipeline_.pop_notice(notice)) {
       const auto kind = static_cast<std::size_t>(pipeline::warning_kind(notice.kind));
+      if (kind < notices_.size()) ++notices_[kind];
       if (limiter_.allow(kind, wall_s()))
         spdlog::warn("frame {} at {:.6f} s: {}", notice.frame, static_cast<double>(notice.t_ns) * 1e-9,
                      pipeline::describe(notice, codec_));
@@ -342,25 +348,96 @@ class Processor {
         rc = 1;
       }
     }
-    if (!options_.json_path.empty() && !write_json()) rc = 1;
+    const nlohmann::ordered_json analysis = keep_events() ? analysis_json() : nlohmann::ordered_json();
+    if (!options_.json_path.empty() && !write_text(options_.json_path, analysis.dump(2) + "\n")) rc = 1;
+    if (recorder_ != nullptr && !write_report(analysis)) rc = 1;
     health(wall_s());
     log_rom(pipeline_.rom());
     spdlog::info("stopped after {} frames, {} events", pipeline_.diagnostics().frames, events_seen_);
     return rc;
   }
 
-  bool write_json() {
+  [[nodiscard]] bool keep_events() const noexcept {
+    return !options_.json_path.empty() || !options_.report_path.empty();
+  }
+
+  // The report's consumers on this (the processing) thread: the same as analyze --report's, with
+  // its default FRF segment. The recorder's rows and VDV windows fill fixed buffers; its events
+  // allocate, which only --report pays.
+  void start_report() {
+    recorder_ = std::make_unique<report::RunRecorder>(pipeline_);
+    std::string_view error;
+    if (!report::configure_frf(frf_, pipeline_.config().detector.sample_rate_hz, report::default_frf_segment, &error))
+      throw std::invalid_argument(fmt::format("--report: the FRF: {}", error));
+    observers_ = {&frf_, recorder_.get()};
+    report::attach(pipeline_, observers_);
+  }
+
+  nlohmann::ordered_json analysis_json() const {
     nlohmann::ordered_json out;
     out["events"] = nlohmann::ordered_json::array();
     for (const auto& e : events_) out["events"].push_back(pipeline::event_json(e, pipeline_.first_frame_ns()));
     out["rom"] = pipeline::rom_json(pipeline_.rom());
     out["diagnostics"] = pipeline::diagnostics_json(pipeline_.diagnostics());
     out["diagnostics"]["ring_drops"] = ring_.dropped();
-    std::ofstream f(options_.json_path);
-    f << out.dump(2) << "\n";
+    out["diagnostics"]["warnings"] = warnings_json();
+    return out;
+  }
+
+  // analyze --json's warnings list (the run report shows it): the configuration's fallbacks and
+  // the run's findings; the per-frame time warnings, which analyze lists one by one, the daemon
+  // logs as they come (rate-limited), so here they are one entry per kind with their count.
+  nlohmann::ordered_json warnings_json() const {
+    const std::string input = input_name();
+    nlohmann::ordered_json j = nlohmann::ordered_json::array();
+    const auto add = [&](pipeline::WarningKind kind, const std::string& message) {
+      j.push_back({{"kind", pipeline::to_string(kind)}, {"file", input}, {"line", nullptr}, {"message", message}});
+    };
+    for (const auto& w : pipeline::fallback_warnings(pipeline_)) add(w.kind, w.text);
+    for (const auto k : {pipeline::WarningKind::time_glitch, pipeline::WarningKind::time_jump}) {
+      if (const std::uint64_t n = notices_[static_cast<std::size_t>(k)]; n > 0)
+        add(k, fmt::format("{} frames (each in the daemon's log, up to log.warnings_per_min)", n));
+    }
+    for (const auto& w : pipeline::run_warnings(pipeline_)) add(w.kind, w.text);
+    return j;
+  }
+
+  [[nodiscard]] std::string input_name() const {
+    return replay_ != nullptr ? fmt::format("{}", fmt::join(options_.replay, ", "))
+                              : fmt::format("{} (SocketCAN)", config_.input.interface);
+  }
+
+  static bool write_text(const std::string& path, const std::string& text) {
+    std::ofstream f(path);
+    f << text;
     f.close();
-    if (!f) spdlog::error("{}: cannot write", options_.json_path);
+    if (!f) spdlog::error("{}: cannot write", path);
     return static_cast<bool>(f);
+  }
+
+  // The source block names what the daemon read: the replayed logs, or the bus.
+  bool write_report(const nlohmann::ordered_json& analysis) {
+    report::RunSource source;
+    source.config_path = options_.config_path;
+    source.dbc_path = config_.analyzer.dbc_path;
+    source.log_path = input_name();
+    if (replay_ != nullptr) {
+      const ReplayStats s = replay_->stats();
+      source.lines = s.lines;
+      source.malformed_lines = s.malformed_lines;
+    }
+    source.wall_s = wall_s() - started_s_;
+    std::string page;
+    try {
+      page = report::render_run_report(report::run_report_data(*recorder_, frf_, analysis, source));
+    } catch (const std::exception& e) {
+      spdlog::error("{}: cannot write the report: {}", options_.report_path, e.what());
+      return false;
+    }
+    if (!write_text(options_.report_path, page)) return false;
+    spdlog::info("report: {} written ({} events, {} without plots)", options_.report_path, analysis["events"].size(),
+                 recorder_->dropped());
+    return true;
   }
 
   const DaemonConfig& config_;
@@ -375,7 +452,12 @@ class Processor {
   std::unique_ptr<ReplayReader> replay_;
   std::unique_ptr<SocketCanReader> bus_;
   std::unique_ptr<StateKeeper> state_;
-  std::jthread fitter_;  // last of the threads: stopped first, it uses pipeline_
+  double started_s_ = 0.0;
+  std::unique_ptr<report::RunRecorder> recorder_;  // --report only
+  report::FrfCollector frf_;
+  report::RunObservers observers_;
+  std::array<std::uint64_t, WarningLimiter::kinds> notices_{};  // frame notices by warning kind
+  std::jthread fitter_;                                         // last of the threads: stopped first, it uses pipeline_
   WarningLimiter limiter_;
   std::vector<pipeline::EventResult> events_;
   std::uint64_t events_seen_ = 0;

@@ -30,7 +30,10 @@ struct RunOptions {
   double rate_x = 1.0;              // replay pace; 0 = as fast as possible (lossless)
   std::string output_log;           // candump log of the published frames; empty: none
   std::string json_path;            // at exit: events, ROM and diagnostics as `driveline analyze --json`
-  bool persist = true;              // false: neither load nor write the state file
+  // At exit: the run report of `driveline analyze --report` (tools/driveline/report). Costs the
+  // processing thread, per event, the report's curve fits and their allocations; empty: none.
+  std::string report_path;
+  bool persist = true;  // false: neither load nor write the state file
   // Test hooks, called on the processing thread right before its loop and right after it (an
   // allocation-counting test arms itself there).
   std::function<void()> loop_started;

@@ -48,6 +48,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--output-log", opt.output_log, "also write the published frames into this candump log");
   app.add_option("--json", opt.json_path, "at exit write events, ROM and diagnostics as `driveline analyze --json`");
+  app.add_option("--report", opt.report_path,
+                 "at exit write the run report of `driveline analyze --report` (one self-contained HTML file); "
+                 "the processing thread then fits and stores each event's plots (a few ms and some allocation "
+                 "per event, only with this option)");
   app.add_flag("--no-state", no_state, "neither load nor write the state file");
   std::string state_path;
   app.add_option("--state", state_path, "the state file (instead of the configuration's state.path)");
