@@ -50,10 +50,13 @@ driveline_test(report driveline_report)
 # (tools/report/package.json), network blocked. Skipped (exit 77) only when chromium is absent;
 # CI installs it (tools/setup.sh). Each runs `driveline analyze`: build driveline_cli first.
 find_program(DRIVELINE_NODE node)
-foreach(case rough_g4_73 road_g4_73 hour)
+foreach(case rough_g4_73 road_g4_73 hour daemon)
   if(case STREQUAL "hour")
     set(name "report: browser, an hour-long recording (< 10 MB, render time printed)")
     set(what --hour)
+  elseif(case STREQUAL "daemon")  # drivelined --report of a lossless replay: build drivelined too
+    set(name "report: browser, drivelined --report of rough_g4_73")
+    set(what --daemon $<TARGET_FILE:drivelined> --case rough_g4_73)
   else()
     set(name "report: browser, ${case}")
     set(what --case ${case})

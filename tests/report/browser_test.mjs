@@ -6,6 +6,8 @@
 //
 //   node browser_test.mjs --bin BUILD/bin/driveline --source SRC --case rough_g4_73 [--shots DIR]
 //   node browser_test.mjs --bin ... --source ... --hour [--shots DIR]     (the hour-long check)
+//   node browser_test.mjs --daemon BUILD/bin/drivelined --source SRC --case rough_g4_73 [--shots DIR]
+//     (the same checks on the report drivelined --report writes of a lossless replay, --json its JSON)
 // Exit 0 pass, 1 fail, 77 (CTest SKIP_RETURN_CODE) when /usr/bin/chromium is not installed.
 import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
@@ -17,6 +19,7 @@ const args = process.argv.slice(2);
 const opt = (name) => { const i = args.indexOf(name); return i >= 0 ? args[i + 1] : undefined; };
 const bin = opt('--bin'), source = opt('--source'), shots = opt('--shots'), name = opt('--case');
 const hour = args.includes('--hour');
+const daemon = opt('--daemon');
 const chromium = '/usr/bin/chromium';
 if (!fs.existsSync(chromium)) {
   console.log(`SKIP: ${chromium} is not installed (apt-get install chromium; tools/setup.sh does)`);
@@ -44,6 +47,16 @@ function analyze(label, logArg, stdinCmd) {
   const t0 = Date.now();
   execFileSync('bash', ['-o', 'pipefail', '-c', stdinCmd ? `${stdinCmd} | ${cmd}` : cmd], { stdio: ['ignore', 'inherit', 'inherit'], maxBuffer: 1 << 26 });
   console.log(`${label}: analyze ${((Date.now() - t0) / 1000).toFixed(1)} s, report ${(fs.statSync(html).size / 1e6).toFixed(2)} MB`);
+  return { json: JSON.parse(fs.readFileSync(json, 'utf8')), html };
+}
+
+// The report and the JSON of one lossless daemon replay (drivelined --report and --json at exit).
+function replayed(label, log) {
+  const json = path.join(work, `${label}.json`), html = path.join(work, `${label}.html`);
+  const t0 = Date.now();
+  execFileSync(daemon, ['--config', path.join(source, 'config/drivelined.yaml'), '--no-state', '--replay', log,
+    '--rate', 'max', '--json', json, '--report', html], { stdio: ['ignore', 'ignore', 'pipe'], maxBuffer: 1 << 26 }); // its log only on failure
+  console.log(`${label}: drivelined ${((Date.now() - t0) / 1000).toFixed(1)} s, report ${(fs.statSync(html).size / 1e6).toFixed(2)} MB`);
   return { json: JSON.parse(fs.readFileSync(json, 'utf8')), html };
 }
 
@@ -132,8 +145,9 @@ const context = await playwright.chromium.launchPersistentContext(path.join(work
     '--disable-sync', '--no-first-run'],
 });
 try {
-  const label = hour ? 'hour' : name;
-  const run = hour ? analyze('hour', '-', hourLong()) : analyze(name, path.join(source, 'data/recordings', `${name}.log.xz`));
+  const label = hour ? 'hour' : daemon ? `daemon ${name}` : name;
+  const log = path.join(source, 'data/recordings', `${name}.log.xz`);
+  const run = hour ? analyze('hour', '-', hourLong()) : daemon ? replayed('daemon', log) : analyze(name, log);
   const size = fs.statSync(run.html).size;
   const { page, loadMs } = await open(context, run.html, label);
   await chartsNotBlank(page, label, timelineCharts);
