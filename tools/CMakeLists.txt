@@ -31,3 +31,14 @@ target_include_directories(driveline_report PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(driveline_report PUBLIC driveline nlohmann_json::nlohmann_json PRIVATE Eigen3::Eigen
                                                                                        driveline_warnings)
 target_link_libraries(driveline_cli PRIVATE driveline_report)
+
+# Where `driveline explain` finds the twin's own DBC for a recording in another DBC (--twin-dbc
+# overrides): the source tree's, then the installed one (cmake/install.cmake's layout, whose
+# default prefix is /usr).
+if(CMAKE_INSTALL_PREFIX_INITIALIZED_TO_DEFAULT)
+  set(_twin_prefix "/usr")
+else()
+  set(_twin_prefix "${CMAKE_INSTALL_PREFIX}")
+endif()
+target_compile_definitions(driveline_cli PRIVATE DRIVELINE_TWIN_DBC_SOURCE="${CMAKE_SOURCE_DIR}/dbc/vehicle.dbc"
+                                                 DRIVELINE_TWIN_DBC_INSTALLED="${_twin_prefix}/share/drivelined/dbc/vehicle.dbc")

@@ -13,6 +13,7 @@
 #include "can/codec.hpp"
 #include "detect/projection.hpp"
 #include "dsp/iso2631.hpp"
+#include "explain/twin_side.hpp"
 #include "pipeline/pipeline.hpp"
 #include "twin/recorder.hpp"
 
@@ -296,18 +297,76 @@ std::string_view trace_name(Trace t) noexcept {
   return "?";
 }
 
+namespace {
+
+// The recording's own configuration when the twin can write its DBC, else the twin side.
+pipeline::AnalyzerConfig simulation_config(const pipeline::AnalyzerConfig& a, const ReplayOptions& o,
+                                           const std::string& origin, bool& foreign) {
+  const std::vector<std::string> missing = missing_twin_signals(a.dbc);
+  foreign = !missing.empty();
+  if (!foreign) return a;
+  if (o.twin_dbc_path.empty()) {
+    std::string list;
+    for (const auto& m : missing) list += (list.empty() ? "" : ", ") + m;
+    throw std::runtime_error(origin + ": replay: " + a.dbc_path + " is not the twin's DBC (it carries no " + list +
+                             "): the twin's simulation needs the twin's own DBC to be written in (dbc/vehicle.dbc)");
+  }
+  return twin_side_config(a, o.twin_dbc_path, o.twin_sensors);
+}
+
+}  // namespace
+
 struct Replayer::State {
   State(const pipeline::AnalyzerConfig& a, const ReplayOptions& o, std::string name)
-      : analyzer(a), codec(analyzer.dbc), options(o), origin(std::move(name)) {}
+      : analyzer(a),
+        codec(analyzer.dbc),
+        sim_analyzer(simulation_config(a, o, name, foreign)),
+        sim_codec(sim_analyzer.dbc),
+        options(o),
+        origin(std::move(name)) {}
   pipeline::AnalyzerConfig analyzer;
   can::Codec codec;
+  bool foreign = false;  // declared before sim_analyzer: simulation_config sets it
+  pipeline::AnalyzerConfig sim_analyzer;
+  can::Codec sim_codec;
   ReplayOptions options;
   std::string origin;
   Recorded rec;
   GridTraces recorded;
+  // The recording's bus slots as the twin's messages: each simulated value is sampled when the
+  // recorded one was, so the two sides' resampling errors match instead of adding up.
+  std::vector<twin::FirstFrame> bus_slots;
 };
 
 namespace {
+
+// The first frame of every recorded message, as an id of the simulation's DBC: the same id when
+// the twin writes the recording's DBC; else through the channels, the twin message carrying a
+// channel takes the slot of the recorded message carrying it (the first channel's, when several).
+std::vector<twin::FirstFrame> bus_slots(const Replayer::State& st) {
+  std::vector<twin::FirstFrame> out;
+  const auto at_s = [&](std::int64_t t_ns) { return static_cast<double>(t_ns - st.rec.run.first_frame_ns) * 1e-9; };
+  if (!st.foreign) {
+    for (const auto& [key, t_ns] : st.rec.run.first_ns)
+      out.push_back({static_cast<std::uint32_t>(key), (key >> 32) != 0, at_s(t_ns)});
+    return out;
+  }
+  for (std::size_t c = 0; c < dsp::channel_count; ++c) {
+    const auto& rb = st.analyzer.pipeline.channels[c];
+    const auto& sb = st.sim_analyzer.pipeline.channels[c];
+    if (!rb || !sb) continue;
+    const can::Message* rm = st.analyzer.dbc.find_message(rb->message);
+    const can::Message* sm = st.sim_analyzer.dbc.find_message(sb->message);
+    if (rm == nullptr || sm == nullptr) continue;
+    const auto it = st.rec.run.first_ns.find(rm->id | (rm->extended ? 1ULL << 32 : 0ULL));
+    if (it == st.rec.run.first_ns.end()) continue;
+    const bool taken = std::any_of(out.begin(), out.end(), [&](const twin::FirstFrame& f) {
+      return f.id == sm->id && f.extended == sm->extended;
+    });
+    if (!taken) out.push_back({sm->id, sm->extended, at_s(it->second)});
+  }
+  return out;
+}
 
 Replayer::State* read_state(const FrameFeed& feed, const std::string& origin, const pipeline::AnalyzerConfig& analyzer,
                             const ReplayOptions& options) {
@@ -315,6 +374,7 @@ Replayer::State* read_state(const FrameFeed& feed, const std::string& origin, co
   st->rec.run = read_grid(st->codec, analyzer.pipeline, feed, st->rec.grid);
   if (st->rec.grid.size() < 2) throw std::runtime_error(origin + ": replay: the recording gave no analysis grid rows");
   st->recorded = project(st->rec.grid, analyzer.pipeline.detector.ratios);
+  st->bus_slots = bus_slots(*st);
   return st.release();
 }
 
@@ -350,6 +410,8 @@ const GridTraces& Replayer::recorded() const noexcept { return state_->recorded;
 const std::vector<ReplayEvent>& Replayer::events() const noexcept { return state_->rec.run.events; }
 const std::string& Replayer::origin() const noexcept { return state_->origin; }
 const pipeline::AnalyzerConfig& Replayer::analyzer() const noexcept { return state_->analyzer; }
+const pipeline::AnalyzerConfig& Replayer::simulation_side() const noexcept { return state_->sim_analyzer; }
+bool Replayer::foreign_dbc() const noexcept { return state_->foreign; }
 
 twin::ScenarioRun Replayer::input(const twin::VehicleParams& vehicle, double advance_s, double grade_pct) const {
   twin::ScenarioRun run = build_input(state_->rec.grid, state_->rec.run, state_->analyzer, vehicle, state_->origin,
@@ -365,18 +427,14 @@ Simulation Replayer::simulate(const twin::VehicleParams& vehicle, double advance
 
 Simulation Replayer::simulate(const twin::ScenarioRun& run, bool with_events) const {
   const State& st = *state_;
-  twin::RecorderOptions ro{static_cast<double>(st.rec.run.first_frame_ns) * 1e-9, {}};
-  for (const auto& [key, t_ns] : st.rec.run.first_ns) {  // the recording's own bus slots
-    ro.first_frames.push_back({static_cast<std::uint32_t>(key), (key >> 32) != 0,
-                               static_cast<double>(t_ns - st.rec.run.first_frame_ns) * 1e-9});
-  }
-  twin::Recorder recorder(run, st.analyzer.dbc, ro);
+  twin::RecorderOptions ro{static_cast<double>(st.rec.run.first_frame_ns) * 1e-9, st.bus_slots};
+  twin::Recorder recorder(run, st.sim_analyzer.dbc, ro);
   ChannelGrid sim_grid;
   sim_grid.t0_ns = st.rec.grid.t0_ns;  // the recording's grid, tick for tick
   sim_grid.have_origin = true;
   // A torque request drives the twin with its pedal at rest, so the simulated recording's pedal
   // triggers nothing: its events come from the torque trigger (as for a recording without a pedal).
-  pipeline::PipelineConfig sim_config = st.analyzer.pipeline;
+  pipeline::PipelineConfig sim_config = st.sim_analyzer.pipeline;
   if (run.scenario.profile && run.scenario.profile->request)
     sim_config.channels[dsp::index(Channel::pedal_pct)].reset();
   // With the torque trigger at the top of its range nothing triggers (no passenger-car or pickup
@@ -388,7 +446,7 @@ Simulation Replayer::simulate(const twin::ScenarioRun& run, bool with_events) co
     sim_config.detector.torque_off_nm = 1999.0;
   }
   const PipelineRun sim = read_grid(
-      st.codec, sim_config, [&](const auto& sink) { (void)recorder.run(sink); }, sim_grid);
+      st.sim_codec, sim_config, [&](const auto& sink) { (void)recorder.run(sink); }, sim_grid);
   sim_grid.resize(st.rec.grid.size());
   Simulation out;
   out.frames = sim.frames;

@@ -94,6 +94,11 @@ struct ReplayOptions {
   bool fit_input_advance = true;          // else fitted in [0, one input cycle]; false: half a cycle
   std::uint64_t seed = 1;                 // bus phases of the simulated recording
   double tail_s = 0.5;                    // simulated past the recording's last row (the grid's wait)
+  // For a recording whose DBC is not the twin's (twin_side.hpp): the twin's DBC its simulation is
+  // written in, and the twin's sensors (the believed vehicle's), which place each channel of it in
+  // time. Unused when the recording's DBC carries the twin's signals.
+  std::string twin_dbc_path;
+  twin::SensorsSection twin_sensors{};
 };
 
 struct Replay {
@@ -149,6 +154,9 @@ class Replayer {
   [[nodiscard]] const std::vector<ReplayEvent>& events() const noexcept;
   [[nodiscard]] const std::string& origin() const noexcept;
   [[nodiscard]] const pipeline::AnalyzerConfig& analyzer() const noexcept;
+  // How the simulation is written and read: analyzer() itself, or the twin side (twin_side.hpp).
+  [[nodiscard]] const pipeline::AnalyzerConfig& simulation_side() const noexcept;
+  [[nodiscard]] bool foreign_dbc() const noexcept;  // true: the twin side
 
   struct State;
 
@@ -159,7 +167,8 @@ class Replayer {
 
 // Replays the candump log at `log_path` (xz / gzip as the reader takes them). Throws
 // std::runtime_error naming the file for an unreadable log or one without the needed channels,
-// config::ConfigError for a DBC the twin cannot encode, std::invalid_argument for a bad
+// config::ConfigError for a twin DBC (options.twin_dbc_path) that is not the twin's, and, for a
+// recording in another DBC, std::runtime_error when no twin DBC is given; std::invalid_argument for a bad
 // analyzer configuration (as the pipeline does).
 [[nodiscard]] Replay replay_log(const std::string& log_path, const pipeline::AnalyzerConfig& analyzer,
                                 const twin::VehicleParams& vehicle, const ReplayOptions& options = {});

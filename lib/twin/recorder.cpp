@@ -517,6 +517,8 @@ struct Recorder::Impl {
   }
 };
 
+std::span<const std::string_view> recorder_required_signals() noexcept { return required_signals; }
+
 Recorder::Recorder(const ScenarioRun& run, const can::Database& dbc, RecorderOptions options)
     : impl_(std::make_unique<Impl>(run, dbc, options)) {}
 

@@ -27,7 +27,9 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -62,6 +64,9 @@ struct RecordingStats {
     return duration_s > 0.0 ? static_cast<double>(frames) / duration_s : 0.0;
   }
 };
+
+// The signals a DBC must carry, each in some cyclic message, for the recorder to write in it.
+[[nodiscard]] std::span<const std::string_view> recorder_required_signals() noexcept;
 
 class Recorder {
  public:

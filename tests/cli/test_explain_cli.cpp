@@ -8,6 +8,8 @@
 #include <sstream>
 #include <string>
 
+#include "can/candump.hpp"
+#include "foreign_dbc.hpp"
 #include "run_tool.hpp"
 
 namespace {
@@ -237,4 +239,47 @@ TEST_CASE("explain cli: a report path that cannot be written is an error naming 
   const Run r = driveline(common_args + "road_g4_73.log.xz --replay-only -q --report /nonexistent/dir/x.html");
   CHECK(r.exit_code == 2);
   CHECK(r.err.find("/nonexistent/dir/x.html") != std::string::npos);
+}
+
+// A recording in a DBC that is not the twin's, read with its own analyzer file: the bundled
+// road_g4_73 re-encoded into foreign_logger.dbc (other ids, names, byte orders, units). The
+// simulation is written in the twin's own DBC (--twin-dbc) and the search must come to the same
+// finding as through the twin's DBC (the case above).
+TEST_CASE("explain cli: a recording in another DBC: the missing asymmetry found as through the twin's",
+          "[cli][explain]") {
+  const dl::can::Database twin_db = foreign::parse(source_dir + "/dbc/vehicle.dbc");
+  std::vector<dl::can::CanFrame> frames;
+  dl::can::CandumpReader reader(source_dir + "/data/recordings/road_g4_73.log.xz");
+  for (dl::can::CanFrame f; reader.next(f);) frames.push_back(f);
+  const std::vector<dl::can::CanFrame> other = foreign::reencode(frames, twin_db);
+  REQUIRE(other.size() > 40000);  // the eight routed messages of 66840 frames
+  const std::string log = temp_path("foreign_road_g4_73.log");
+  {
+    dl::can::CandumpWriter w(log);
+    for (const auto& f : other) w.write(f, "can0");
+    w.close();
+  }
+  std::string yaml = read_file(source_dir + "/config/vehicle.yaml");
+  yaml = replace_all(yaml, "  stiffness_asymmetry: true", "  stiffness_asymmetry: false");
+  const std::string vpath = temp_path("foreign_no_asymmetry.yaml");
+  run_tool::write_file(vpath, yaml);
+  const std::string out = temp_path("foreign.explain.json");
+  const Run r = driveline("explain --vehicle " + vpath + " --analyzer " + foreign::analyzer_path() + " --log " + log +
+                          " --twin-dbc " + source_dir + "/dbc/vehicle.dbc -q --json " + out);
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const json j = json::parse(read_file(out));
+  CHECK(j["replay"]["simulation_dbc"].get<std::string>().find("vehicle.dbc") != std::string::npos);
+  CHECK(j["replay"]["recording_dbc"].get<std::string>().find("foreign_logger.dbc") != std::string::npos);
+  CHECK(j["verdict"] == "missing_physics");
+  REQUIRE(j["findings"].size() == 1);
+  CHECK(j["findings"][0]["effect"] == "stiffness_asymmetry");
+  CHECK(j["findings"][0]["params"]["coast_stiffness_ratio"].get<double>() == Approx(0.63).epsilon(0.1));
+  CHECK(j["findings"][0]["validation_gain"].get<double>() > 0.2);
+  // Without a twin DBC to write in (none given, none found would be the same): refused, saying why.
+  const Run bad = driveline("explain --vehicle " + vpath + " --analyzer " + foreign::analyzer_path() + " --log " + log +
+                            " --twin-dbc " + foreign::dbc_path() + " -q --replay-only");
+  CHECK(bad.exit_code != 0);
+  CHECK(bad.err.find("not the twin's DBC") != std::string::npos);
+  for (const auto& p : {log, vpath, out}) std::filesystem::remove(p);
 }

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -18,6 +19,7 @@
 #include "explain/locate.hpp"
 #include "explain/replay.hpp"
 #include "explain/select.hpp"
+#include "explain/twin_side.hpp"
 #include "pipeline/pipeline_config.hpp"
 #include "report/explain_report.hpp"
 #include "twin/params.hpp"
@@ -28,7 +30,7 @@ namespace dl::cli {
 namespace {
 
 struct ExplainOptions {
-  std::string vehicle_path, analyzer_path, log_path, json_path, report_path;
+  std::string vehicle_path, analyzer_path, log_path, json_path, report_path, twin_dbc_path;
   bool quiet = false;
   unsigned threads = 0;
   std::size_t max_effects = 5;
@@ -328,6 +330,23 @@ nlohmann::ordered_json report_data(const explain::Replayer& rp, const explain::R
   return report::explain_report_data(doc, source, report::explain_overview_json(rec.rate_hz, channels), events);
 }
 
+// The twin's own DBC, for a recording in another: as given, else the source tree's or the
+// installed one; empty when none is found (the replay then says what it needs).
+std::string twin_dbc(const ExplainOptions& o) {
+  if (!o.twin_dbc_path.empty()) return o.twin_dbc_path;
+  for (const char* p : {DRIVELINE_TWIN_DBC_SOURCE, DRIVELINE_TWIN_DBC_INSTALLED}) {
+    if (std::filesystem::exists(p)) return p;
+  }
+  return {};
+}
+
+explain::ReplayOptions replay_options(const ExplainOptions& o, const twin::VehicleParams& vehicle) {
+  explain::ReplayOptions ro;
+  ro.twin_dbc_path = twin_dbc(o);
+  ro.twin_sensors = vehicle.sensors;
+  return ro;
+}
+
 // The drive the isolability is judged on: the dissertation's road procedure (Table 2) in 4th.
 constexpr const char* isolability_drive =
     "name: isolability\nduration_s: 40\ngear: 4\nstart_speed_kph: 73\nseed: 7\ncalibration: normal\n"
@@ -338,10 +357,20 @@ int run_isolability(const ExplainOptions& o, const twin::VehicleParams& vehicle,
   const twin::ScenarioRun run = o.scenario_path.empty()
                                     ? twin::load_scenario_text(isolability_drive, "isolability drive", vehicle)
                                     : twin::load_scenario(o.scenario_path, vehicle);
-  twin::Recorder rec(run, analyzer.dbc);
+  // The drive is written in the analyzer's DBC when the twin can write it, else in the twin's own
+  // and read with the twin's bindings of the channels the analyzer maps (twin_side.hpp).
+  const bool foreign = !explain::missing_twin_signals(analyzer.dbc).empty();
+  const std::string twin_dbc_path = twin_dbc(o);
+  if (foreign && twin_dbc_path.empty())
+    throw std::runtime_error(analyzer.dbc_path +
+                             " is not the twin's DBC and the twin's (dbc/vehicle.dbc) is not found: "
+                             "give --twin-dbc");
+  const pipeline::AnalyzerConfig side =
+      foreign ? explain::twin_side_config(analyzer, twin_dbc_path, vehicle.sensors) : analyzer;
+  twin::Recorder rec(run, side.dbc);
   std::vector<can::CanFrame> frames;
   (void)rec.run([&](const can::CanFrame& f) { frames.push_back(f); });
-  const explain::Replayer rp = explain::Replayer::from_frames(frames, run.scenario.name, analyzer);
+  const explain::Replayer rp = explain::Replayer::from_frames(frames, run.scenario.name, side);
   explain::SelectOptions so;
   so.threads = o.threads;
   const explain::Isolability iso = explain::isolability(rp, vehicle, so);
@@ -393,7 +422,7 @@ int run_explain(const ExplainOptions& o) {
     return exit_usage;
   }
   const auto start = std::chrono::steady_clock::now();
-  const explain::Replayer rp = explain::Replayer::from_log(o.log_path, analyzer);
+  const explain::Replayer rp = explain::Replayer::from_log(o.log_path, analyzer, replay_options(o, vehicle));
   const explain::Replay r = rp.replay(vehicle);
   std::array<Fits, 4> fits{};
   for (std::size_t c = 0; c < fits.size(); ++c) fits[c] = explain::fit_over_events(r, event_classes[c].type);
@@ -401,6 +430,11 @@ int run_explain(const ExplainOptions& o) {
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!o.quiet) {
     print_table(r, fits);
+    if (rp.foreign_dbc())
+      std::printf(
+          "the recording's DBC (%s) is not the twin's: the simulation is written in %s and read with the "
+          "twin's bindings, each channel placed in time by the vehicle file's sensors\n",
+          analyzer.dbc_path.c_str(), rp.simulation_side().dbc_path.c_str());
     print_located(loc, 8);
   }
   explain::SelectOptions so;
@@ -416,6 +450,8 @@ int run_explain(const ExplainOptions& o) {
   std::fprintf(stderr, "%s: %.1f s of recording replayed in %.2f s wall time\n", o.log_path.c_str(),
                static_cast<double>(r.recorded.size()) / r.recorded.rate_hz, wall_s);
   nlohmann::ordered_json j = explain_json(r, fits, loc);
+  j["replay"]["recording_dbc"] = analyzer.dbc_path;
+  j["replay"]["simulation_dbc"] = rp.simulation_side().dbc_path;
   if (!o.replay_only) {
     j.update(selection_json(sel, found));
     j["heldout"] = heldout_json(rp, sel);
@@ -468,6 +504,10 @@ void register_explain_commands(CLI::App& app) {
                   "mismatch is as a heat map, the held-out fit before and after, the worst events overlaid, "
                   "residual spectra, the search rounds)")
       ->check(output_file());
+  cmd->add_option("--twin-dbc", opt.twin_dbc_path,
+                  "the twin's own DBC, for a recording in another DBC (default: dbc/vehicle.dbc of the source tree, "
+                  "else the installed one)")
+      ->check(CLI::ExistingFile);
   cmd->add_flag("-q,--quiet", opt.quiet, "no table on standard output");
   cmd->add_flag("--replay-only", opt.replay_only, "the replay's residual table only: no search for missing physics");
   cmd->add_option("--max-effects", opt.max_effects, "stop the search after adding this many effects")
