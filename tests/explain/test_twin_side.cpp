@@ -138,3 +138,29 @@ TEST_CASE("twin side: a recording in another DBC without the twin's DBC is refus
                     Catch::Matchers::Contains("rec.log: replay:") && Catch::Matchers::Contains("not the twin's DBC") &&
                         Catch::Matchers::Contains("TransInputSpeed"));
 }
+
+// Another logger rarely has the twin's DAQ: without the seat accelerometer, the strain bridge and
+// the differential pickup, the replay compares what is measured (the shaft and wheel speeds), and
+// a logger without a gear signal is refused by what it lacks.
+TEST_CASE("twin side: a logger measuring fewer channels replays on what it has, and one without a gear is refused",
+          "[explain][twin_side]") {
+  const std::vector<can::CanFrame> foreign_frames = foreign::reencode(twin_recording(), analyzer().dbc);
+  pipeline::AnalyzerConfig lean = foreign_analyzer();
+  for (dsp::Channel c : {dsp::Channel::seat_accel_x_g, dsp::Channel::prop_torque_nm, dsp::Channel::diff_speed_rpm})
+    lean.pipeline.channels[dsp::index(c)].reset();
+  const explain::Replayer rp = explain::Replayer::from_frames(foreign_frames, "lean.log", lean, twin_side_options());
+  CHECK_FALSE(rp.simulation_side().pipeline.channels[dsp::index(dsp::Channel::seat_accel_x_g)].has_value());
+  const auto fit = explain::fit_over_events(rp.replay(vehicle()));
+  for (Trace t : {Trace::seat_accel_mps2, Trace::prop_torque_nm, Trace::diff_rpm})
+    CHECK(fit[explain::index(t)].samples == 0);
+  for (Trace t : {Trace::tis_rpm, Trace::tos_rpm, Trace::engine_rpm}) {
+    INFO(explain::trace_name(t));
+    CHECK(fit[explain::index(t)].samples > 10000);
+    CHECK(fit[explain::index(t)].nrmse < 0.005);
+  }
+  pipeline::AnalyzerConfig no_gear = foreign_analyzer();
+  no_gear.pipeline.channels[dsp::index(dsp::Channel::gear)].reset();
+  CHECK_THROWS_WITH(
+      explain::Replayer::from_frames(foreign_frames, "no_gear.log", no_gear, twin_side_options()).replay(vehicle()),
+      Catch::Matchers::Contains("no_gear.log: replay:") && Catch::Matchers::Contains("gear"));
+}
