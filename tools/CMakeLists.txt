@@ -14,13 +14,15 @@ if(NOT EXISTS "${uplot_dist}/uPlot.iife.min.js" OR NOT EXISTS "${uplot_dist}/uPl
 endif()
 set(report_assets_cpp "${CMAKE_CURRENT_BINARY_DIR}/report_assets.cpp")
 set(report_asset_files
-    "${report_dir}/template.html" "${report_dir}/report.js" "${report_dir}/explain.html" "${report_dir}/explain.js"
+    "${report_dir}/template.html" "${report_dir}/report.js" "${report_dir}/report.css" "${report_dir}/explain.html"
+    "${report_dir}/explain.js"
     "${uplot_dist}/uPlot.iife.min.js" "${uplot_dist}/uPlot.min.css")
 add_custom_command(
   OUTPUT "${report_assets_cpp}"
   COMMAND "${CMAKE_COMMAND}" -DOUT=${report_assets_cpp} -DTEMPLATE=${report_dir}/template.html
           -DREPORT_JS=${report_dir}/report.js -DUPLOT_JS=${uplot_dist}/uPlot.iife.min.js
-          -DUPLOT_CSS=${uplot_dist}/uPlot.min.css -DEXPLAIN_TEMPLATE=${report_dir}/explain.html
+          -DUPLOT_CSS=${uplot_dist}/uPlot.min.css -DREPORT_CSS=${report_dir}/report.css
+          -DEXPLAIN_TEMPLATE=${report_dir}/explain.html
           -DEXPLAIN_JS=${report_dir}/explain.js -P "${report_dir}/embed.cmake"
   DEPENDS ${report_asset_files} "${report_dir}/embed.cmake"
   COMMENT "Embedding the reports' pages (run and explain templates and scripts, uPlot)"

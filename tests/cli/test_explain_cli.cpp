@@ -10,6 +10,7 @@
 
 #include "can/candump.hpp"
 #include "foreign_dbc.hpp"
+#include "report_page.hpp"
 #include "run_tool.hpp"
 
 namespace {
@@ -200,13 +201,7 @@ TEST_CASE("explain cli: --report writes one page carrying the --json document an
   const Run r = driveline(common_args + "road_g4_73.log.xz --replay-only -q --json " + out + " --report " + html);
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
-  const std::string page = read_file(html);
-  const std::string open = "<script type=\"application/json\" id=\"report-data\">";
-  const std::size_t a = page.find(open);
-  REQUIRE(a != std::string::npos);
-  const std::size_t b = page.find("</script>", a);
-  REQUIRE(b != std::string::npos);
-  const json blob = json::parse(page.substr(a + open.size(), b - a - open.size()));
+  const json blob = report_page::data<json>(read_file(html));
   const json doc = json::parse(read_file(out));
   CHECK(blob["format"] == "driveline-explain-report");
   CHECK(blob["explain"] == doc);

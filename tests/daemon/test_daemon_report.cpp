@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "report_page.hpp"
 #include "run_tool.hpp"
 
 namespace {
@@ -22,16 +23,7 @@ using run_tool::temp_path;
 const std::string source_dir = DRIVELINE_SOURCE_DIR;
 const std::string daemon_config = source_dir + "/config/drivelined.yaml";
 
-// The page's data block (run_report.hpp): the JSON between its opening tag and </script>.
-json report_blob(const std::string& html_path) {
-  const std::string page = read_file(html_path);
-  const std::string open = "id=\"report-data\">";
-  const std::size_t begin = page.find(open);
-  REQUIRE(begin != std::string::npos);
-  const std::size_t end = page.find("</script>", begin);
-  REQUIRE(end != std::string::npos);
-  return json::parse(page.substr(begin + open.size(), end - begin - open.size()));
-}
+json report_blob(const std::string& html_path) { return report_page::data(read_file(html_path)); }
 
 // Buckets of the timeline holding at least one sample of some channel.
 std::size_t timeline_samples(const json& timeline) {

@@ -11,33 +11,20 @@
 // Exit 0 pass, 1 fail, 77 (CTest SKIP_RETURN_CODE) when /usr/bin/chromium is not installed.
 import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
-import os from 'node:os';
 import path from 'node:path';
-import { createRequire } from 'node:module';
+import { Tally, chartsNotBlank as notBlank, launch, open as openPage, requirePlaywright, workDir } from './browser_common.mjs';
 
 const args = process.argv.slice(2);
 const opt = (name) => { const i = args.indexOf(name); return i >= 0 ? args[i + 1] : undefined; };
 const bin = opt('--bin'), source = opt('--source'), shots = opt('--shots'), name = opt('--case');
 const hour = args.includes('--hour');
 const daemon = opt('--daemon');
-const chromium = '/usr/bin/chromium';
-if (!fs.existsSync(chromium)) {
-  console.log(`SKIP: ${chromium} is not installed (apt-get install chromium; tools/setup.sh does)`);
-  process.exit(77);
-}
-const require = createRequire(path.join(source, 'tools/report/package.json'));
-let playwright;
-try {
-  playwright = require('playwright-core');
-} catch (e) {
-  console.log(`FAIL: playwright-core not found: run npm ci in ${path.join(source, 'tools/report')} (${e.message})`);
-  process.exit(1);
-}
-
-const work = fs.mkdtempSync(path.join(os.tmpdir(), 'dl-report-'));
-const failures = [];
-let passed = 0;
-const check = (ok, what) => { if (ok) passed++; else { failures.push(what); console.log(`  FAIL ${what}`); } };
+const playwright = requirePlaywright(source);
+const work = workDir();
+const tally = new Tally();
+const check = (ok, what) => tally.check(ok, what);
+const open = (context, html, label) => openPage(context, html, label, tally);
+const chartsNotBlank = (page, label, ids) => notBlank(page, label, ids, tally);
 
 // The report and the JSON of one recording, from one analyze run (so they describe the same run).
 function analyze(label, logArg, stdinCmd) {
@@ -68,47 +55,6 @@ function hourLong() {
   return `for i in $(seq 0 ${copies - 1}); do xz -dc '${log}' | ${awk}; done`;
 }
 
-async function open(context, html, label) {
-  const page = await context.newPage();
-  const errors = [];
-  let blocked = 0;
-  await page.route('**', (r) => (r.request().url().startsWith('file:') ? r.continue() : (blocked++, r.abort())));
-  page.on('console', (m) => { if (m.type() === 'error') errors.push(`console: ${m.text()}`); });
-  page.on('pageerror', (e) => errors.push(`page error: ${e.message}`));
-  const t0 = Date.now();
-  await page.goto('file://' + html, { waitUntil: 'load' });
-  await page.waitForSelector('body[data-rendered="true"]', { timeout: 30000 });
-  const loadMs = Date.now() - t0;
-  const renderMs = await page.evaluate(() => window.driveline_report.render_ms);
-  console.log(`${label}: load + render ${loadMs} ms (script ${renderMs.toFixed(0)} ms), ${blocked} requests blocked`);
-  check(errors.length === 0, `${label}: no console or page errors (${errors.join('; ')})`);
-  check(blocked === 0, `${label}: the page asked for nothing from the network`);
-  return { page, loadMs };
-}
-
-// Pixel variance of each chart's canvas (uPlot draws into one canvas per chart).
-async function chartsNotBlank(page, label, ids) {
-  const stats = await page.evaluate((ids) => ids.map((id) => {
-    const box = document.getElementById(id);
-    const canvas = box && box.querySelector('canvas');
-    if (!canvas) return { id, present: !!box, variance: 0 };
-    const px = canvas.getContext('2d').getImageData(0, 0, canvas.width, canvas.height).data;
-    let n = 0, sum = 0, sum2 = 0;
-    for (let i = 0; i < px.length; i += 4) {
-      const v = px[i + 3] === 0 ? 255 : (px[i] + px[i + 1] + px[i + 2]) / 3; // transparent = page white
-      sum += v; sum2 += v * v; n++;
-    }
-    const mean = sum / n;
-    return { id, present: true, variance: sum2 / n - mean * mean, canvas: true };
-  }), ids);
-  for (const s of stats) {
-    check(s.present && s.canvas, `${label}: chart ${s.id} present with a canvas`);
-    // Measured: an empty uPlot chart (no series drawn) comes out at 0, these charts at 1700-6900
-    // on the bundled recordings (uPlot's axis labels are HTML, outside the canvas).
-    check(s.variance > 200, `${label}: chart ${s.id} not blank (pixel variance ${s.variance.toFixed(1)} > 200)`);
-  }
-}
-
 // Every [data-key] cell of the per-gear table against the JSON: numbers exactly (the page keeps
 // the JSON's value in data-value, shows it rounded), intervals both ends, counts and statuses.
 async function gearTableMatches(page, label, json) {
@@ -135,15 +81,7 @@ async function gearTableMatches(page, label, json) {
 const timelineCharts = ['chart-pedal', 'chart-speeds', 'chart-torque', 'chart-seat', 'chart-vdv'];
 const gearCharts = ['chart-gear-freq', 'chart-gear-zeta', 'chart-gear-lash'];
 const frfChart = 'chart-frf';
-// A fresh profile per run (playwright passes it as --user-data-dir).
-const context = await playwright.chromium.launchPersistentContext(path.join(work, 'profile'), {
-  executablePath: chromium,
-  headless: true,
-  viewport: { width: 1300, height: 900 },
-  deviceScaleFactor: 1,
-  args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
-    '--disable-sync', '--no-first-run'],
-});
+const context = await launch(playwright, work);
 try {
   const label = hour ? 'hour' : daemon ? `daemon ${name}` : name;
   const log = path.join(source, 'data/recordings', `${name}.log.xz`);
@@ -187,11 +125,9 @@ try {
     await page.locator('#timeline').screenshot({ path: path.join(shots, `${label}-timeline.png`) });
   }
 } catch (e) {
-  failures.push(`exception: ${e.stack || e}`);
-  console.log(`  FAIL ${e.stack || e}`);
+  check(false, `exception: ${e.stack || e}`);
 } finally {
   await context.close();
   fs.rmSync(work, { recursive: true, force: true });
 }
-console.log(`${passed} passed, ${failures.length} failed`);
-process.exit(failures.length ? 1 : 0);
+tally.finish();

@@ -18,6 +18,7 @@
 #include "event_plots.hpp"
 #include "explain_report.hpp"
 #include "report_assets.hpp"
+#include "report_page.hpp"
 #include "run_report.hpp"
 
 using dl::report::MinMaxDecimator;
@@ -181,13 +182,10 @@ TEST_CASE("page: every marker replaced once and a file name cannot end the data 
   CHECK(page.find("@@UPLOT_JS@@") == std::string::npos);
   CHECK(page.find("@@REPORT_JS@@") == std::string::npos);
   CHECK(page.find("@@UPLOT_CSS@@") == std::string::npos);
+  CHECK(page.find("@@REPORT_CSS@@") == std::string::npos);
+  CHECK(page.find(dl::report::assets::report_css()) != std::string::npos);
   CHECK(page.find("alert(1)</script>") == std::string::npos);
-  const std::string open = "<script type=\"application/json\" id=\"report-data\">";
-  const std::size_t a = page.find(open);
-  REQUIRE(a != std::string::npos);
-  const std::size_t b = page.find("</script>", a);
-  REQUIRE(b != std::string::npos);
-  CHECK(nlohmann::ordered_json::parse(page.substr(a + open.size(), b - a - open.size())) == data);
+  CHECK(nlohmann::ordered_json::parse(report_page::data_block(page)) == data);
   // The embedded files are there, whole: uPlot's IIFE and the report's own entry point.
   CHECK(page.find("var uPlot") != std::string::npos);
   CHECK(page.find(dl::report::assets::report_js()) != std::string::npos);
@@ -202,17 +200,12 @@ TEST_CASE("explain page: every marker replaced once, the blob parses back, a fil
   const dl::report::ExplainSource source{"v.yaml", "a.yaml", "x.dbc", "r</script><script>alert(1)</script>.log", 2.5};
   const nlohmann::ordered_json data = dl::report::explain_report_data(doc, source, overview, events);
   const std::string page = dl::report::render_explain_report(data);
-  for (const char* marker : {"@@DATA@@", "@@UPLOT_JS@@", "@@EXPLAIN_JS@@", "@@UPLOT_CSS@@"}) {
+  for (const char* marker : {"@@DATA@@", "@@UPLOT_JS@@", "@@EXPLAIN_JS@@", "@@UPLOT_CSS@@", "@@REPORT_CSS@@"}) {
     INFO(marker);
     CHECK(page.find(marker) == std::string::npos);
   }
   CHECK(page.find("alert(1)</script>") == std::string::npos);
-  const std::string open = "<script type=\"application/json\" id=\"report-data\">";
-  const std::size_t a = page.find(open);
-  REQUIRE(a != std::string::npos);
-  const std::size_t b = page.find("</script>", a);
-  REQUIRE(b != std::string::npos);
-  const auto back = nlohmann::ordered_json::parse(page.substr(a + open.size(), b - a - open.size()));
+  const auto back = nlohmann::ordered_json::parse(report_page::data_block(page));
   CHECK(back == data);
   CHECK(back["explain"] == doc);
   CHECK(back["source"]["log"] == source.log_path);
@@ -221,6 +214,7 @@ TEST_CASE("explain page: every marker replaced once, the blob parses back, a fil
   CHECK_FALSE(back["events"][1]["heldout"].get<bool>());
   CHECK(page.find(dl::report::assets::explain_js()) != std::string::npos);
   CHECK(page.find("<title>driveline explain report</title>") != std::string::npos);
+  CHECK(page.find(dl::report::assets::report_css()) != std::string::npos);
 }
 
 TEST_CASE("explain overview: residuals per bucket equal a brute-force pass, gaps stay gaps, empty channels go") {

@@ -75,9 +75,10 @@ ordered_json explain_report_data(const ordered_json& explain, const ExplainSourc
 }
 
 std::string render_explain_report(const ordered_json& data) {
-  const std::array<PagePart, 4> parts = {
-      PagePart{"@@UPLOT_CSS@@", assets::uplot_css(), false}, PagePart{"@@UPLOT_JS@@", assets::uplot_js()},
-      PagePart{"@@EXPLAIN_JS@@", assets::explain_js()}, PagePart{"@@DATA@@", script_safe_json(data)}};
+  const std::array<PagePart, 5> parts = {
+      PagePart{"@@UPLOT_CSS@@", assets::uplot_css(), false}, PagePart{"@@REPORT_CSS@@", assets::report_css(), false},
+      PagePart{"@@UPLOT_JS@@", assets::uplot_js()}, PagePart{"@@EXPLAIN_JS@@", assets::explain_js()},
+      PagePart{"@@DATA@@", script_safe_json(data)}};
   return fill_page(assets::explain_template(), parts);
 }
 

@@ -11,6 +11,7 @@ namespace dl::report::assets {
 [[nodiscard]] std::string report_js();
 [[nodiscard]] std::string uplot_js();          // uPlot.iife.min.js
 [[nodiscard]] std::string uplot_css();         // uPlot.min.css
+[[nodiscard]] std::string report_css();        // report.css: the two pages' shared styles
 [[nodiscard]] std::string explain_template();  // explain.html: the explain report's page
 [[nodiscard]] std::string explain_js();
 

@@ -152,9 +152,10 @@ ordered_json RunRecorder::data(const ordered_json& analysis, const RunSource& so
 }
 
 std::string render_run_report(const ordered_json& data) {
-  const std::array<PagePart, 4> parts = {
-      PagePart{"@@UPLOT_CSS@@", assets::uplot_css(), false}, PagePart{"@@UPLOT_JS@@", assets::uplot_js()},
-      PagePart{"@@REPORT_JS@@", assets::report_js()}, PagePart{"@@DATA@@", script_safe_json(data)}};
+  const std::array<PagePart, 5> parts = {
+      PagePart{"@@UPLOT_CSS@@", assets::uplot_css(), false}, PagePart{"@@REPORT_CSS@@", assets::report_css(), false},
+      PagePart{"@@UPLOT_JS@@", assets::uplot_js()}, PagePart{"@@REPORT_JS@@", assets::report_js()},
+      PagePart{"@@DATA@@", script_safe_json(data)}};
   return fill_page(assets::page_template(), parts);
 }
 
