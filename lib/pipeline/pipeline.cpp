@@ -386,9 +386,11 @@ void Pipeline::track_step(dsp::Channel c, double x) noexcept {
 
 double Pipeline::channel_step(dsp::Channel c) const noexcept {
   const StepTracker& t = steps_[dsp::index(c)];
+  const std::uint32_t most = *std::max_element(t.seen.begin(), t.seen.end());
   double best = 0.0;
   for (std::size_t k = 0; k < StepTracker::slots; ++k) {
-    if (t.seen[k] >= 3 && (best == 0.0 || t.step[k] < best)) best = t.step[k];
+    const bool frequent = t.seen[k] >= 3 && 20ULL * t.seen[k] >= most;
+    if (frequent && (best == 0.0 || t.step[k] < best)) best = t.step[k];
   }
   return best;
 }

@@ -315,7 +315,9 @@ class Pipeline {
   [[nodiscard]] PipelineDiagnostics diagnostics() const noexcept;
   [[nodiscard]] const PipelineConfig& config() const noexcept { return config_; }
   // The smallest non-zero change between two successive samples of a channel seen at least three
-  // times so far (its resolution: a counted speed's count, else about the DBC factor); 0 if none.
+  // times so far and at least 5 % as often as the most frequent change (its resolution: a counted
+  // speed's count, else about the DBC factor; a jump that only recurs, such as a log's seam or a
+  // glitch, is not one); 0 if none.
   [[nodiscard]] double channel_step(dsp::Channel c) const noexcept;
   [[nodiscard]] double channel_cycle_s(dsp::Channel c) const noexcept;  // learned or nominal; 0 while unknown
   // One count of the lash's downstream speed in `gear` as an angle at the TIS plane (deg): the

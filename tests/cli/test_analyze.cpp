@@ -335,6 +335,23 @@ TEST_CASE("a counted downstream speed too coarse for the lash is named in a warn
   CHECK(w[0].find("diff_speed_rpm") != std::string::npos);
   CHECK(w[0].find("150 rpm") != std::string::npos);
   CHECK(w[0].find("56.5 deg at the TIS plane in gear 4") != std::string::npos);
+  // The same drive four times end to end: each seam is a recurring jump of the counted speed,
+  // seen more than three times but rarely, and it is not the count.
+  const std::string out = temp_path("rough_g4_73_x4.json");
+  const Run four =
+      driveline("analyze --config " + config + " --log - --json " + out + " -q",
+                "for i in 0 1 2 3; do xz -dc " + source_dir +
+                    "/data/recordings/rough_g4_73.log.xz | awk -v off=$((i*143)) "
+                    "'{ t = substr($1, 2, length($1) - 2) + off; printf \"(%.6f) %s %s\\n\", t, $2, $3 }'; "
+                    "done");
+  INFO(four.err);
+  REQUIRE(four.exit_code == 0);
+  const auto w4 = coarse(Result{json::parse(read_file(out)), {}});
+  std::filesystem::remove(out);
+  REQUIRE(w4.size() == 1);
+  INFO(w4[0]);
+  CHECK(w4[0].find("150 rpm") != std::string::npos);
+  CHECK(w4[0].find("56.5 deg at the TIS plane in gear 4") != std::string::npos);
 }
 
 TEST_CASE("lash per gear within 10 % of the twin's total rear-path lash (2WD)", "[analyze][accuracy]") {
