@@ -152,6 +152,14 @@ TEST_CASE("state file: a path that cannot be read is reported and left where it 
 TEST_CASE("state file: SIGKILL at random moments of a rewrite loop never leaves a torn file", "[daemon][state]") {
   const TempDir dir;
   const std::string path = dir.file("rom.state");
+  // The kill window scales with what one write of the largest journal takes here (about 1 ms on
+  // a quiet machine, ten times that under ASan on a loaded one): at least four writes' time, so
+  // most kills come after a write completed and the loop shows progress on any machine.
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < 3; ++k) REQUIRE(dl::daemon::write_state_file(path, state_text(0, 4000)).ok);
+  const auto write_us =
+      std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0) / 3;
+  const auto window_us = static_cast<std::uint32_t>(std::max<std::int64_t>(20000, 4 * write_us.count()));
   REQUIRE(dl::daemon::write_state_file(path, state_text(0, 1)).ok);
   std::mt19937 rng(20240901);
   std::int64_t last_written = 0;
@@ -167,7 +175,7 @@ TEST_CASE("state file: SIGKILL at random moments of a rewrite loop never leaves 
         if (!dl::daemon::write_state_file(path, state_text(v, n)).ok) ::_exit(3);
       }
     }
-    std::this_thread::sleep_for(std::chrono::microseconds(rng() % 20001));
+    std::this_thread::sleep_for(std::chrono::microseconds(rng() % (window_us + 1)));
     REQUIRE(::kill(child, SIGKILL) == 0);
     int status = 0;
     REQUIRE(::waitpid(child, &status, 0) == child);
@@ -187,5 +195,6 @@ TEST_CASE("state file: SIGKILL at random moments of a rewrite loop never leaves 
   // made progress; otherwise the test proved nothing.
   CHECK(changed >= 10);
   CHECK(temp_left >= 5);
-  WARN("50 kills: state advanced at " << changed << ", a temp file was left by " << temp_left);
+  WARN("50 kills within " << window_us << " us (one write " << write_us.count() << " us): state advanced at " << changed
+                          << ", a temp file was left by " << temp_left);
 }
