@@ -302,7 +302,7 @@ namespace {
 // The recording's own configuration when the twin can write its DBC, else the twin side.
 pipeline::AnalyzerConfig simulation_config(const pipeline::AnalyzerConfig& a, const ReplayOptions& o,
                                            const std::string& origin, bool& foreign) {
-  const std::vector<std::string> missing = missing_twin_signals(a.dbc);
+  const std::vector<std::string> missing = missing_twin_signals(a.dbc, o.twin_sensors);
   foreign = !missing.empty();
   if (!foreign) return a;
   if (o.twin_dbc_path.empty()) {

@@ -770,14 +770,14 @@ Isolability isolability(const Replayer& replayer, const twin::VehicleParams& bel
 }
 
 std::array<TraceFit, trace_count> heldout_fit(const Replayer& r, const std::vector<bool>& heldout,
-                                              const GridTraces& sim) {
+                                              const GridTraces& sim, std::optional<detect::EventType> type) {
   Replay tmp;
   tmp.recorded = r.recorded();
   tmp.simulated = sim;
   for (std::size_t i = 0; i < r.events().size(); ++i) {
     if (heldout[i]) tmp.events.push_back(r.events()[i]);
   }
-  return fit_over_events(tmp);
+  return fit_over_events(tmp, type);
 }
 
 double pooled_nrmse(const std::array<TraceFit, trace_count>& fits) {

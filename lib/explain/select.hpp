@@ -154,9 +154,11 @@ struct Isolability {
 [[nodiscard]] Isolability isolability(const Replayer& replayer, const twin::VehicleParams& believed,
                                       const SelectOptions& options = {});
 
-// fit_over_events of `sim` against the recording over the events flagged in `heldout` only.
+// fit_over_events of `sim` against the recording over the events flagged in `heldout` only (and
+// of `type`, when given).
 [[nodiscard]] std::array<TraceFit, trace_count> heldout_fit(const Replayer& replayer, const std::vector<bool>& heldout,
-                                                            const GridTraces& sim);
+                                                            const GridTraces& sim,
+                                                            std::optional<detect::EventType> type = std::nullopt);
 // A replay's misfit as one figure: the rms over the compared channels of their NRMSE (NaN: none).
 [[nodiscard]] double pooled_nrmse(const std::array<TraceFit, trace_count>& fits);
 

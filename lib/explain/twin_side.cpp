@@ -69,11 +69,8 @@ double first_order_delay_s(double bandwidth_hz) {
 
 // How long before its frame the twin measured the value (the frame goes out bus latency after the
 // cycle slot it sampled at); `half` set: a count over the cycle, half the message's cycle on top.
-double sensor_latency_s(Channel c, const std::string& message, const twin::SensorsSection& s, bool& half) {
-  double bus_s = s.bus_latency_s;
-  for (const twin::MessageTiming& m : s.messages) {
-    if (m.message == message && m.latency_s) bus_s = *m.latency_s;
-  }
+double sensor_latency_s(Channel c, const can::Message& message, const twin::SensorsSection& s, bool& half) {
+  const double bus_s = *twin::recorder_message_timing(message, s).latency_s;
   const auto method = speed_method(c, s);
   half = method && *method == twin::SpeedMethod::count_per_cycle;
   if (c == Channel::prop_torque_nm) return bus_s + first_order_delay_s(s.prop_torque_bandwidth_hz);
@@ -83,14 +80,8 @@ double sensor_latency_s(Channel c, const std::string& message, const twin::Senso
 
 }  // namespace
 
-std::vector<std::string> missing_twin_signals(const can::Database& dbc) {
-  std::vector<std::string> missing;
-  for (std::string_view name : twin::recorder_required_signals()) {
-    bool found = false;
-    for (const can::Message& m : dbc.messages) found = found || (m.cycle_time_ms > 0 && m.find_signal(name) != nullptr);
-    if (!found) missing.emplace_back(name);
-  }
-  return missing;
+std::vector<std::string> missing_twin_signals(const can::Database& dbc, const twin::SensorsSection& sensors) {
+  return twin::recorder_missing_signals(dbc, sensors);
 }
 
 pipeline::AnalyzerConfig twin_side_config(const pipeline::AnalyzerConfig& recording_side,
@@ -103,7 +94,7 @@ pipeline::AnalyzerConfig twin_side_config(const pipeline::AnalyzerConfig& record
     if (problems.empty()) problems.push_back(path + ": cannot read the twin's DBC");
     throw config::ConfigError(std::move(problems));
   }
-  if (const auto missing = missing_twin_signals(*parsed.database); !missing.empty()) {
+  if (const auto missing = missing_twin_signals(*parsed.database, sensors); !missing.empty()) {
     std::string list;
     for (const auto& m : missing) list += (list.empty() ? "" : ", ") + m;
     throw config::ConfigError({path + ": not the twin's DBC: no cyclic message carries " + list});
@@ -117,7 +108,7 @@ pipeline::AnalyzerConfig twin_side_config(const pipeline::AnalyzerConfig& record
     }
     if (carrier == nullptr) continue;  // an optional signal the twin's DBC lacks: not compared
     bool half = false;
-    const double latency_s = sensor_latency_s(t.channel, carrier->name, sensors, half);
+    const double latency_s = sensor_latency_s(t.channel, *carrier, sensors, half);
     YAML::Node b;
     b["message"] = carrier->name;
     b["signal"] = t.signal;

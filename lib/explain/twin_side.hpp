@@ -23,9 +23,10 @@
 
 namespace dl::explain {
 
-// The signals the twin's recorder needs to find in a DBC to write a recording in it; empty when
-// every one is carried by some cyclic message.
-[[nodiscard]] std::vector<std::string> missing_twin_signals(const can::Database& dbc);
+// The signals the twin's recorder needs to find in a DBC to write a recording in it (cyclic as
+// the sensors time the messages); empty when every one is carried (twin::recorder_missing_signals).
+[[nodiscard]] std::vector<std::string> missing_twin_signals(const can::Database& dbc,
+                                                            const twin::SensorsSection& sensors = {});
 
 // The analyzer configuration that reads the twin's frames written in `twin_dbc_path`: the
 // recording side's settings with the twin's channel bindings, only for the channels the recording

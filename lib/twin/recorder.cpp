@@ -242,17 +242,8 @@ struct Recorder::Impl {
     }
   }
 
-  // The configured timing of DBC message `m`: sensors.messages by name over the general values.
   [[nodiscard]] MessageTiming timing_of(const can::Message& m) const {
-    const SensorsSection& s = run.params.sensors;
-    MessageTiming t{m.name, m.cycle_time_ms * 1e-3, s.bus_latency_s, s.bus_jitter_s, {}};
-    for (const MessageTiming& e : s.messages) {
-      if (e.message != m.name) continue;
-      if (e.cycle_s) t.cycle_s = e.cycle_s;
-      if (e.latency_s) t.latency_s = e.latency_s;
-      if (e.jitter_s) t.jitter_s = e.jitter_s;
-    }
-    return t;
+    return recorder_message_timing(m, run.params.sensors);
   }
 
   void check_message_names(const can::Database& db) const {
@@ -268,11 +259,8 @@ struct Recorder::Impl {
   void bind(const can::Database& db) {
     check_message_names(db);
     std::vector<std::string> missing;
-    for (auto name : required_signals) {
-      bool found = false;
-      for (const auto& m : db.messages) found = found || (*timing_of(m).cycle_s > 0 && m.find_signal(name) != nullptr);
-      if (!found) missing.push_back("dbc: no cyclic message carries signal " + std::string(name));
-    }
+    for (const std::string& name : recorder_missing_signals(db, run.params.sensors))
+      missing.push_back("dbc: no cyclic message carries signal " + name);
     if (!missing.empty()) throw config::ConfigError(std::move(missing));
     for (const auto& m : db.messages) {
       const MessageTiming timing = timing_of(m);
@@ -518,6 +506,28 @@ struct Recorder::Impl {
 };
 
 std::span<const std::string_view> recorder_required_signals() noexcept { return required_signals; }
+
+MessageTiming recorder_message_timing(const can::Message& m, const SensorsSection& s) {
+  MessageTiming t{m.name, m.cycle_time_ms * 1e-3, s.bus_latency_s, s.bus_jitter_s, {}};
+  for (const MessageTiming& e : s.messages) {
+    if (e.message != m.name) continue;
+    if (e.cycle_s) t.cycle_s = e.cycle_s;
+    if (e.latency_s) t.latency_s = e.latency_s;
+    if (e.jitter_s) t.jitter_s = e.jitter_s;
+  }
+  return t;
+}
+
+std::vector<std::string> recorder_missing_signals(const can::Database& db, const SensorsSection& s) {
+  std::vector<std::string> missing;
+  for (std::string_view name : required_signals) {
+    bool found = false;
+    for (const auto& m : db.messages)
+      found = found || (*recorder_message_timing(m, s).cycle_s > 0 && m.find_signal(name) != nullptr);
+    if (!found) missing.emplace_back(name);
+  }
+  return missing;
+}
 
 Recorder::Recorder(const ScenarioRun& run, const can::Database& dbc, RecorderOptions options)
     : impl_(std::make_unique<Impl>(run, dbc, options)) {}

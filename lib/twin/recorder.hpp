@@ -67,6 +67,11 @@ struct RecordingStats {
 
 // The signals a DBC must carry, each in some cyclic message, for the recorder to write in it.
 [[nodiscard]] std::span<const std::string_view> recorder_required_signals() noexcept;
+// The timing the recorder gives DBC message `m`: sensors.messages by name over the general values.
+[[nodiscard]] MessageTiming recorder_message_timing(const can::Message& m, const SensorsSection& sensors);
+// Those of recorder_required_signals() no message cyclic under that timing carries (the
+// constructor refuses the DBC for them).
+[[nodiscard]] std::vector<std::string> recorder_missing_signals(const can::Database& db, const SensorsSection& sensors);
 
 class Recorder {
  public:

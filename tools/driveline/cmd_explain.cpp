@@ -228,15 +228,10 @@ nlohmann::ordered_json evidence_json(const explain::Replayer& rp, const explain:
 // model: what the findings' pooled NRMSE is made of.
 nlohmann::ordered_json heldout_json(const explain::Replayer& rp, const explain::Selection& sel) {
   nlohmann::ordered_json out = nlohmann::ordered_json::array();
-  const auto& events = rp.events();
-  std::array<Fits, 4> before{}, after{};
-  for (std::size_t c = 0; c < before.size(); ++c) {
-    std::vector<bool> mask = sel.heldout_event;
-    for (std::size_t i = 0; i < events.size() && i < mask.size(); ++i) {
-      if (event_classes[c].type && events[i].type != *event_classes[c].type) mask[i] = false;
-    }
-    before[c] = explain::heldout_fit(rp, mask, sel.before.traces);
-    after[c] = explain::heldout_fit(rp, mask, sel.after.traces);
+  std::array<Fits, 4> before{sel.heldout_before}, after{sel.heldout_after};  // class "all": the selection's own
+  for (std::size_t c = 1; c < before.size(); ++c) {
+    before[c] = explain::heldout_fit(rp, sel.heldout_event, sel.before.traces, event_classes[c].type);
+    after[c] = explain::heldout_fit(rp, sel.heldout_event, sel.after.traces, event_classes[c].type);
   }
   for (std::size_t t = 0; t < explain::trace_count; ++t) {
     for (std::size_t c = 0; c < before.size(); ++c) {
@@ -311,8 +306,8 @@ nlohmann::ordered_json selection_json(const explain::Selection& sel, const std::
 // The report's blob: the --json document, the whole recording before and after (without a search:
 // the replay as both), and the events with their half.
 nlohmann::ordered_json report_data(const explain::Replayer& rp, const explain::Replay& r, const explain::Selection& sel,
-                                   const nlohmann::ordered_json& doc, const report::ExplainSource& source) {
-  const bool searched = !sel.before.traces.value[0].empty();
+                                   bool searched, const nlohmann::ordered_json& doc,
+                                   const report::ExplainSource& source) {
   const explain::GridTraces& rec = rp.recorded();
   const explain::GridTraces& bef = searched ? sel.before.traces : r.simulated;
   const explain::GridTraces& aft = searched ? sel.after.traces : r.simulated;
@@ -359,7 +354,7 @@ int run_isolability(const ExplainOptions& o, const twin::VehicleParams& vehicle,
                                     : twin::load_scenario(o.scenario_path, vehicle);
   // The drive is written in the analyzer's DBC when the twin can write it, else in the twin's own
   // and read with the twin's bindings of the channels the analyzer maps (twin_side.hpp).
-  const bool foreign = !explain::missing_twin_signals(analyzer.dbc).empty();
+  const bool foreign = !explain::missing_twin_signals(analyzer.dbc, vehicle.sensors).empty();
   const std::string twin_dbc_path = twin_dbc(o);
   if (foreign && twin_dbc_path.empty())
     throw std::runtime_error(analyzer.dbc_path +
@@ -464,7 +459,8 @@ int run_explain(const ExplainOptions& o) {
   if (!o.report_path.empty()) {
     const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const report::ExplainSource source{o.vehicle_path, o.analyzer_path, analyzer.dbc_path, o.log_path, total_s};
-    if (!write_output(o.report_path, report::render_explain_report(report_data(rp, r, sel, j, source)))) {
+    if (!write_output(o.report_path,
+                      report::render_explain_report(report_data(rp, r, sel, !o.replay_only, j, source)))) {
       std::fprintf(stderr, "%s: cannot write\n", o.report_path.c_str());
       return exit_usage;
     }
