@@ -110,6 +110,9 @@ tire:
   carcass_stiffness_n_per_m: 4e+05  # N/m, [50000, 2e+06] longitudinal carcass stiffness per tire
   carcass_damping_ns_per_m: 300  # N s/m, [0, 10000] carcass damping per tire
   min_speed_mps: 1  # m/s, [0.1, 5] speed floor of the slip-damping law
+  belt_inertia_fraction: 0  # 1, [0, 0.8] model form: share of each rear wheel's inertia in the tire belt, turning on the sidewall (rigid-ring tire); 0: wheel and tire one inertia
+  sidewall_stiffness_nm_per_rad: 80000  # Nm/rad, [10000, 1e+06] torsional stiffness rim to belt per tire (with belt_inertia_fraction > 0)
+  sidewall_damping_ratio: 0.05  # 1, [0, 1] damping ratio of the rim-belt local mode (with belt_inertia_fraction > 0)
 
 body:
   mass_kg: 900  # kg, [200, 2000] cab and bed on the body mounts (part of vehicle.mass_kg)

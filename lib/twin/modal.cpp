@@ -14,6 +14,7 @@ namespace {
 constexpr double two_pi = 6.283185307179586;
 
 bool dof_active(const Model& m, std::size_t dof) {
+  if (dof == dof_belt_rl || dof == dof_belt_rr) return m.tire_belt();
   if (dof >= dof_front_prop) return m.awd();
   if (dof == dof_axle_pitch || dof == dof_pp_pitch || dof == dof_body) return m.body_coupling();
   return true;

@@ -10,8 +10,8 @@ namespace dl::twin {
 
 const char* dof_name(std::size_t dof) noexcept {
   static constexpr std::array<const char*, dof_count> names{
-      "engine",     "piston",   "tis",     "tos",  "prop",       "diff",       "wheel_rl", "wheel_rr",
-      "axle_pitch", "pp_pitch", "chassis", "body", "front_prop", "front_diff", "wheel_fl", "wheel_fr"};
+      "engine",   "piston",  "tis",  "tos",        "prop",       "diff",     "wheel_rl", "wheel_rr", "axle_pitch",
+      "pp_pitch", "chassis", "body", "front_prop", "front_diff", "wheel_fl", "wheel_fr", "belt_rl",  "belt_rr"};
   return dof < dof_count ? names[dof] : "?";
 }
 
@@ -63,6 +63,7 @@ void Model::configure(const VehicleParams& params, int gear) {
   body_ = fx.body_coupling;
   slip_ = fx.tire_slip;
   torque_lag_ = fx.torque_delay && p_.engine.torque_lag_s > 0.0;
+  belt_ = p_.tire.belt_inertia_fraction > 0.0;
   inv_lag_s_ = torque_lag_ ? 1.0 / p_.engine.torque_lag_s : 0.0;
 
   const bool asym = fx.stiffness_asymmetry;
@@ -96,6 +97,11 @@ void Model::configure(const VehicleParams& params, int gear) {
   local_rate_[lash_count + 1] =
       local_rate(p_.awd.front_half_shaft_stiffness_nm_per_rad, 0.5 * j_fring, p_.awd.front_wheel_inertia_kgm2);
   if (!awd_) local_rate_[lash_chain] = local_rate_[lash_front_diff] = local_rate_[lash_count + 1] = 0.0;
+  const double j_rim = (1.0 - p_.tire.belt_inertia_fraction) * p_.wheel.inertia_kgm2;
+  const double j_belt = p_.tire.belt_inertia_fraction * p_.wheel.inertia_kgm2;
+  k_sw_ = belt_ ? p_.tire.sidewall_stiffness_nm_per_rad : 0.0;
+  c_sw_ = belt_ ? local_damping(k_sw_, p_.tire.sidewall_damping_ratio, j_rim, j_belt) : 0.0;
+  local_rate_[lash_count + 2] = belt_ ? local_rate(k_sw_, j_rim, j_belt) : 0.0;
 
   const auto& dmp = p_.torque_converter.damper;
   const double damper_coast = asym ? dmp.coast_stiffness_ratio : 1.0;
@@ -149,8 +155,8 @@ void Model::configure(const VehicleParams& params, int gear) {
   set_inertias();
 
   const double road = ig_ * ifd_;
-  to_tis_ = {1.0,  1.0, 1.0,       ig_,       ig_, road,         road,         road,
-             road, 1.0, road / r_, road / r_, ig_, ig_ * ifd_f_, ig_ * ifd_f_, ig_ * ifd_f_};
+  to_tis_ = {1.0, 1.0,       1.0,       ig_, ig_,          road,         road,         road, road,
+             1.0, road / r_, road / r_, ig_, ig_ * ifd_f_, ig_ * ifd_f_, ig_ * ifd_f_, road, road};
 }
 
 void Model::set_inertias() {
@@ -164,6 +170,11 @@ void Model::set_inertias() {
   e[vel(dof_ring)] = p_.differential.ring_inertia_kgm2;
   e[vel(dof_wheel_rl)] = p_.wheel.inertia_kgm2;
   e[vel(dof_wheel_rr)] = p_.wheel.inertia_kgm2;
+  if (belt_) {
+    const double j_belt = p_.tire.belt_inertia_fraction * p_.wheel.inertia_kgm2;
+    e[vel(dof_wheel_rl)] = e[vel(dof_wheel_rr)] = p_.wheel.inertia_kgm2 - j_belt;
+    e[vel(dof_belt_rl)] = e[vel(dof_belt_rr)] = j_belt;
+  }
   if (body_) {
     e[vel(dof_axle_pitch)] = j_ax_;
     e[vel(dof_pp_pitch)] = j_pp_;
@@ -288,10 +299,22 @@ void Model::forces(double t_s, const StateVec& x, const StepInputs& in, StateVec
   const double v_c = v[dof_chassis];
   const double cs = slip_ ? cx_ / std::max(std::abs(v_c), vmin_) : 0.0;
   double f_rl = 0.0, f_rr = 0.0;
-  tire(x[st_tire_rl], v[dof_wheel_rl], v_c, cs, f_rl, f[st_tire_rl]);
-  tire(x[st_tire_rr], v[dof_wheel_rr], v_c, cs, f_rr, f[st_tire_rr]);
-  f[vel(dof_wheel_rl)] = t_hl - r_ * f_rl;
-  f[vel(dof_wheel_rr)] = t_hr - r_ * f_rr;
+  if (belt_) {
+    const double t_sl = k_sw_ * (q[dof_wheel_rl] - q[dof_belt_rl]) + c_sw_ * (v[dof_wheel_rl] - v[dof_belt_rl]);
+    const double t_sr = k_sw_ * (q[dof_wheel_rr] - q[dof_belt_rr]) + c_sw_ * (v[dof_wheel_rr] - v[dof_belt_rr]);
+    tire(x[st_tire_rl], v[dof_belt_rl], v_c, cs, f_rl, f[st_tire_rl]);
+    tire(x[st_tire_rr], v[dof_belt_rr], v_c, cs, f_rr, f[st_tire_rr]);
+    f[vel(dof_wheel_rl)] = t_hl - t_sl;
+    f[vel(dof_wheel_rr)] = t_hr - t_sr;
+    f[vel(dof_belt_rl)] = t_sl - r_ * f_rl;
+    f[vel(dof_belt_rr)] = t_sr - r_ * f_rr;
+  } else {
+    tire(x[st_tire_rl], v[dof_wheel_rl], v_c, cs, f_rl, f[st_tire_rl]);
+    tire(x[st_tire_rr], v[dof_wheel_rr], v_c, cs, f_rr, f[st_tire_rr]);
+    f[vel(dof_wheel_rl)] = t_hl - r_ * f_rl;
+    f[vel(dof_wheel_rr)] = t_hr - r_ * f_rr;
+    f[vel(dof_belt_rl)] = f[vel(dof_belt_rr)] = 0.0;
+  }
   double f_tires = f_rl + f_rr;
 
   double t_fd = 0.0;
@@ -402,7 +425,8 @@ double Model::fastest_local_rate(const char** element) const noexcept {
     if (local_rate_[i] > local_rate_[best]) best = i;
   }
   if (element != nullptr) {
-    *element = best < lash_count ? lash_name(best) : (best == lash_count ? "half_shaft" : "front_half_shaft");
+    static constexpr std::array<const char*, 3> shafts{"half_shaft", "front_half_shaft", "tire_sidewall"};
+    *element = best < lash_count ? lash_name(best) : shafts[best - lash_count];
   }
   return local_rate_[best];
 }
@@ -454,9 +478,11 @@ StateVec Model::quasi_static(double speed_mps, double engine_torque_nm) const no
   q[dof_piston] = q[dof_tis] + damper_spring_inverse(engine_torque_nm);
   q[dof_engine] = q[dof_piston];
   x[st_tire_rl] = x[st_tire_rr] = f_rear / kc_;
+  if (belt_) q[dof_belt_rl] = q[dof_belt_rr] = -t_half / k_sw_;
 
   v[dof_prop] = v[dof_tos] = w_tos;
   v[dof_wheel_rl] = v[dof_wheel_rr] = v[dof_ring] = w_tos * inv_ifd_;
+  if (belt_) v[dof_belt_rl] = v[dof_belt_rr] = v[dof_wheel_rl];
   v[dof_tis] = v[dof_piston] = v[dof_engine] = w_tos * ig_;
   v[dof_chassis] = v[dof_body] = speed_mps;
   if (awd_) {

@@ -11,6 +11,14 @@
 //   ring ── 2 half shafts ── 2 wheels ── tire carcass + slip ── chassis ── body mounts ── body
 //   TOS ── [4WD] chain lash ── front prop ── front hypoid ── front ring ── 2 front wheels ── tires
 //
+// A finer tire is a model-form option, not an effect (tire.belt_inertia_fraction > 0): each rear
+// wheel splits into the rim (hub, rotor, rim and the sidewall's inner half: where the ABS ring
+// turns) and the belt (tread ring), joined by the sidewall's torsional spring, and the contact
+// patch acts on the belt (the rigid-ring tire model). At 0 both are one inertia and the belt DOFs
+// stay idle at rest, so the lumped twin integrates exactly as before. It exists so that
+// `explain` can be shown a recording from a finer driveline than the one it fits (issue 10's
+// model-form control); nothing in the analysis path knows of it.
+//
 // Axle housing pitch (leaf-spring wind-up, ~41 Hz) is in series with the hypoid: the ring angle
 // is measured relative to the housing, so the mesh torque winds the housing up. The powerplant
 // pitch (~11 Hz) is driven by the wind-up torque through the prop-shaft plunge lever of Eq. 13.
@@ -54,6 +62,8 @@ enum Dof : std::size_t {
   dof_front_ring,
   dof_wheel_fl,
   dof_wheel_fr,
+  dof_belt_rl,  // tire belts of the rear wheels (idle unless tire.belt_inertia_fraction > 0)
+  dof_belt_rr,
   dof_count
 };
 
@@ -162,6 +172,7 @@ class Model {
   [[nodiscard]] double rolling_radius_m() const noexcept { return r_; }
   [[nodiscard]] bool awd() const noexcept { return awd_; }
   [[nodiscard]] bool body_coupling() const noexcept { return body_; }
+  [[nodiscard]] bool tire_belt() const noexcept { return belt_; }
   // Total lash of the rear path reflected to the TIS plane (rad).
   [[nodiscard]] double total_lash_tis_rad() const noexcept;
   [[nodiscard]] const VehicleParams& params() const noexcept { return p_; }
@@ -182,15 +193,17 @@ class Model {
   double ig_ = 1.0, inv_ig_ = 1.0, ifd_ = 1.0, inv_ifd_ = 1.0, ifd_f_ = 1.0, inv_ifd_f_ = 1.0;
   double r_ = 0.4;
   double tis_ref_ = 0.0;
-  bool awd_ = false, body_ = true, slip_ = true, torque_lag_ = true;
+  bool awd_ = false, body_ = true, slip_ = true, torque_lag_ = true, belt_ = false;
   double inv_lag_s_ = 0.0;
   std::array<LashElement, lash_count> lash_{};
-  std::array<double, lash_count + 2> local_rate_{};  // lash elements, half shafts, front half shafts
+  // lash elements, half shafts, front half shafts, tire sidewalls
+  std::array<double, lash_count + 3> local_rate_{};
   // damper
   double dk1_drive_ = 0.0, dk1_coast_ = 0.0, dk2_drive_ = 0.0, dk2_coast_ = 0.0, d_angle1_ = 0.0, d_c_ = 0.0;
   Curve capacity_{};  // 1/K^2 in Nm/rpm^2 vs speed ratio, ending at (1, 0)
   // shafts and losses
   double k_hs_ = 0.0, c_hs_ = 0.0, k_fhs_ = 0.0, c_fhs_ = 0.0;
+  double k_sw_ = 0.0, c_sw_ = 0.0;  // rear tire sidewalls (rim to belt), when the belt is on
   double drag_in_ = 0.0, drag_out_ = 0.0, drag_prop_ = 0.0;
   // tires and vehicle
   double kc_ = 0.0, dc_ = 0.0, cx_ = 0.0, vmin_ = 1.0;

@@ -368,6 +368,13 @@ std::vector<Spec> make_registry() {
                         "longitudinal carcass stiffness per tire"));
   r.push_back(DL_SCALAR(tire.carcass_damping_ns_per_m, 300, 0, 10000, "N s/m", "carcass damping per tire"));
   r.push_back(DL_SCALAR(tire.min_speed_mps, 1.0, 0.1, 5, "m/s", "speed floor of the slip-damping law"));
+  r.push_back(DL_SCALAR(tire.belt_inertia_fraction, 0, 0, 0.8, "1",
+                        "model form: share of each rear wheel's inertia in the tire belt, turning on the "
+                        "sidewall (rigid-ring tire); 0: wheel and tire one inertia"));
+  r.push_back(DL_SCALAR(tire.sidewall_stiffness_nm_per_rad, 80000, 10000, 1000000, "Nm/rad",
+                        "torsional stiffness rim to belt per tire (with belt_inertia_fraction > 0)"));
+  r.push_back(DL_SCALAR(tire.sidewall_damping_ratio, 0.05, 0, 1, "1",
+                        "damping ratio of the rim-belt local mode (with belt_inertia_fraction > 0)"));
 
   r.push_back(
       DL_SCALAR(body.mass_kg, 900, 200, 2000, "kg", "cab and bed on the body mounts (part of vehicle.mass_kg)"));

@@ -192,6 +192,10 @@ struct TireSection {
   double carcass_stiffness_n_per_m;
   double carcass_damping_ns_per_m;
   double min_speed_mps;
+  // Model form (see model.hpp): the rear tires' belt as its own inertia on the sidewall spring.
+  double belt_inertia_fraction;  // share of wheel.inertia_kgm2 in the belt; 0: one rigid wheel
+  double sidewall_stiffness_nm_per_rad;
+  double sidewall_damping_ratio;
 };
 
 struct BodySection {
