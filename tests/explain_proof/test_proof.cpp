@@ -51,13 +51,29 @@ struct Case {
   double lash_scale = 1.0;  // the truth's gaps, all scaled
   double start_kph = 73.0;
   std::string calibration = "normal";
+  bool finer_twin = false;  // the truth's rear tires as rigid rings (see make_finer)
+  bool finer_calibrated = true;
 };
+
+// The model-form control's truth: the same vehicle modelled finer. Each rear tire's belt (45 % of
+// the wheel's inertia) turns on the sidewall's torsional spring. `calibrated`: the half shaft is
+// stiffened so that in series with the sidewall it is the lumped file's shaft, as a calibration of
+// the lumped model to this vehicle would have found it; what differs is where the inertia sits
+// and the rim-belt modes (32 and 82 Hz), structure no candidate effect and no nuisance owns.
+// Uncalibrated, the sidewall's compliance comes on top (every shuffle about 4 % lower).
+void make_finer(twin::VehicleParams& v, bool calibrated = true) {
+  v.tire.belt_inertia_fraction = 0.45;
+  if (!calibrated) return;
+  const double k_lumped = v.half_shaft.stiffness_nm_per_rad;
+  v.half_shaft.stiffness_nm_per_rad = 1.0 / (1.0 / k_lumped - 1.0 / v.tire.sidewall_stiffness_nm_per_rad);
+}
 
 std::vector<can::CanFrame> record(const Case& c) {
   twin::VehicleParams truth = vehicle();
   perturb(truth);
   for (const std::string& e : c.off) twin::set_param(truth, "effects." + e, 1.0);
   for (const auto& [key, value] : c.on) twin::set_param(truth, key, value);
+  if (c.finer_twin) make_finer(truth, c.finer_calibrated);
   for (double& g : truth.transmission.lash_deg) g *= c.lash_scale;
   truth.prop_shaft.spline_lash_deg *= c.lash_scale;
   truth.differential.lash_deg *= c.lash_scale;
@@ -258,4 +274,77 @@ TEST_CASE("negative: nothing missing in a sport-mode drive in 5th") {
       "gear: 5\nprocedure: {centre_speed_kph: 73, band_kph: 6, tip_in_pedal: 0.45, stab_pedal: 0.6, stab_s: 0.4}\n";
   c.calibration = "sport";
   CHECK(run(c).found.empty());
+}
+
+// The model-form control: a recording from a finer twin than the one fitted. The believed file
+// lacks the asymmetry (which the truth has) and two effects the truth lacks as well, so the search
+// has candidates that could soak up the unmodelled structure: only the asymmetry may be added.
+TEST_CASE("model form: a finer twin (rigid-ring rear tires) yields only the effect truly missing") {
+  Case c{"finer_asym",
+         {"stiffness_asymmetry", "damper_hysteresis", "torque_delay"},
+         {{"effects.damper_hysteresis", 0.0}, {"effects.torque_delay", 0.0}},
+         0.0,
+         {"stiffness_asymmetry"},
+         {{"coast_stiffness_ratio", 0.63}}};
+  c.finer_twin = true;
+  const Outcome o = run(c);
+  CHECK(o.found == c.expected);
+  REQUIRE(o.fitted.count("coast_stiffness_ratio") == 1);
+  CHECK(std::abs(o.fitted.at("coast_stiffness_ratio") - 0.63) <= 0.2 * 0.63);
+}
+
+// The same with the lumped file not calibrated to the finer vehicle: the sidewall's compliance
+// lowers every shuffle by about 4 %, more than the nuisances' gear-train stiffness can quite take,
+// and the lumped replay's speed residuals double; still only the asymmetry may be added.
+TEST_CASE("model form: an uncalibrated finer twin yields only the effect truly missing") {
+  Case c{"finer_raw_asym",
+         {"stiffness_asymmetry", "damper_hysteresis", "torque_delay"},
+         {{"effects.damper_hysteresis", 0.0}, {"effects.torque_delay", 0.0}},
+         0.0,
+         {"stiffness_asymmetry"},
+         {{"coast_stiffness_ratio", 0.63}}};
+  c.finer_twin = true;
+  c.finer_calibrated = false;
+  const Outcome o = run(c);
+  CHECK(o.found == c.expected);
+  REQUIRE(o.fitted.count("coast_stiffness_ratio") == 1);
+  CHECK(std::abs(o.fitted.at("coast_stiffness_ratio") - 0.63) <= 0.2 * 0.63);
+}
+
+TEST_CASE("model form: a finer twin with nothing missing is no significant mismatch") {
+  Case c{"finer_nothing",
+         {"damper_hysteresis", "torque_delay"},
+         {{"effects.damper_hysteresis", 0.0}, {"effects.torque_delay", 0.0}},
+         0.0,
+         {},
+         {}};
+  c.finer_twin = true;
+  CHECK(run(c).found.empty());
+}
+
+// The control has power only if the finer structure shows: replayed through the lumped file, the
+// finer recording must leave more residual than replayed through its own (finer) vehicle, in some
+// channel by well over that channel's noise-level misfit. Without perturbation, so the difference
+// is the model form alone.
+TEST_CASE("model form: the finer structure is visible in the replay") {
+  twin::VehicleParams finer = vehicle();
+  make_finer(finer);
+  const std::string text =
+      "name: finer\nduration_s: 40\nstart_speed_kph: 73\nseed: 11\ncalibration: normal\n" + Case{}.procedure;
+  const twin::ScenarioRun scen = twin::load_scenario_text(text, "finer.yaml", finer);
+  twin::Recorder rec(scen, analyzer().dbc);
+  std::vector<can::CanFrame> frames;
+  (void)rec.run([&](const can::CanFrame& f) { frames.push_back(f); });
+  const explain::Replayer rp = explain::Replayer::from_frames(frames, "finer", analyzer());
+  const auto own = explain::fit_over_events(rp.replay(finer));
+  const auto lumped = explain::fit_over_events(rp.replay(vehicle()));
+  double worst_ratio = 0.0;
+  for (std::size_t i = 0; i < explain::trace_count; ++i) {
+    const auto t = static_cast<explain::Trace>(i);
+    if (own[i].samples == 0) continue;
+    std::printf("model form: %-16s NRMSE own %.5f lumped %.5f\n", explain::trace_name(t).data(), own[i].nrmse,
+                lumped[i].nrmse);
+    worst_ratio = std::max(worst_ratio, lumped[i].nrmse / own[i].nrmse);
+  }
+  CHECK(worst_ratio > 1.5);
 }
