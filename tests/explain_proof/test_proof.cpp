@@ -279,36 +279,30 @@ TEST_CASE("negative: nothing missing in a sport-mode drive in 5th") {
 // The model-form control: a recording from a finer twin than the one fitted. The believed file
 // lacks the asymmetry (which the truth has) and two effects the truth lacks as well, so the search
 // has candidates that could soak up the unmodelled structure: only the asymmetry may be added.
-TEST_CASE("model form: a finer twin (rigid-ring rear tires) yields only the effect truly missing") {
-  Case c{"finer_asym",
+void check_finer(const std::string& name, bool calibrated) {
+  Case c{name,
          {"stiffness_asymmetry", "damper_hysteresis", "torque_delay"},
          {{"effects.damper_hysteresis", 0.0}, {"effects.torque_delay", 0.0}},
          0.0,
          {"stiffness_asymmetry"},
          {{"coast_stiffness_ratio", 0.63}}};
   c.finer_twin = true;
+  c.finer_calibrated = calibrated;
   const Outcome o = run(c);
   CHECK(o.found == c.expected);
   REQUIRE(o.fitted.count("coast_stiffness_ratio") == 1);
   CHECK(std::abs(o.fitted.at("coast_stiffness_ratio") - 0.63) <= 0.2 * 0.63);
 }
 
+TEST_CASE("model form: a finer twin (rigid-ring rear tires) yields only the effect truly missing") {
+  check_finer("finer_asym", true);
+}
+
 // The same with the lumped file not calibrated to the finer vehicle: the sidewall's compliance
 // lowers every shuffle by about 4 %, more than the nuisances' gear-train stiffness can quite take,
 // and the lumped replay's speed residuals double; still only the asymmetry may be added.
 TEST_CASE("model form: an uncalibrated finer twin yields only the effect truly missing") {
-  Case c{"finer_raw_asym",
-         {"stiffness_asymmetry", "damper_hysteresis", "torque_delay"},
-         {{"effects.damper_hysteresis", 0.0}, {"effects.torque_delay", 0.0}},
-         0.0,
-         {"stiffness_asymmetry"},
-         {{"coast_stiffness_ratio", 0.63}}};
-  c.finer_twin = true;
-  c.finer_calibrated = false;
-  const Outcome o = run(c);
-  CHECK(o.found == c.expected);
-  REQUIRE(o.fitted.count("coast_stiffness_ratio") == 1);
-  CHECK(std::abs(o.fitted.at("coast_stiffness_ratio") - 0.63) <= 0.2 * 0.63);
+  check_finer("finer_raw_asym", false);
 }
 
 TEST_CASE("model form: a finer twin with nothing missing is no significant mismatch") {
