@@ -41,6 +41,10 @@ detector:
   pedal_off_pct: 4  # %, [0, 90] a TO when it falls below it (hysteresis)
   sb_max_s: 1       # s, [0.05, 5] a TI followed by a TO within this is one throttle stab
 
+alignment:  # a check of the declared latencies from the data: reported, never applied
+  estimate_lag: true   # the speeds' lag behind the prop torque's derivative at TI events
+  warn_margin_s: 0.002  # s, [0, 0.1] warn when its 95 % interval clears 0 by more than this
+
 shuffle:
   method: pencil  # peaks (the dissertation's decfit) | pencil (matrix pencil + refinement)
   signal: auto    # auto (per event the best fit of tis, prop_torque, engine when locked) | tis | tos | diff | prop_torque | engine

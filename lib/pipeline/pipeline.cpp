@@ -119,6 +119,12 @@ Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : conf
     config_.lash.max_window_s = std::max(config_.lash.max_window_s, d.pre_s + d.post_s + 0.1);
     if (!lash_.configure(config_.lash, &error)) throw std::invalid_argument(text_format("lash: {}", error));
   }
+  // The lag estimate reads the lash fit's traverse: without the lash it has nothing to mask.
+  config_.alignment.estimate_lag = config_.alignment.estimate_lag && config_.lash_enabled;
+  config_.alignment.lag.sample_rate_hz = fs;
+  config_.alignment.lag.max_window_s = config_.lash.max_window_s;
+  if (config_.alignment.estimate_lag && !lag_.configure(config_.alignment.lag, &error))
+    throw std::invalid_argument(text_format("alignment: {}", error));
 
   std::array<bool, detect::window_signal_count> wp{};
   wp[wi(WindowSignal::pedal_pct)] = has(Channel::pedal_pct);
@@ -146,6 +152,7 @@ Pipeline::Pipeline(const can::Codec& codec, const PipelineConfig& config) : conf
   if (!clock_.configure(config_.clock))
     throw std::invalid_argument("time: the jump limits must be finite and positive");
   lash_torque_.assign(detector_.window_samples(), 0.0);
+  lag_relative_.assign(detector_.window_samples(), 0.0);
   message_health_.assign(codec.messages().size(), MessageHealth{});
   notices_.reserve(64);
   events_.reserve(config_.event_queue);
@@ -581,6 +588,7 @@ Pipeline::FitFlags Pipeline::fit(const detect::EventWindow& w, EventResult& r) n
   FitFlags f;
   run_shuffle(w, r, f);
   run_lash(w, r, f);
+  run_lag(w, r, f);
   return f;
 }
 
@@ -588,6 +596,11 @@ Pipeline::FitFlags Pipeline::fit(const detect::EventWindow& w, EventResult& r) n
 void Pipeline::apply(EventResult& r, const detect::EventWindow& w, const FitFlags& f) noexcept {
   if (f.shuffle_skipped) ++diag_.shuffle_skipped;
   if (f.lash_skipped) ++diag_.lash_skipped;
+  if (f.lag_skipped) ++diag_.alignment.skipped;
+  if (r.lag_run) {
+    ++diag_.alignment.status[std::min<std::size_t>(static_cast<std::size_t>(r.lag.status), 15)];
+    if (r.lag.ok()) lag_stats_.add(r.lag.lag_s);
+  }
   if (r.shuffle_run) ++diag_.shuffle_status[std::min<std::size_t>(static_cast<std::size_t>(r.shuffle.status), 15)];
   if (r.lash_run) ++diag_.lash_status[std::min<std::size_t>(static_cast<std::size_t>(r.lash.status), 15)];
   if (r.lash_run && r.downstream_count_deg > diag_.lash_count_deg) {
@@ -672,6 +685,47 @@ void Pipeline::run_lash(const detect::EventWindow& w, EventResult& r, FitFlags& 
   r.lash_run = true;
 }
 
+// The lash fit's traverse, from the coast contact's end to the drive contact's start, is where
+// the free play is crossed: the lag estimate masks it (with its guard) and reads the rest.
+void Pipeline::run_lag(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept {
+  if (!config_.alignment.estimate_lag || !r.lash_run) return;
+  const estimate::LashEstimate& l = r.lash;
+  estimate::LashWindow lw;
+  if (l.coast.size() == 0 || l.drive.size() == 0 || !lash_window(config_, w, r, lash_torque_, lw)) {
+    f.lag_skipped = true;
+    return;
+  }
+  const std::span<double> rel(lag_relative_.data(), lw.upstream_rpm.size());
+  for (std::size_t i = 0; i < rel.size(); ++i) rel[i] = lw.upstream_rpm[i] - lw.downstream_rpm[i];
+  estimate::LagWindow g;
+  g.relative_rpm = rel;
+  g.torque_nm = lw.torque_nm;
+  g.traverse_begin = l.coast.end;
+  g.traverse_end = l.drive.begin;
+  r.lag = lag_.estimate(g);
+  r.lag_run = true;
+}
+
+AlignmentDiagnostics Pipeline::alignment() const noexcept {
+  AlignmentDiagnostics a = diag_.alignment;
+  a.enabled = config_.alignment.estimate_lag;
+  a.residual = lag_stats_.summary(config_.alignment.min_events);
+  const auto latency = [this](Channel c) {
+    const auto& b = config_.channels[dsp::index(c)];
+    return b ? b->latency_s : 0.0;
+  };
+  a.tiss_latency_s = latency(Channel::tiss_rpm);
+  a.torque_latency_s = latency(Channel::prop_torque_nm);
+  if (config_.lash_downstream == LashDownstream::diff) {
+    a.downstream = Channel::diff_speed_rpm;
+    a.downstream_latency_s = latency(Channel::diff_speed_rpm);
+  } else {
+    a.downstream = Channel::wheel_rl_rpm;
+    a.downstream_latency_s = 0.5 * (latency(Channel::wheel_rl_rpm) + latency(Channel::wheel_rr_rpm));
+  }
+  return a;
+}
+
 void Pipeline::peak_hold(EventResult& r) const noexcept {
   const std::int64_t t0 = r.event.t_ns;
   const std::int64_t t1 = t0 + std::llround(config_.detector.metric_window_s * 1e9);
@@ -690,6 +744,7 @@ PipelineDiagnostics Pipeline::diagnostics() const noexcept {
     d.present[c] = config_.bank.present[c];
   }
   d.detector = detector_.counters();
+  d.alignment = alignment();
   return d;
 }
 

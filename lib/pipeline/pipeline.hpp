@@ -37,6 +37,7 @@
 #include "detect/event_detector.hpp"
 #include "dsp/channels.hpp"
 #include "dsp/vdv.hpp"
+#include "estimate/lag.hpp"
 #include "estimate/lash.hpp"
 #include "estimate/shuffle.hpp"
 #include "estimate/stats.hpp"
@@ -73,6 +74,17 @@ enum class ShuffleSignal : std::uint8_t { tis, tos, diff, prop_torque, engine, a
 [[nodiscard]] std::string_view to_string(ShuffleSignal s) noexcept;  // the YAML name
 enum class LashDownstream : std::uint8_t { wheel, diff };
 
+// The data-driven check of the declared latencies (estimate/lag.hpp): on each TI event whose lash
+// fit located the traverse, the lag of the relative speed (TIS less the lash's downstream speed)
+// behind the prop torque's derivative where the lash is closed, pooled per recording. It only
+// reports (diagnostics.alignment, a warning); nothing it finds changes the analysis.
+struct AlignmentConfig {
+  bool estimate_lag = true;
+  estimate::LagConfig lag{};
+  std::size_t min_events = 5;    // usable tip-ins before an interval (and a warning) is given
+  double warn_margin_s = 0.002;  // warn when the 95 % interval clears 0 by more than this
+};
+
 struct PipelineConfig {
   std::array<std::optional<ChannelBinding>, dsp::channel_count> channels{};
   dsp::ChannelBankConfig bank = dsp::default_channel_bank_config();  // `present` is set from `channels`
@@ -87,6 +99,7 @@ struct PipelineConfig {
   double lash_max_count_deg = 5.0;
   LashDownstream lash_downstream =
       LashDownstream::diff;  // the ring gear: past every rear lash, before the half-shaft wind-up
+  AlignmentConfig alignment{};
   estimate::RobustStatsConfig stats{};
   dsp::TwvdvConfig twvdv{};
   double tire_radius_m = 0.0;  // TOSSd (Eq. 21) when there is no seat accelerometer; no default (the
@@ -109,7 +122,9 @@ struct EventResult {
   ShuffleSignal shuffle_signal = ShuffleSignal::tis;  // the signal `shuffle` was estimated from
   double downstream_count_deg = 0.0;                  // Pipeline::downstream_count_deg at the event
   estimate::LashEstimate lash{};
-  bool lash_run = false;                                             // TI events only, when the channels are there
+  bool lash_run = false;        // TI events only, when the channels are there
+  estimate::LagEstimate lag{};  // the speeds' lag behind dT/dt (AlignmentConfig)
+  bool lag_run = false;         // the lash fit located the traverse and estimate_lag is on
   estimate::AddResult rom_shuffle = estimate::AddResult::nonfinite;  // what the ROM store did with the estimate
   estimate::AddResult rom_lash = estimate::AddResult::nonfinite;
   bool in_rom_shuffle = false;  // offered to the store at all
@@ -136,6 +151,19 @@ struct UnexpectedValues {
   std::array<double, 4> sample{};
   std::uint8_t distinct = 0;
   std::uint64_t first_frame = 0;
+};
+
+// What the lag estimate found over the run so far (diagnostics.alignment), beside the latencies
+// the binding declared for the channels it compared.
+struct AlignmentDiagnostics {
+  bool enabled = false;
+  std::array<std::uint64_t, 16> status{};                  // by estimate::LagStatus
+  std::uint64_t skipped = 0;                               // TI events with a lash run but no traverse located
+  estimate::LagSummary residual{};                         // positive: the speeds late; interval from min_events on
+  dsp::Channel downstream = dsp::Channel::diff_speed_rpm;  // the lash's downstream speed
+  double tiss_latency_s = 0.0;                             // declared (0 when unbound)
+  double downstream_latency_s = 0.0;                       // the wheels: their mean
+  double torque_latency_s = 0.0;
 };
 
 struct PipelineDiagnostics {
@@ -174,6 +202,7 @@ struct PipelineDiagnostics {
   std::uint64_t dlc_mismatches = 0;   // frames of bound messages whose length differs from the DBC's
   std::uint64_t notices_dropped = 0;  // frame notices the owner did not drain in time
   std::array<UnexpectedValues, dsp::channel_count> unexpected{};  // enumerated channels only
+  AlignmentDiagnostics alignment{};
   // Rows with the TCM's lock-up state k (0 open, 1 slipping, 2 locked) and engine and TIS
   // speed valid, and of those the ones with no flare (|engine - TIS| < detector.lock_flare_rpm):
   // a state that disagrees with the speeds is a misread encoding.
@@ -364,6 +393,7 @@ class Pipeline {
   struct FitFlags {
     bool shuffle_skipped = false;  // signal absent or invalid in the window
     bool lash_skipped = false;
+    bool lag_skipped = false;
   };
   // An event waiting for, or done with, its fits on the fit thread: a copy of its window.
   struct FitSlot {
@@ -380,6 +410,8 @@ class Pipeline {
   void run_shuffle(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept;
   [[nodiscard]] estimate::ShuffleEstimate estimate_shuffle(const detect::EventWindow& w, ShuffleSignal s) noexcept;
   void run_lash(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept;
+  void run_lag(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept;
+  [[nodiscard]] AlignmentDiagnostics alignment() const noexcept;
   void peak_hold(EventResult& r) const noexcept;
 
   PipelineConfig config_;
@@ -418,6 +450,9 @@ class Pipeline {
   dsp::TossdEstimator tossd_;
   bool seat_for_vdv_ = true;
   std::vector<double> lash_torque_;  // scratch: prop torque at the TIS plane
+  estimate::LagEstimator lag_;
+  std::vector<double> lag_relative_;  // scratch: TIS less the downstream speed (TIS plane)
+  estimate::LagStats lag_stats_;      // the owner's, in event order
 
   std::array<RecentWindow, 16> recent_{};
   std::size_t recent_head_ = 0;

@@ -174,6 +174,22 @@ const std::array registry{
             "a negative lash within this many sigmas of zero is kept (unbiased mean), else bad_order"),
     DL_REAL("lash.max_rel_sigma", lash.max_rel_sigma, 0.01, 10.0, "1",
             "an event whose lash uncertainty exceeds this fraction of its lash is too_uncertain"),
+    DL_FLAG("alignment.estimate_lag", alignment.estimate_lag,
+            "check the declared latencies: the speeds' lag behind the prop torque's derivative at TI events "
+            "(reported only, never applied)"),
+    DL_REAL("alignment.max_lag_s", alignment.lag.max_lag_s, 0.005, 0.5, "s", "lag searched within +- this"),
+    DL_REAL("alignment.lowpass_hz", alignment.lag.lowpass_hz, 1.0, 200.0, "Hz",
+            "zero-phase low-pass of relative speed and torque before the correlation"),
+    DL_REAL("alignment.guard_s", alignment.lag.guard_s, 0.0, 1.0, "s",
+            "excluded either side of the lash traverse besides the traverse itself"),
+    DL_REAL("alignment.min_contact_s", alignment.lag.min_contact_s, 0.05, 10.0, "s",
+            "an event needs this much in-contact signal"),
+    DL_REAL("alignment.min_correlation", alignment.lag.min_correlation, 0.0, 1.0, "1",
+            "an event's correlation peak must reach this"),
+    DL_INT("alignment.min_events", alignment.min_events, 2.0, 64.0, "events",
+           "usable tip-ins before a 95 % interval (and a warning) is given"),
+    DL_REAL("alignment.warn_margin_s", alignment.warn_margin_s, 0.0, 0.1, "s",
+            "warn when the 95 % interval clears 0 by more than this"),
     DL_REAL("stats.reject_sigma", stats.reject_sigma, 1.0, 10.0, "sigma",
             "per-gear outlier rejection (the 2-sigma rule)"),
     DL_REAL("stats.min_gate_rel", stats.min_gate_rel, 0.0, 0.1, "1",
@@ -589,12 +605,13 @@ struct Loader {
           vehicle(kv.first, kv.second);
         } else if (key == "channels") {
           channels(kv.second);
-        } else if (key == "grid" || key == "detector" || key == "shuffle" || key == "lash" || key == "stats" ||
-                   key == "vdv" || key == "time" || key == "pipeline") {
+        } else if (key == "grid" || key == "detector" || key == "shuffle" || key == "lash" || key == "alignment" ||
+                   key == "stats" || key == "vdv" || key == "time" || key == "pipeline") {
           section(key, kv.second);
         } else {
           problem(kv.first, key,
-                  "unknown key (dbc, vehicle, channels, grid, detector, shuffle, lash, stats, vdv, time, pipeline)");
+                  "unknown key (dbc, vehicle, channels, grid, detector, shuffle, lash, alignment, stats, vdv, time, "
+                  "pipeline)");
         }
       } catch (const YAML::Exception& e) {
         problem(kv.second, key, e.what());

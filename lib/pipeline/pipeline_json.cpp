@@ -83,6 +83,26 @@ ordered_json status_json(const std::array<std::uint64_t, N>& counts) {
   return j;
 }
 
+// Residual lag of the speeds behind the torque after the declared latencies (positive: the speeds
+// late), from min_events usable tip-ins on; the latencies it was measured against beside it.
+ordered_json alignment_json(const AlignmentDiagnostics& a) {
+  const estimate::LagSummary& r = a.residual;
+  ordered_json declared = ordered_json::object();
+  declared["tiss_rpm"] = a.tiss_latency_s;
+  declared[std::string(a.downstream == dsp::Channel::diff_speed_rpm ? "diff_speed_rpm" : "wheel_rpm")] =
+      a.downstream_latency_s;
+  declared["prop_torque_nm"] = a.torque_latency_s;
+  return {{"estimate_lag", a.enabled},
+          {"residual_lag_s", number(r.ci95_s.valid, r.median_s)},
+          {"ci95_s", interval(r.ci95_s)},
+          {"events_used", r.used},
+          {"events_stored", r.stored},
+          {"std_s", number(r.used >= 2, r.std_s)},
+          {"status", status_json<estimate::LagStatus>(a.status)},
+          {"skipped", a.skipped},
+          {"declared_latency_s", declared}};
+}
+
 }  // namespace
 
 ordered_json event_json(const EventResult& r, std::int64_t origin_ns) {
@@ -160,6 +180,7 @@ ordered_json diagnostics_json(const PipelineDiagnostics& d) {
   j["detector"] = detector_json(d.detector);
   j["shuffle"] = {{"status", status_json<estimate::ShuffleStatus>(d.shuffle_status)}, {"skipped", d.shuffle_skipped}};
   j["lash"] = {{"status", status_json<estimate::LashStatus>(d.lash_status)}, {"skipped", d.lash_skipped}};
+  j["alignment"] = alignment_json(d.alignment);
   j["rom"] = {{"shuffle_accepted", d.rom_shuffle_accepted},
               {"shuffle_rejected", d.rom_shuffle_rejected},
               {"shuffle_pending", d.rom_shuffle_pending},

@@ -29,8 +29,12 @@
 // lash_ci95_deg: [lo, hi] its 95 % interval, the wider of the per-event sigmas' and the scatter's
 // (lash_birge_ratio: scatter over promise, ~1 when the per-event sigmas are honest);
 // lash_status: "none" | "ok" | "not_converged" (half-width above stats.max_lash_ci95_rel of the
-// value: lash_deg null, the interval shown). A value that could not be computed is null, never
-// NaN.
+// value: lash_deg null, the interval shown). diagnostics.alignment: the lag estimate
+// (AlignmentConfig): residual_lag_s, the median per-event lag of the speeds behind the prop
+// torque's derivative after the declared latencies (positive: speeds late), with ci95_s [lo, hi],
+// both null below alignment.min_events usable tip-ins (events_used); declared_latency_s the
+// bindings' latencies it was measured against; status counts by estimate::LagStatus. A value that
+// could not be computed is null, never NaN.
 #pragma once
 
 #include <cstdint>

@@ -238,6 +238,8 @@ std::string_view to_string(WarningKind kind) noexcept {
       return "tcc_encoding";
     case WarningKind::coarse_speed:
       return "coarse_speed";
+    case WarningKind::misaligned_channels:
+      return "misaligned_channels";
     case WarningKind::notices_dropped:
       return "notices_dropped";
     case WarningKind::log:
@@ -328,6 +330,28 @@ void coarse_speed_warning(const Pipeline& p, const PipelineDiagnostics& d, std::
                   d.lash_count_deg / std::sqrt(6.0)));
 }
 
+// The lag estimate's interval clear of zero by more than the margin: the declared latencies are
+// off by about that much. It only reports; the analysis used the declared ones.
+void alignment_warning(const Pipeline& p, const PipelineDiagnostics& d, std::vector<Warning>& out) {
+  const AlignmentDiagnostics& a = d.alignment;
+  const estimate::Interval& ci = a.residual.ci95_s;
+  const double margin = p.config().alignment.warn_margin_s;
+  if (!a.enabled || !ci.valid || (ci.lo <= margin && ci.hi >= -margin)) return;
+  const bool late = ci.lo > margin;
+  const std::string speeds = fmt::format(
+      "tiss_rpm/{}", a.downstream == Channel::diff_speed_rpm ? "diff_speed_rpm" : "wheel_rl_rpm/wheel_rr_rpm");
+  const std::string advice =
+      late ? fmt::format("declare latency_s on {} (now {:.1f} and {:.1f} ms) or less on the torque (now {:.1f} ms)",
+                         speeds, a.tiss_latency_s * 1e3, a.downstream_latency_s * 1e3, a.torque_latency_s * 1e3)
+           : fmt::format("declare latency_s on prop_torque_nm (now {:.1f} ms; a bridge filter's delay?) or less on {}",
+                         a.torque_latency_s * 1e3, speeds);
+  add(out, WarningKind::misaligned_channels,
+      fmt::format("alignment: the speeds look {:.1f} ms {} relative to prop_torque_nm after the declared latencies "
+                  "(95 % interval [{:.1f}, {:.1f}] ms over {} tip-ins): {}; the analysis used the declared ones",
+                  std::abs(a.residual.median_s) * 1e3, late ? "late" : "early", ci.lo * 1e3, ci.hi * 1e3,
+                  a.residual.used, advice));
+}
+
 }  // namespace
 
 std::vector<Warning> run_warnings(const Pipeline& p) {
@@ -341,6 +365,7 @@ std::vector<Warning> run_warnings(const Pipeline& p) {
   tcc_warnings(p, d, out);
   unknown_warnings(p, d, out);
   coarse_speed_warning(p, d, out);
+  alignment_warning(p, d, out);
   if (d.notices_dropped > 0)
     add(out, WarningKind::notices_dropped,
         fmt::format("{} frame notices were dropped (not drained in time); the counters still hold them",

@@ -34,6 +34,7 @@ enum class WarningKind : std::uint8_t {
   unexpected_value,     // an enumerated channel said a value outside its map (dropped)
   tcc_encoding,         // the lock-up state disagrees with the engine-TIS flare: a misread encoding?
   coarse_speed,         // the lash's downstream speed is a count too coarse to resolve the lash
+  misaligned_channels,  // the speeds lag the torque (or lead it) beyond the declared latencies
   notices_dropped,      // the owner did not drain the notices in time
   log,                  // the input itself (the owner's: an empty log, ...)
 };

@@ -93,6 +93,20 @@ void print_rom(const nlohmann::ordered_json& rom) {
   }
 }
 
+// One line: the lag estimate (a check of the declared latencies; it changes nothing).
+void print_alignment(const pipeline::AlignmentDiagnostics& a) {
+  if (!a.enabled) return;
+  const estimate::LagSummary& r = a.residual;
+  if (!r.ci95_s.valid) {
+    std::printf("alignment: %" PRIu64 " usable tip-ins, too few for a residual lag\n", r.used);
+    return;
+  }
+  std::printf(
+      "alignment: speeds %+.1f ms relative to prop_torque_nm after the declared latencies (95 %% [%+.1f, "
+      "%+.1f] ms, %" PRIu64 " tip-ins; positive: speeds late)\n",
+      r.median_s * 1e3, r.ci95_s.lo * 1e3, r.ci95_s.hi * 1e3, r.used);
+}
+
 void print_diagnostics(const pipeline::PipelineDiagnostics& d, double seconds) {
   const auto& c = d.detector;
   std::printf("\nframes %" PRIu64 " (unknown ids %" PRIu64 ", decode failures %" PRIu64 ", error %" PRIu64
@@ -113,6 +127,7 @@ void print_diagnostics(const pipeline::PipelineDiagnostics& d, double seconds) {
   std::printf("channel gaps %" PRIu64 ", stale grid values %" PRIu64 "; shuffle skipped %" PRIu64
               ", lash skipped %" PRIu64 "; ROM outliers rejected: shuffle %" PRIu64 ", lash %" PRIu64 "\n",
               gaps, stale, d.shuffle_skipped, d.lash_skipped, d.rom_shuffle_rejected, d.rom_lash_rejected);
+  print_alignment(d.alignment);
 }
 
 bool write_frf(const std::string& path, const report::FrfCollector& c) {
