@@ -89,6 +89,18 @@ TEST_CASE("deferred fits give the inline pipeline's events and ROM") {
   CHECK(d.diagnostics.shuffle_status == inline_run.diagnostics.shuffle_status);
   CHECK(d.diagnostics.lash_status == inline_run.diagnostics.lash_status);
   CHECK(d.diagnostics.lash_skipped == inline_run.diagnostics.lash_skipped);
+  // The lag estimate rides with the lash fit and is pooled in event order: the same per event and
+  // the same diagnostics.alignment, and it ran at all (tip-ins with a located traverse).
+  REQUIRE(d.events.size() == inline_run.events.size());
+  std::size_t lags = 0;
+  for (std::size_t i = 0; i < d.events.size(); ++i) {
+    CHECK(d.events[i].lag_run == inline_run.events[i].lag_run);
+    CHECK(d.events[i].lag.lag_s == inline_run.events[i].lag.lag_s);
+    if (d.events[i].lag.ok()) ++lags;
+  }
+  CHECK(lags > 0);
+  CHECK(dl::pipeline::diagnostics_json(d.diagnostics)["alignment"].dump() ==
+        dl::pipeline::diagnostics_json(inline_run.diagnostics)["alignment"].dump());
   CHECK(d.allocations == 0);
 }
 
