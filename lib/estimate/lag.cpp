@@ -283,7 +283,8 @@ LagSummary LagStats::summary(std::size_t min_events) const noexcept {
   out.median_s = m % 2 == 1 ? sorted[m / 2] : 0.5 * (sorted[m / 2 - 1] + sorted[m / 2]);
   out.std_s = spread.stddev();
   if (kept < std::max<std::size_t>(2, min_events)) return out;
-  const double half = t975(kept - 1) * std::sqrt(std::numbers::pi / 2.0) * out.std_s / std::sqrt(static_cast<double>(kept));
+  const double half =
+      t975(kept - 1) * std::sqrt(std::numbers::pi / 2.0) * out.std_s / std::sqrt(static_cast<double>(kept));
   out.ci95_s = {true, out.median_s - half, out.median_s + half};
   return out;
 }

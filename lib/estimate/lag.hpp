@@ -59,8 +59,8 @@ namespace dl::estimate {
 enum class LagStatus : std::uint8_t {
   ok,
   not_configured,
-  size_mismatch,     // relative speed and torque differ in length
-  too_long,          // the window exceeds max_window_s, or is too short to filter
+  size_mismatch,  // relative speed and torque differ in length
+  too_long,       // the window exceeds max_window_s, or is too short to filter
   nonfinite_input,
   too_little_contact,  // fewer than min_contact_s of in-contact samples
   no_motion,           // no variance in the relative speed or dT/dt where in contact
@@ -75,8 +75,8 @@ struct LagConfig {
   double max_lag_s = 0.03;   // the search range, +- (the longest plausible latency mismatch)
   double lowpass_hz = 20.0;  // above the shuffle (2-10 Hz), below where dT/dt is mostly noise
   int lowpass_order = 2;
-  double guard_s = 0.01;        // excluded either side of the traverse (its ends pass the low-pass too)
-  double min_contact_s = 0.5;   // in-contact samples needed
+  double guard_s = 0.01;         // excluded either side of the traverse (its ends pass the low-pass too)
+  double min_contact_s = 0.5;    // in-contact samples needed
   double min_correlation = 0.7;  // the peak must reach this
 };
 

@@ -21,13 +21,13 @@ using dl::estimate::LagStats;
 using dl::estimate::LagStatus;
 using dl::estimate::LagWindow;
 
-constexpr double fs = 500.0;            // the pipeline's default grid
-constexpr double freq_hz = 4.5;         // damped shuffle frequency
+constexpr double fs = 500.0;     // the pipeline's default grid
+constexpr double freq_hz = 4.5;  // damped shuffle frequency
 constexpr double zeta = 0.1;
-constexpr double k_nm_per_deg = 30.0;   // TIS-plane series stiffness
-constexpr double coast_nm = -40.0;      // TIS-plane torque before the tip-in
-constexpr double drive_nm = 150.0;      // ... and after it
-constexpr double step_s = 0.8;          // when the step response starts
+constexpr double k_nm_per_deg = 30.0;  // TIS-plane series stiffness
+constexpr double coast_nm = -40.0;     // TIS-plane torque before the tip-in
+constexpr double drive_nm = 150.0;     // ... and after it
+constexpr double step_s = 0.8;         // when the step response starts
 constexpr double window_s = 3.0;
 
 // Coast torque unloading linearly to zero, then the step response of a damped oscillator up to
@@ -139,8 +139,8 @@ TEST_CASE("lag: a known delay of the relative speed behind dT/dt is found within
     // per event, bias under 0.05 ms (200 seeds).
     const Trials t = trials(e, tau_s, 2.0, false, false);
     INFO("tau " << tau_s * 1e3 << " ms: bias " << t.bias_s * 1e3 << " ms, rms " << t.rms_s * 1e3 << " ms, worst "
-                << t.worst_s * 1e3 << " ms, pooled " << t.pooled.median_s * 1e3 << " ms ["
-                << t.pooled.ci95_s.lo * 1e3 << ", " << t.pooled.ci95_s.hi * 1e3 << "]");
+                << t.worst_s * 1e3 << " ms, pooled " << t.pooled.median_s * 1e3 << " ms [" << t.pooled.ci95_s.lo * 1e3
+                << ", " << t.pooled.ci95_s.hi * 1e3 << "]");
     CHECK(t.usable == 20);
     CHECK(std::abs(t.bias_s) < 0.25e-3);
     CHECK(t.rms_s < 0.65e-3);
@@ -228,8 +228,7 @@ TEST_CASE("lag: what is not usable says why", "[estimate][lag]") {
   }
 }
 
-TEST_CASE("lag: the pooled median's 95 % interval covers the true lag in about 95 % of recordings",
-          "[estimate][lag]") {
+TEST_CASE("lag: the pooled median's 95 % interval covers the true lag in about 95 % of recordings", "[estimate][lag]") {
   std::mt19937_64 rng(11);
   std::normal_distribution<double> event(0.003, 0.0008);  // per-event lags around 3 ms
   for (const std::size_t n : {6UL, 12UL, 40UL}) {
