@@ -35,7 +35,9 @@
 // 5 ms compensation is removed, as it should, but sits at -5 ms with the correct latencies, and
 // at -4.7 ms with 2 ms message cycles and their 1 ms declared: a model bias of the twin's
 // ElastoBacklash contacts and shaft inertias, not a latency (its tip-ins ring little in contact,
-// so the loading pulse decides). That is why the estimate only reports.
+// so the loading pulse decides). With its lash switched off (plain spring-dampers) it is -2.5 ms:
+// about half of it is the contacts, half the chain's inertias. That is why the estimate only
+// reports.
 //
 // Pooling (LagStats): per recording, the last `capacity` usable events; a median/MAD screen over
 // all of them (stats.hpp mad_screen), the median of the kept ones, and a 95 % interval of
