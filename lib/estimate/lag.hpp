@@ -31,13 +31,13 @@
 // A contact damper c leads the torque by about c / k (read as speeds late by that); inertias
 // between the torque sensor and the speed pickups, and lash elements closing one after another,
 // make the loading right after the traverse something other than one spring. On the twin's road
-// procedure (4th gear, 14 tip-ins, an instant bridge) the estimate moves by 5.1 ms when the speeds'
-// 5 ms compensation is removed, as it should, but sits at -5 ms with the correct latencies, and
-// at -4.7 ms with 2 ms message cycles and their 1 ms declared: a model bias of the twin's
-// ElastoBacklash contacts and shaft inertias, not a latency (its tip-ins ring little in contact,
-// so the loading pulse decides). With its lash switched off (plain spring-dampers) it is -2.5 ms:
-// about half of it is the contacts, half the chain's inertias. That is why the estimate only
-// reports.
+// procedure (4th gear, 14 tip-ins, an instant bridge) the estimate moves by 6.0 ms when the speeds'
+// 5 ms compensation is removed, about as it should, but sits at -4.4 ms with the correct
+// latencies, and at -6.8 ms with 2 ms message cycles and their 1 ms declared: a model bias of the
+// twin's ElastoBacklash contacts and shaft inertias, not a latency (its tip-ins ring little in
+// contact, so the loading pulse decides). With its lash switched off (plain spring-dampers) it is
+// -2.5 ms: about half of it is the contacts, half the chain's inertias. That is why the estimate
+// only reports.
 //
 // Pooling (LagStats): per recording, the last `capacity` usable events; a median/MAD screen over
 // all of them (stats.hpp mad_screen), the median of the kept ones, and a 95 % interval of
