@@ -77,9 +77,11 @@ enum class LashDownstream : std::uint8_t { wheel, diff };
 // The data-driven check of the declared latencies (estimate/lag.hpp): on each TI event whose lash
 // fit located the traverse, the lag of the relative speed (TIS less the lash's downstream speed)
 // behind the prop torque's derivative where the lash is closed, pooled per recording. It only
-// reports (diagnostics.alignment, a warning); nothing it finds changes the analysis.
+// reports (diagnostics.alignment, a warning); nothing it finds changes the analysis. Off by
+// default: on the twin it follows a change of latency but reads -4.4 ms with the latencies right
+// (estimate/lag.hpp says why), so its absolute figure would warn about aligned channels.
 struct AlignmentConfig {
-  bool estimate_lag = true;
+  bool estimate_lag = false;
   estimate::LagConfig lag{};
   std::size_t min_events = 5;    // usable tip-ins before an interval (and a warning) is given
   double warn_margin_s = 0.002;  // warn when the 95 % interval clears 0 by more than this

@@ -33,8 +33,15 @@ struct Deferred {
 };
 
 // Runs the frames with a fit thread that sleeps `fit_delay` before each fit.
+// The bundled file's settings with the lag estimate on (off by default), so it is compared too.
+dl::pipeline::PipelineConfig with_lag() {
+  dl::pipeline::PipelineConfig c = pipeline_test::analyzer().pipeline;
+  c.alignment.estimate_lag = true;
+  return c;
+}
+
 Deferred run_deferred(std::size_t slots, std::chrono::milliseconds fit_delay) {
-  dl::pipeline::PipelineConfig config = pipeline_test::analyzer().pipeline;
+  dl::pipeline::PipelineConfig config = with_lag();
   config.deferred_fits = slots;
   const dl::can::Codec codec(pipeline_test::analyzer().dbc);
   Pipeline p(codec, config);
@@ -78,8 +85,7 @@ nlohmann::ordered_json events_json(const std::vector<EventResult>& events, std::
 }  // namespace
 
 TEST_CASE("deferred fits give the inline pipeline's events and ROM") {
-  const pipeline_test::Analysis inline_run =
-      pipeline_test::analyse(recording().frames, pipeline_test::analyzer().pipeline);
+  const pipeline_test::Analysis inline_run = pipeline_test::analyse(recording().frames, with_lag());
   REQUIRE(inline_run.events.size() >= 6);
   const Deferred d = run_deferred(8, std::chrono::milliseconds(0));
   CHECK(d.diagnostics.fits_deferred == inline_run.events.size());
