@@ -268,7 +268,7 @@ LagSummary LagStats::summary(std::size_t min_events) const noexcept {
   out.stored = n_;
   std::array<bool, capacity> keep{};
   std::array<double, capacity> scratch{};
-  const std::size_t kept = mad_screen(v_.data(), n_, 2.0, keep.data(), scratch.data());
+  const std::size_t kept = mad_screen(v_.data(), n_, 5.0, keep.data(), scratch.data());  // its floor: 5, or 8 below 8
   out.used = kept;
   if (kept == 0) return out;
   std::array<double, capacity> sorted{};

@@ -695,7 +695,8 @@ void Pipeline::run_lag(const detect::EventWindow& w, EventResult& r, FitFlags& f
     f.lag_skipped = true;
     return;
   }
-  const std::span<double> rel(lag_relative_.data(), lw.upstream_rpm.size());
+  const std::size_t n = std::min(lw.upstream_rpm.size(), lw.downstream_rpm.size());
+  const std::span<double> rel(lag_relative_.data(), std::min(n, lag_relative_.size()));
   for (std::size_t i = 0; i < rel.size(); ++i) rel[i] = lw.upstream_rpm[i] - lw.downstream_rpm[i];
   estimate::LagWindow g;
   g.relative_rpm = rel;

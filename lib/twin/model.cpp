@@ -93,15 +93,18 @@ void Model::configure(const VehicleParams& params, int gear) {
   local_rate_[lash_diff] = local_rate(p_.differential.stiffness_nm_per_rad, j_prop * ifd_ * ifd_, j_ring);
   local_rate_[lash_chain] = local_rate(p_.awd.chain_stiffness_nm_per_rad, j_tos, j_fprop);
   local_rate_[lash_front_diff] = local_rate(p_.awd.front_diff_stiffness_nm_per_rad, j_fprop * ifd_f_ * ifd_f_, j_fring);
-  local_rate_[lash_count] = local_rate(p_.half_shaft.stiffness_nm_per_rad, 0.5 * j_ring, p_.wheel.inertia_kgm2);
+  const double j_rim = (1.0 - p_.tire.belt_inertia_fraction) * p_.wheel.inertia_kgm2;
+  const double j_belt = p_.tire.belt_inertia_fraction * p_.wheel.inertia_kgm2;
+  local_rate_[lash_count] = local_rate(p_.half_shaft.stiffness_nm_per_rad, 0.5 * j_ring, j_rim);
   local_rate_[lash_count + 1] =
       local_rate(p_.awd.front_half_shaft_stiffness_nm_per_rad, 0.5 * j_fring, p_.awd.front_wheel_inertia_kgm2);
   if (!awd_) local_rate_[lash_chain] = local_rate_[lash_front_diff] = local_rate_[lash_count + 1] = 0.0;
-  const double j_rim = (1.0 - p_.tire.belt_inertia_fraction) * p_.wheel.inertia_kgm2;
-  const double j_belt = p_.tire.belt_inertia_fraction * p_.wheel.inertia_kgm2;
   k_sw_ = belt_ ? p_.tire.sidewall_stiffness_nm_per_rad : 0.0;
   c_sw_ = belt_ ? local_damping(k_sw_, p_.tire.sidewall_damping_ratio, j_rim, j_belt) : 0.0;
-  local_rate_[lash_count + 2] = belt_ ? local_rate(k_sw_, j_rim, j_belt) : 0.0;
+  // The rim also hangs on its half shaft: the sidewall's rate with that spring added on the rim
+  // (an upper bound of the rim-belt mode, which is what the step-size check needs).
+  local_rate_[lash_count + 2] =
+      belt_ ? std::sqrt((p_.half_shaft.stiffness_nm_per_rad + k_sw_) / j_rim + k_sw_ / j_belt) : 0.0;
 
   const auto& dmp = p_.torque_converter.damper;
   const double damper_coast = asym ? dmp.coast_stiffness_ratio : 1.0;
@@ -124,6 +127,8 @@ void Model::configure(const VehicleParams& params, int gear) {
   capacity_.y[capacity_.n - 1] = 0.0;
 
   k_hs_ = p_.half_shaft.stiffness_nm_per_rad;
+  // With the belt on, the shaft keeps the damper coefficient of the lumped wheel (a property of the
+  // shaft, not of how the wheel is modelled).
   c_hs_ = local_damping(k_hs_, p_.half_shaft.damping_ratio, 0.5 * j_ring, p_.wheel.inertia_kgm2);
   k_fhs_ = p_.awd.front_half_shaft_stiffness_nm_per_rad;
   c_fhs_ = local_damping(k_fhs_, p_.half_shaft.damping_ratio, 0.5 * j_fring, p_.awd.front_wheel_inertia_kgm2);

@@ -33,6 +33,7 @@ const std::string source_dir = DRIVELINE_SOURCE_DIR;
 std::string analyzer(bool compensate) {
   std::string text = read_file(source_dir + "/config/analyzer.yaml");
   text = replace_all(text, "dbc: ../dbc/", "dbc: " + source_dir + "/dbc/");
+  REQUIRE(text.find("estimate_lag: false") != std::string::npos);
   text = replace_all(text, "estimate_lag: false", "estimate_lag: true");
   const std::string bridge = "signal: PropShaftTorque, latency_s: 0.004}";
   REQUIRE(text.find(bridge) != std::string::npos);

@@ -65,6 +65,7 @@ void make_finer(twin::VehicleParams& v, bool calibrated = true) {
   v.tire.belt_inertia_fraction = 0.45;
   if (!calibrated) return;
   const double k_lumped = v.half_shaft.stiffness_nm_per_rad;
+  REQUIRE(v.tire.sidewall_stiffness_nm_per_rad > 2.0 * k_lumped);
   v.half_shaft.stiffness_nm_per_rad = 1.0 / (1.0 / k_lumped - 1.0 / v.tire.sidewall_stiffness_nm_per_rad);
 }
 
@@ -332,13 +333,15 @@ TEST_CASE("model form: the finer structure is visible in the replay") {
   const explain::Replayer rp = explain::Replayer::from_frames(frames, "finer", analyzer());
   const auto own = explain::fit_over_events(rp.replay(finer));
   const auto lumped = explain::fit_over_events(rp.replay(vehicle()));
-  double worst_ratio = 0.0;
   for (std::size_t i = 0; i < explain::trace_count; ++i) {
     const auto t = static_cast<explain::Trace>(i);
     if (own[i].samples == 0) continue;
     std::printf("model form: %-16s NRMSE own %.5f lumped %.5f\n", explain::trace_name(t).data(), own[i].nrmse,
                 lumped[i].nrmse);
-    worst_ratio = std::max(worst_ratio, lumped[i].nrmse / own[i].nrmse);
   }
-  CHECK(worst_ratio > 1.5);
+  // The rim's speed is where the belt shows (the ABS ring turns with the rim).
+  const auto w = static_cast<std::size_t>(explain::Trace::wheel_rpm);
+  REQUIRE(own[w].samples > 0);
+  REQUIRE(own[w].nrmse > 0.0);
+  CHECK(lumped[w].nrmse > 1.5 * own[w].nrmse);
 }

@@ -88,7 +88,8 @@ TEST_CASE("the wheel modes sit at their closed forms, and the belt adds the rim-
   const std::vector<Mode> lumped = modes(linearise(twin_test::vehicle(), 4, v_mps, t_nm));
   INFO("closed forms: lumped " << lumped_hz << " Hz, rim-belt " << low_hz << " and " << high_hz << " Hz");
   CHECK(rel(nearest(lumped, lumped_hz), lumped_hz) < 0.1);
-  CHECK(rel(nearest(belt, low_hz), low_hz) < 0.1);
+  CHECK(rel(nearest(belt, low_hz), low_hz) < 0.03);
+  CHECK(nearest(belt, low_hz) < nearest(lumped, lumped_hz));
   CHECK(rel(nearest(belt, high_hz), high_hz) < 0.05);
   // The sidewall mode is the belt's own: the lumped twin's wheels have nothing near it.
   CHECK(rel(nearest(lumped, high_hz), high_hz) > 0.2);
@@ -120,6 +121,14 @@ TEST_CASE("the rigid-ring twin starts in equilibrium and keeps the vehicle's tot
   b.initialise(v, t_eng);
   const double twist0 = b.state()[dof_wheel_rl] - b.state()[dof_belt_rl];
   CHECK(twist0 * belt.tire.sidewall_stiffness_nm_per_rad == Approx(0.5 * road_n * belt.tire.rolling_radius_m));
+  // At t = 0 the rim and the belt carry no net torque: the sidewall passes the half shaft's on.
+  StateVec f{};
+  StepInputs in;
+  in.cmd_start_nm = t_eng;
+  m.forces(0.0, m.quasi_static(v, t_eng), in, f, nullptr);
+  const double t_half0 = 0.5 * road_n * belt.tire.rolling_radius_m;
+  CHECK(std::abs(f[vel(dof_wheel_rl)]) < 1e-6 * t_half0);
+  CHECK(std::abs(f[vel(dof_belt_rl)]) < 1e-6 * t_half0);
   b.advance(0.5);
   // The spin losses the cruise torque leaves out slow the vehicle a little: the sidewall then
   // carries the half shaft's torque less the rim's share of that deceleration.
