@@ -588,7 +588,6 @@ Pipeline::FitFlags Pipeline::fit(const detect::EventWindow& w, EventResult& r) n
   FitFlags f;
   run_shuffle(w, r, f);
   run_lash(w, r, f);
-  run_lag(w, r, f);
   return f;
 }
 
@@ -683,15 +682,16 @@ void Pipeline::run_lash(const detect::EventWindow& w, EventResult& r, FitFlags& 
   }
   r.lash = lash_.estimate(lw);
   r.lash_run = true;
+  run_lag(lw, r, f);
 }
 
 // The lash fit's traverse, from the coast contact's end to the drive contact's start, is where
-// the free play is crossed: the lag estimate masks it (with its guard) and reads the rest.
-void Pipeline::run_lag(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept {
-  if (!config_.alignment.estimate_lag || !r.lash_run) return;
+// the free play is crossed: the lag estimate masks it (with its guard) and reads the rest of the
+// very window the lash fit read.
+void Pipeline::run_lag(const estimate::LashWindow& lw, EventResult& r, FitFlags& f) noexcept {
+  if (!config_.alignment.estimate_lag) return;
   const estimate::LashEstimate& l = r.lash;
-  estimate::LashWindow lw;
-  if (l.coast.size() == 0 || l.drive.size() == 0 || !lash_window(config_, w, r, lash_torque_, lw)) {
+  if (l.coast.size() == 0 || l.drive.size() == 0) {
     f.lag_skipped = true;
     return;
   }

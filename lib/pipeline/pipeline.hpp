@@ -412,7 +412,7 @@ class Pipeline {
   void run_shuffle(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept;
   [[nodiscard]] estimate::ShuffleEstimate estimate_shuffle(const detect::EventWindow& w, ShuffleSignal s) noexcept;
   void run_lash(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept;
-  void run_lag(const detect::EventWindow& w, EventResult& r, FitFlags& f) noexcept;
+  void run_lag(const estimate::LashWindow& lw, EventResult& r, FitFlags& f) noexcept;
   [[nodiscard]] AlignmentDiagnostics alignment() const noexcept;
   void peak_hold(EventResult& r) const noexcept;
 

@@ -53,6 +53,7 @@ struct Case {
   std::string calibration = "normal";
   bool finer_twin = false;  // the truth's rear tires as rigid rings (see make_finer)
   bool finer_calibrated = true;
+  bool perturbed = true;  // the calibration error of perturb() on the truth
 };
 
 // The model-form control's truth: the same vehicle modelled finer. Each rear tire's belt (45 % of
@@ -71,7 +72,7 @@ void make_finer(twin::VehicleParams& v, bool calibrated = true) {
 
 std::vector<can::CanFrame> record(const Case& c) {
   twin::VehicleParams truth = vehicle();
-  perturb(truth);
+  if (c.perturbed) perturb(truth);
   for (const std::string& e : c.off) twin::set_param(truth, "effects." + e, 1.0);
   for (const auto& [key, value] : c.on) twin::set_param(truth, key, value);
   if (c.finer_twin) make_finer(truth, c.finer_calibrated);
@@ -322,14 +323,13 @@ TEST_CASE("model form: a finer twin with nothing missing is no significant misma
 // channel by well over that channel's noise-level misfit. Without perturbation, so the difference
 // is the model form alone.
 TEST_CASE("model form: the finer structure is visible in the replay") {
+  Case c;
+  c.name = "finer";
+  c.finer_twin = true;
+  c.perturbed = false;
+  const std::vector<can::CanFrame> frames = record(c);
   twin::VehicleParams finer = vehicle();
   make_finer(finer);
-  const std::string text =
-      "name: finer\nduration_s: 40\nstart_speed_kph: 73\nseed: 11\ncalibration: normal\n" + Case{}.procedure;
-  const twin::ScenarioRun scen = twin::load_scenario_text(text, "finer.yaml", finer);
-  twin::Recorder rec(scen, analyzer().dbc);
-  std::vector<can::CanFrame> frames;
-  (void)rec.run([&](const can::CanFrame& f) { frames.push_back(f); });
   const explain::Replayer rp = explain::Replayer::from_frames(frames, "finer", analyzer());
   const auto own = explain::fit_over_events(rp.replay(finer));
   const auto lumped = explain::fit_over_events(rp.replay(vehicle()));
