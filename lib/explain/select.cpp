@@ -580,29 +580,45 @@ std::vector<Subset> subsets(const Misfit& m, const std::vector<ReplayEvent>& eve
   return out;
 }
 
+// Each effect parameter refitted alone on each subset, the others held; the fits are independent,
+// so they run in parallel (one-parameter fits are serial inside).
 void check_consistency(Search& s, const Current& cur, Selection& sel) {
   const std::size_t ne = cur.model.effect_param_count();
-  for (const Subset& sub : subsets(s.misfit, s.replayer->events())) {
-    Misfit m = s.misfit;
+  const std::vector<Subset> subs = subsets(s.misfit, s.replayer->events());
+  std::vector<Misfit> misfits(subs.size(), s.misfit);
+  for (std::size_t k = 0; k < subs.size(); ++k) {
+    Misfit& m = misfits[k];
     m.windows.clear();
-    for (std::size_t w : sub.windows) {
+    for (std::size_t w : subs[k].windows) {
       m.windows.push_back(s.misfit.windows[w]);
       m.windows.back().heldout = false;
     }
     m.train_size = m.residual_count(false);
-    SelectOptions o = s.o;
-    o.max_evaluations = 15;
-    for (std::size_t i = 0; i < ne; ++i) {
-      const FitOutcome f = fit(cur.model, m, cur.fit.x, {i}, 1, o, true);
-      s.evaluations += f.evaluations;
-      if (!f.ok) continue;
-      const Effect* e = nullptr;
-      for (const Slot& slot : cur.model.slots) {
-        if (i >= slot.first && i < slot.first + slot.count) e = slot.effect;
-      }
-      sel.drift.push_back({e != nullptr ? std::string(e->name) : "", std::string(cur.model.specs[i].name), sub.name,
-                           f.x[i], f.sigma[i], sub.windows.size()});
+  }
+  SelectOptions o = s.o;
+  o.max_evaluations = 15;
+  struct Refit {
+    double value = nan, sigma = nan;
+    int evaluations = 0;
+    bool ok = false;
+  };
+  std::vector<Refit> fits(subs.size() * ne);  // not the FitOutcomes: each holds a whole simulation
+  parallel_for(fits.size(), s.threads, [&](std::size_t j) {
+    const FitOutcome f = fit(cur.model, misfits[j / ne], cur.fit.x, {j % ne}, 1, o, true);
+    fits[j] = {f.x[j % ne], f.sigma[j % ne], f.evaluations, f.ok};
+  });
+  for (std::size_t j = 0; j < fits.size(); ++j) {
+    const Refit& f = fits[j];
+    const std::size_t i = j % ne;
+    s.evaluations += f.evaluations;
+    if (!f.ok) continue;
+    const Effect* e = nullptr;
+    for (const Slot& slot : cur.model.slots) {
+      if (i >= slot.first && i < slot.first + slot.count) e = slot.effect;
     }
+    const Subset& sub = subs[j / ne];
+    sel.drift.push_back({e != nullptr ? std::string(e->name) : "", std::string(cur.model.specs[i].name), sub.name,
+                         f.value, f.sigma, sub.windows.size()});
   }
   for (std::size_t i = 0; i < ne; ++i) {
     const ParamSpec& p = cur.model.specs[i];

@@ -2,6 +2,8 @@
 // (explain/replay.hpp), where the residual concentrates by channel x event class x band and the
 // ROM figures side by side (explain/locate.hpp), then the search for the missing physics, its
 // rounds, findings and verdict (explain/select.hpp). --json carries all of it.
+#include <malloc.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -416,6 +418,12 @@ int run_explain(const ExplainOptions& o) {
     std::fprintf(stderr, "explain: --log is required (unless --isolability)\n");
     return exit_usage;
   }
+  // A search is a thousand replays, each building and freeing a few MB of buffers. glibc hands
+  // blocks that large back to the kernel by default (mmap/munmap, heap trim), so every replay
+  // faulted its pages in afresh: 640 000 page faults and about a tenth of the run on road60.
+  // Keeping them in the heap is the same arithmetic without the faults.
+  (void)mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  (void)mallopt(M_TRIM_THRESHOLD, 512 << 20);
   const auto start = std::chrono::steady_clock::now();
   const explain::Replayer rp = explain::Replayer::from_log(o.log_path, analyzer, replay_options(o, vehicle));
   const explain::Replay r = rp.replay(vehicle);
