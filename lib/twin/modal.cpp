@@ -1,6 +1,8 @@
 // modal.cpp — Jacobian of the twin's forces, generalized eigen-solution, mode identification.
 #include "twin/modal.hpp"
 
+#include "twin/simulator.hpp"
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -207,6 +209,64 @@ std::optional<Linearisation> linearise_open(const VehicleParams& params, int gea
   return lin;
 }
 
+TorqueLoop pedal_torque_loop(const VehicleParams& params, double pedal, double engine_rpm) {
+  Model model;
+  model.configure(params, 1);  // the map does not depend on the gear
+  constexpr double h_rpm = 0.005;
+  const double slope_nm_per_rpm =
+      (model.torque_map_nm(pedal, engine_rpm + h_rpm) - model.torque_map_nm(pedal, engine_rpm - h_rpm)) / (2.0 * h_rpm);
+  const EcuTiming ecu = ecu_timing(params);
+  return {slope_nm_per_rpm * rpm_per_rad_s, static_cast<double>(ecu.delay_ticks + 1) * ecu.period_s};
+}
+
+Linearisation close_torque_loop(const Linearisation& lin, const TorqueLoop& loop, int pade_order) {
+  if (pade_order < 1 || pade_order > 8) throw std::invalid_argument("modal analysis: Pade order outside 1..8");
+  if (!(loop.delay_s >= 0.0)) throw std::invalid_argument("modal analysis: negative torque-loop delay");
+  if (loop.gain_nm_s_per_rad == 0.0) return lin;
+  // How the command enters the forces (the lag state's input, or the engine row without a lag):
+  // the force function is affine in it, so one difference is exact.
+  StepInputs in;
+  in.cmd_start_nm = lin.x0[st_engine_torque];
+  in.clutch = lin.clutch;
+  in.clutch_torque_nm = lin.converter.clutch_torque_nm;
+  StateVec f0, f1;
+  lin.model.forces(0.0, lin.x0, in, f0, nullptr);
+  in.cmd_start_nm += 1.0;
+  lin.model.forces(0.0, lin.x0, in, f1, nullptr);
+  const auto n = static_cast<Eigen::Index>(state_count);
+  Eigen::VectorXd b(n);
+  for (Eigen::Index i = 0; i < n; ++i) b[i] = f1[static_cast<std::size_t>(i)] - f0[static_cast<std::size_t>(i)];
+
+  // Pade: N(σ) = Σ c_k (-σ)^k over D(σ) = Σ c_k σ^k, σ = τ s, c_k = (2n-k)! n! / ((2n)! k! (n-k)!).
+  const int m = pade_order;
+  std::vector<double> c(static_cast<std::size_t>(m) + 1, 1.0);
+  for (int k = 1; k <= m; ++k) {
+    c[static_cast<std::size_t>(k)] = c[static_cast<std::size_t>(k) - 1] * (m - k + 1) / (k * (2.0 * m - k + 1));
+  }
+  // Controllable form in σ: z_i' = z_(i+1), z_m' = -Σ a_k z_(k+1) + u (a_k = c_k / c_m), and
+  // y = Σ (b_k - d a_k) z_(k+1) + d u, b_k = (-1)^k a_k, d = (-1)^m; d/dt = d/dσ / τ.
+  const double tau = std::max(loop.delay_s, 1e-6);
+  const double d = m % 2 == 0 ? 1.0 : -1.0;
+  Linearisation out = lin;
+  const Eigen::Index mm = m;
+  out.a = Eigen::MatrixXd::Zero(n + mm, n + mm);
+  out.e = Eigen::MatrixXd::Identity(n + mm, n + mm);
+  out.a.topLeftCorner(n, n) = lin.a;
+  out.e.topLeftCorner(n, n) = lin.e;
+  const auto we = static_cast<Eigen::Index>(vel(dof_engine));
+  const double g = loop.gain_nm_s_per_rad;
+  for (Eigen::Index i = 0; i + 1 < mm; ++i) out.a(n + i, n + i + 1) = 1.0 / tau;
+  for (Eigen::Index k = 0; k < mm; ++k) {
+    const double a_k = c[static_cast<std::size_t>(k)] / c[static_cast<std::size_t>(m)];
+    const double b_k = (k % 2 == 0 ? 1.0 : -1.0) * a_k;
+    out.a(n + mm - 1, n + k) = -a_k / tau;
+    out.a.col(n + k).head(n) += g * (b_k - d * a_k) * b;
+  }
+  out.a(n + mm - 1, we) += 1.0 / tau;
+  out.a.col(we).head(n) += g * d * b;
+  return out;
+}
+
 std::vector<EigenPair> oscillatory_eigenpairs(const Eigen::MatrixXd& a, const Eigen::MatrixXd& e) {
   Eigen::GeneralizedEigenSolver<Eigen::MatrixXd> solver(a, e, true);
   if (solver.info() != Eigen::Success) throw std::runtime_error("modal analysis: the eigen-solver did not converge");
@@ -288,6 +348,22 @@ GearModes gear_modes(const VehicleParams& params, int gear, double speed_mps) {
     if (const auto m = find_mode(drive, ModeKind::diff_pitch)) g.diff_pitch_hz = m->damped_freq_hz;
   }
   return g;
+}
+
+std::optional<EventShuffle> event_shuffle(const VehicleParams& params, const EventPoint& at, int pade_order) {
+  std::optional<Linearisation> lin;
+  if (at.locked) {
+    lin = linearise(params, at.gear, at.speed_mps, at.engine_torque_nm);
+  } else {
+    lin = linearise_open(params, at.gear, at.speed_mps, at.engine_torque_nm, at.clutch_torque_nm);
+  }
+  if (!lin) return std::nullopt;
+  const double rpm = lin->x0[vel(dof_engine)] * rpm_per_rad_s;
+  const TorqueLoop loop = at.on_pedal ? pedal_torque_loop(params, at.pedal, rpm) : TorqueLoop{};
+  const std::optional<Mode> m = find_mode(modes(close_torque_loop(*lin, loop, pade_order)),
+                                          at.locked ? ModeKind::shuffle : ModeKind::open_shuffle);
+  if (!m) return std::nullopt;
+  return EventShuffle{*m, loop, rpm};
 }
 
 nlohmann::ordered_json mode_json(const Mode& m, const Model& model) {

@@ -65,6 +65,26 @@
 // (lock-up not scheduled, or released). A slipping event is not that point: its clutch torque
 // grows as the capacity builds, and the clutch relocks when the slip crosses zero.
 //
+// The ECU's torque loop (close_torque_loop). The linearisations above hold the engine torque
+// command constant: an open-loop engine. On the pedal the twin never drives one: every ECU task
+// requests map(pedal, engine speed), so where the map is steep (full load 350 -> 520 Nm from 1000
+// to 1500 rpm) the engine speed's own oscillation feeds back into the torque, through the
+// transport delay and the build-up lag. Linearised, the request is g dω_e with g = ∂map/∂ω_e at
+// (pedal, engine speed), and it reaches the plant τ = (delay ticks + 1) ECU periods after the
+// ECU sampled the speed: the delay line holds it delay-ticks periods, and the plant receives it as
+// a ramp over the next period (a linear interpolation of the samples, which has no phase of its
+// own beyond that period; its sinc² magnitude, 0.992 at 5 Hz and 10 ms, is left out, as is the
+// aliasing of the 100 Hz sampling). The delay enters as a Padé approximant e^(-sτ) ≈ N(-τs)/N(τs)
+// of order n, realised in controllable form in the time scale τ (entries ~ c_k/c_n/τ, a few
+// thousand 1/s, instead of τ^-n) and appended to the state. Orders 1 to 6 move the 5th-gear
+// tip-in at 35 km/h by less than 0.01 % (4.880 Hz against 5.002 open-loop); 4 is the default.
+// A simulated pedal step there (120 -> 150 Nm, 33 km/h, 1180 rpm) rings at 4.840 Hz, the closed
+// loop says 4.844 and the open loop 5.002 (tests/twin/test_torque_loop.cpp).
+// The ramp limiter is transparent to small motions around its settled point, and a torque demand
+// or request (profiles) bypasses the map: no loop (g = 0), and g = 0 returns the open-loop
+// linearisation unchanged. A slipping clutch's capacity also follows the request (through the
+// apply lag); that second path is left out.
+//
 // Limits: the converter curves are piecewise linear in the speed ratio, and the linearisation
 // takes the slope of the segment it sits on. Near a breakpoint the result jumps with speed:
 // 3rd-gear coast sits at ratio 0.9796 at 72 km/h, just under the 0.98 point, and past it at
@@ -119,6 +139,19 @@ struct Linearisation {
 [[nodiscard]] std::optional<Linearisation> linearise_open(const VehicleParams& params, int gear, double speed_mps,
                                                           double engine_torque_nm, double clutch_torque_nm = 0.0);
 
+// An engine-speed change reaches the ECU's torque command as gain x change, delay_s later.
+struct TorqueLoop {
+  double gain_nm_s_per_rad = 0.0;  // ∂ map / ∂ engine speed at the operating point
+  double delay_s = 0.0;            // the ECU samples the speed -> the command reaches the plant
+};
+// The loop on the pedal at (pedal, engine speed): the map's slope there (a central difference
+// across 0.01 rpm, so the slope of the segment it sits on) and the ECU's delay (see above).
+[[nodiscard]] TorqueLoop pedal_torque_loop(const VehicleParams& params, double pedal, double engine_rpm);
+// lin with that loop closed: A and E gain pade_order states of the delay's Padé approximant,
+// appended after the model's state (modes() reads only the model's part of each eigenvector).
+// Throws std::invalid_argument for an order outside 1..8 or a negative delay.
+[[nodiscard]] Linearisation close_torque_loop(const Linearisation& lin, const TorqueLoop& loop, int pade_order = 4);
+
 // The generalized eigen-problem A v = λ E v: every complex pair with Im λ > 0 (one of each pair),
 // with its eigenvector. Throws std::runtime_error if the solver fails.
 struct EigenPair {
@@ -161,6 +194,26 @@ struct GearModes {
 // Throws std::runtime_error when no locked shuffle mode is found.
 [[nodiscard]] GearModes gear_modes(const VehicleParams& params, int gear);
 [[nodiscard]] GearModes gear_modes(const VehicleParams& params, int gear, double speed_mps);
+
+// One event's operating point: the steady state just after its pedal change (recorder.cpp).
+struct EventPoint {
+  int gear = 3;
+  double speed_mps = 0.0;
+  double engine_torque_nm = 0.0;  // the settled request
+  double pedal = 0.0;
+  bool on_pedal = true;           // false: a torque demand or request, no map in the loop
+  bool locked = true;             // the lock-up state the analyzer files the event under
+  double clutch_torque_nm = 0.0;  // not locked: what a slipping clutch carries (0: open)
+};
+struct EventShuffle {
+  Mode mode;          // locked: ModeKind::shuffle, else ModeKind::open_shuffle
+  TorqueLoop loop;    // the loop closed (gain 0 off the pedal)
+  double engine_rpm;  // at the linearisation point
+};
+// The shuffle at that point with the ECU's torque loop closed. None when the open point or its
+// shuffle does not exist (see linearise_open, find_mode).
+[[nodiscard]] std::optional<EventShuffle> event_shuffle(const VehicleParams& params, const EventPoint& at,
+                                                        int pade_order = 4);
 
 // {"gears": {"3": {"ti": {...}, "to": {...}, "ti_open": {...}, "to_open": {...}, "body_hz": ...,
 //  "pp_pitch_hz": ..., "diff_pitch_hz": ...}}}; a mode is {"freq_hz", "damped_freq_hz", "zeta",

@@ -21,6 +21,14 @@ double sign_of(double v) noexcept { return v >= 0.0 ? 1.0 : -1.0; }
 
 }  // namespace
 
+EcuTiming ecu_timing(const VehicleParams& params) noexcept {
+  const double h = params.integration.step_s;
+  EcuTiming t;
+  t.period_s = h * static_cast<double>(std::max<long>(1, std::lround(params.ecu.period_s / h)));
+  t.delay_ticks = params.effects.torque_delay ? ticks_for(params.engine.torque_delay_s, t.period_s) : 0;
+  return t;
+}
+
 Simulator::Simulator(const VehicleParams& params, int gear, CalibrationKind calibration)
     : params_(params), calibration_(calibration) {
   model_.configure(params_, gear);
@@ -28,7 +36,7 @@ Simulator::Simulator(const VehicleParams& params, int gear, CalibrationKind cali
   check_step();
   steps_per_tick_ = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(params_.ecu.period_s / h_)));
   const double period = ecu_period_s();
-  delay_ticks_ = params_.effects.torque_delay ? ticks_for(params_.engine.torque_delay_s, period) : 0;
+  delay_ticks_ = ecu_timing(params_).delay_ticks;
   can_ticks_ = ticks_for(params_.engine.can_torque_delay_s, period);
   initialise(20.0, 0.0);
 }

@@ -70,6 +70,14 @@ struct Observables {
   std::array<LashObservation, lash_count> lash{};
 };
 
+// The ECU task as the Simulator runs it: its period (a whole number of integration steps) and the
+// transport delay of its torque request in whole periods (0 with effects.torque_delay off).
+struct EcuTiming {
+  double period_s = 0.01;
+  std::size_t delay_ticks = 0;
+};
+[[nodiscard]] EcuTiming ecu_timing(const VehicleParams& params) noexcept;
+
 class Simulator {
  public:
   static constexpr std::size_t max_delay_ticks = 63;
