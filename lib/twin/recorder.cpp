@@ -178,6 +178,44 @@ double first_slot_s(double slot_s, double cycle_s) noexcept {
 // Shafts with a tone wheel, in the order of the sensors array.
 enum Wheel : std::size_t { w_engine, w_tis, w_tos, w_diff, w_rl, w_rr, w_fl, w_fr, wheel_count };
 
+// What an event's truth needs from the run, once per ECU task: where the ECU's request stands
+// and the state the analyzer will see.
+struct EcuSample {
+  double t_s = 0.0;
+  double speed_mps = 0.0;
+  double pedal = 0.0;
+  bool on_pedal = true;
+  double request_nm = 0.0;  // the map's (or the demand's) request
+  double limited_nm = 0.0;  // the ramp limiter's output
+  bool locked = true;
+  double clutch_torque_nm = 0.0;  // slipping: kinetic_ratio x capacity with the slip's sign
+};
+
+// The sample an event's truth is linearised at, where the analyzer's free decay begins: the
+// first ECU task after the event at which the pedal has stopped and the ramp limiter has reached
+// the request, plus settle_s for the delay and the lag to pass it on (2 s after the event if that
+// never happens), and then, if the lock-up clutch slips there, the first task at which it has
+// locked again, within relock_s (else it stays an open-clutch point). Null without samples.
+const EcuSample* event_sample(const std::vector<EcuSample>& ticks, double event_t_s) {
+  constexpr double settle_s = 0.1, give_up_s = 2.0, relock_s = 1.5;
+  auto it =
+      std::lower_bound(ticks.begin(), ticks.end(), event_t_s, [](const EcuSample& a, double t) { return a.t_s < t; });
+  if (it == ticks.end()) return ticks.empty() ? nullptr : &ticks.back();
+  double settled_s = event_t_s + give_up_s;
+  for (auto k = std::next(it); k != ticks.end() && k->t_s < event_t_s + give_up_s; ++k) {
+    if (k->pedal == std::prev(k)->pedal && std::abs(k->limited_nm - k->request_nm) <= 1.0) {
+      settled_s = k->t_s + settle_s;
+      break;
+    }
+  }
+  auto at = std::lower_bound(it, ticks.end(), settled_s, [](const EcuSample& a, double t) { return a.t_s < t; });
+  if (at == ticks.end()) return &ticks.back();
+  for (auto k = at; !at->locked && k != ticks.end() && k->t_s <= at->t_s + relock_s; ++k) {
+    if (k->locked) return &*k;
+  }
+  return &*at;
+}
+
 }  // namespace
 
 struct Recorder::Impl {
@@ -199,6 +237,7 @@ struct Recorder::Impl {
   Observables latest{};
   std::array<double, config::max_gears> gear_speed_sum{};  // for the truth: mean speed driven per gear
   std::array<double, config::max_gears> gear_speed_n{};
+  std::vector<EcuSample> ecu_samples;  // reserved for the whole run
   std::uint64_t clamped = 0, unbound = 0;
   bool ran = false;
 
@@ -217,6 +256,22 @@ struct Recorder::Impl {
     const auto& s = run.params.sensors;
     prop_torque.configure(s.prop_torque_bandwidth_hz, s.prop_torque_noise_nm, s.prop_torque_resolution_nm);
     seat_accel.configure(s.seat_accel_bandwidth_hz, s.seat_accel_noise_mps2, s.seat_accel_resolution_mps2);
+  }
+
+  // After the step that ran the ECU task of command c (issued at t_s).
+  void sample_ecu(double t_s, const DriverCommand& c) {
+    const Observables o = sim.observe();
+    EcuSample e;
+    e.t_s = t_s;
+    e.speed_mps = o.vehicle_speed_mps;
+    e.on_pedal = !c.torque_mode && !c.request_mode;
+    e.pedal = e.on_pedal ? c.pedal : 0.0;
+    e.request_nm = e.on_pedal ? sim.model().torque_map_nm(c.pedal, o.engine_rpm) : c.torque_nm;
+    e.limited_nm = o.torque_request_nm;
+    e.locked = o.clutch == ClutchMode::locked;
+    const double friction_nm = run.params.torque_converter.lockup.kinetic_ratio * o.lockup_capacity_nm;
+    e.clutch_torque_nm = e.locked ? 0.0 : (o.slip_rpm >= 0.0 ? friction_nm : -friction_nm);
+    if (ecu_samples.size() < ecu_samples.capacity()) ecu_samples.push_back(e);
   }
 
   void configure_wheels(const SensorsSection& s) {
@@ -554,6 +609,8 @@ RecordingStats Recorder::run(const Sink& sink) {
   RecordingStats stats;
   const double x0 = sim.state()[dof_chassis];
   const auto n_steps = static_cast<std::uint64_t>(std::llround(im.run.scenario.duration_s / h));
+  im.ecu_samples.clear();
+  im.ecu_samples.reserve(n_steps / steps_per_tick + 2);
   double next_due_s = 0.0;
   auto a0 = im.angles();
   auto a_step = a0;
@@ -563,14 +620,16 @@ RecordingStats Recorder::run(const Sink& sink) {
   double t_wheel = sim.time_s();
   for (std::uint64_t n = 0; n < n_steps; ++n) {
     const double t0 = sim.time_s();
-    if (to_tick-- == 0) {
+    const bool tick = to_tick-- == 0;
+    DriverCommand c;
+    if (tick) {
       to_tick = steps_per_tick - 1;
-      const DriverCommand c =
-          im.driver.update(t0, ecu_dt, sim.state()[vel(dof_chassis)], sim.state()[dof_chassis] - x0);
+      c = im.driver.update(t0, ecu_dt, sim.state()[vel(dof_chassis)], sim.state()[dof_chassis] - x0);
       apply_command(sim, c);
     }
     if (instant_bridge) im.observe_bridge_start(t0, h);
     sim.step();
+    if (tick) im.sample_ecu(t0, c);
     const double t1 = sim.time_s();
     if (im.any_counting) im.count_step(t0, t1, a_step);
     // Edge-timed tone wheels every `steps_per_wheel` steps: edge times are interpolated in angle,
@@ -627,6 +686,42 @@ RecordingStats Recorder::run(const Sink& sink) {
   return stats;
 }
 
+namespace {
+
+// An event with its operating point and its own shuffle there, the ECU's torque loop closed
+// (modal.hpp): the mode the analyzer measures for it, under the lock-up state it files it under.
+nlohmann::ordered_json event_truth(const VehicleParams& p, const DriveEvent& e, const std::vector<EcuSample>& ticks) {
+  const auto round_to = [](double v, double per_unit) { return std::round(v * per_unit) / per_unit; };
+  nlohmann::ordered_json j = {{"type", event_name(e.type)}, {"t_s", round_to(e.t_s, 1e4)}, {"gear", e.gear}};
+  const EcuSample* s = event_sample(ticks, e.t_s);
+  if (s == nullptr) return j;
+  EventPoint at;
+  at.gear = e.gear;
+  at.speed_mps = s->speed_mps;
+  at.engine_torque_nm = s->limited_nm;
+  at.pedal = s->pedal;
+  at.on_pedal = s->on_pedal;
+  at.locked = s->locked;
+  // The linearisation takes a slipping clutch as carrying a part of the engine torque; at the
+  // sampled instant its friction can exceed it (it is about to lock) or oppose it.
+  at.clutch_torque_nm =
+      std::clamp(s->clutch_torque_nm, std::min(0.0, at.engine_torque_nm), std::max(0.0, at.engine_torque_nm));
+  const std::optional<EventShuffle> m = event_shuffle(p, at);
+  j["lockup"] = at.locked ? "locked" : "open";
+  j["point_t_s"] = round_to(s->t_s, 1e4);
+  j["speed_kph"] = round_to(at.speed_mps * 3.6, 1e3);
+  j["pedal"] = round_to(at.pedal, 1e4);
+  j["engine_torque_nm"] = round_to(at.engine_torque_nm, 1e2);
+  j["clutch_torque_nm"] = round_to(at.clutch_torque_nm, 1e2);
+  j["engine_rpm"] = m ? nlohmann::ordered_json(round_to(m->engine_rpm, 1e2)) : nlohmann::ordered_json(nullptr);
+  j["map_gain_nm_per_rpm"] = m ? nlohmann::ordered_json(m->loop.gain_nm_s_per_rad / rpm_per_rad_s) : nullptr;
+  j["shuffle_freq_hz"] = m ? nlohmann::ordered_json(m->mode.damped_freq_hz) : nullptr;
+  j["shuffle_zeta"] = m ? nlohmann::ordered_json(m->mode.zeta) : nullptr;
+  return j;
+}
+
+}  // namespace
+
 nlohmann::ordered_json Recorder::truth() const {
   const Impl& im = *impl_;
   const VehicleParams& p = im.run.params;
@@ -657,9 +752,7 @@ nlohmann::ordered_json Recorder::truth() const {
                                 {"to_open_zeta", open(m.to_open, true)}};
   }
   nlohmann::ordered_json events = nlohmann::ordered_json::array();
-  for (const DriveEvent& e : im.driver.events()) {
-    events.push_back({{"type", event_name(e.type)}, {"t_s", std::round(e.t_s * 1e4) / 1e4}, {"gear", e.gear}});
-  }
+  for (const DriveEvent& e : im.driver.events()) events.push_back(event_truth(p, e, im.ecu_samples));
   return {{"vehicle", p.vehicle.name},
           {"effects", effects},
           {"overrides", im.run.overrides},

@@ -14,14 +14,22 @@
 // The truth is what the twin knows and a test wants to compare an analyser against:
 //   {"vehicle": name, "effects": {...}, "overrides": {...}, "gears": {"3": {"ti_freq_hz", "to_freq_hz", "ti_zeta",
 //    "to_zeta", "lash_deg", "ti_open_freq_hz", "to_open_freq_hz", "ti_open_zeta", "to_open_zeta"}},
-//    "events": [{"type": "TI"|"TO"|"SB", "t_s", "gear"}]}
+//    "events": [{"type": "TI"|"TO"|"SB", "t_s", "gear", "lockup", "point_t_s", "speed_kph", "pedal",
+//                "engine_torque_nm", "clutch_torque_nm", "engine_rpm", "map_gain_nm_per_rpm",
+//                "shuffle_freq_hz", "shuffle_zeta"}]}
 // with damped frequencies and damping from the linearisation at the mean speed driven in that gear
 // (params.linearisation torques; lock-up locked, and for the *_open keys lock-up open with the
 // converter slipping, null if that point has no shuffle mode, see modal.hpp) and the total
 // rear-path lash reflected to the TIS plane. The open keys describe the vehicle whether or not
 // the scenario ever opens its clutch. "effects" are the effective switches (the vehicle file's, with
 // the scenario's overrides), "overrides" what the scenario set (ScenarioRun::overrides). Event times are seconds from
-// the start of the recording (the first frame's timestamp is the epoch).
+// the start of the recording (the first frame's timestamp is the epoch). Each event also carries
+// its own operating point, the steady state just after its pedal change (point_t_s: the first ECU
+// task at which the pedal has stopped and the ramp limiter reached the request, + 0.1 s, then the
+// clutch's relock if it slips there and locks within 1.5 s, as the analyzer's free decay waits
+// for), the lock-up state there ("locked" | "open": open or slipping), its own damped shuffle frequency
+// and damping at that point with the ECU's torque loop closed (modal.hpp, event_shuffle); null
+// where that mode does not exist.
 #pragma once
 
 #include <cstdint>

@@ -367,3 +367,51 @@ TEST_CASE("lash per gear within 10 % of the twin's total rear-path lash (2WD)", 
     }
   }
 }
+
+TEST_CASE("mixed drive: every (gear, TI/TO, lock-up state) ROM bucket within 2 % of its own events' truth",
+          "[analyze][accuracy]") {
+  // Its tip-ins run at 35-48 km/h and 1240-1900 rpm on the pedal, where the torque map is steep:
+  // held against the per-gear truth (72 km/h, open-loop engine) 6th-gear TI was 3.3 % low. Each
+  // event's truth is its own operating point with the ECU's torque loop closed (modal.hpp).
+  const Result& r = analysed("mixed_drive");
+  const json& truth = r.truth["events"];
+  // The truth event an analyzer event found (same type, nearest within 0.2 s), or null.
+  const auto truth_of = [&](const json& e) -> const json* {
+    const json* best = nullptr;
+    double best_d = 0.2;
+    for (const auto& t : truth) {
+      const double d = std::abs(t["t_s"].get<double>() - e["t_s"].get<double>());
+      if (t["type"] == e["type"] && d < best_d) {
+        best_d = d;
+        best = &t;
+      }
+    }
+    return best;
+  };
+  int buckets = 0;
+  for (const auto& [gear, rom] : r.out["rom"].items()) {
+    for (const std::string key : {"ti", "to", "ti_open", "to_open"}) {
+      if (!rom[key]["freq_hz"].is_number()) continue;
+      const bool open = key.ends_with("_open");
+      const std::string type = key.starts_with("ti") ? "TI" : "TO";
+      std::vector<double> own;
+      for (const auto& e : r.out["events"]) {
+        if (e["type"] != type || e["gear"] != std::stoi(gear) || !e["freq_hz"].is_number()) continue;
+        if ((e["lockup"] == "open") != open) continue;
+        const json* t = truth_of(e);
+        INFO("gear " << gear << " " << key << " event at " << e["t_s"]);
+        REQUIRE(t != nullptr);
+        REQUIRE((*t)["shuffle_freq_hz"].is_number());
+        CHECK((*t)["lockup"] == e["lockup"]);  // the twin files it where the analyzer does
+        own.push_back((*t)["shuffle_freq_hz"].get<double>());
+      }
+      REQUIRE(!own.empty());
+      const double f = rom[key]["freq_hz"].get<double>(), tf = median(own);
+      INFO("gear " << gear << " " << key << ": ROM " << f << " Hz, own truth " << tf << " Hz over " << own.size()
+                   << " events (" << 100.0 * (f - tf) / tf << " %)");
+      CHECK(std::abs(f - tf) <= 0.02 * tf);
+      ++buckets;
+    }
+  }
+  CHECK(buckets >= 8);  // TI and TO in each of gears 3-6
+}

@@ -294,7 +294,16 @@ TEST_CASE("the truth file has exactly the issue's layout", "[twin][recording]") 
   for (const auto& e : t["events"]) {
     std::set<std::string> ek;
     for (const auto& [k, x] : e.items()) ek.insert(k);
-    CHECK(ek == std::set<std::string>{"type", "t_s", "gear"});
+    // The three keys, then the event's own operating point and shuffle (recorder.hpp).
+    CHECK(ek == std::set<std::string>{"type", "t_s", "gear", "lockup", "point_t_s", "speed_kph", "pedal",
+                                      "engine_torque_nm", "clutch_torque_nm", "engine_rpm", "map_gain_nm_per_rpm",
+                                      "shuffle_freq_hz", "shuffle_zeta"});
+    CHECK((e["lockup"] == "locked" || e["lockup"] == "open"));
+    CHECK(e["point_t_s"].get<double>() > e["t_s"].get<double>());
+    REQUIRE(e["shuffle_freq_hz"].is_number());
+    CHECK(e["shuffle_freq_hz"].get<double>() > 2.0);
+    CHECK(e["shuffle_freq_hz"].get<double>() < 12.0);
+    CHECK(e["shuffle_zeta"].get<double>() > 0.0);
     CHECK(e["t_s"].get<double>() >= prev);
     prev = e["t_s"].get<double>();
     gears_seen.insert(e["gear"].get<int>());

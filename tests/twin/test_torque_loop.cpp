@@ -154,10 +154,9 @@ TEST_CASE("torque loop: a pedal step on the steep map rings at the closed-loop s
   const auto closed = event_shuffle(p, at);
   REQUIRE(closed);
   const Mode open = open_loop(p, at);
-  INFO("time domain " << s.osc.freq_hz << " Hz over " << s.osc.half_cycles << " half cycles at "
-                      << s.speed_mps * 3.6 << " km/h, " << closed->engine_rpm << " rpm, pedal " << s.pedal
-                      << "; closed loop " << closed->mode.damped_freq_hz << " Hz, open loop " << open.damped_freq_hz
-                      << " Hz");
+  INFO("time domain " << s.osc.freq_hz << " Hz over " << s.osc.half_cycles << " half cycles at " << s.speed_mps * 3.6
+                      << " km/h, " << closed->engine_rpm << " rpm, pedal " << s.pedal << "; closed loop "
+                      << closed->mode.damped_freq_hz << " Hz, open loop " << open.damped_freq_hz << " Hz");
   CHECK(std::abs(s.osc.freq_hz / closed->mode.damped_freq_hz - 1.0) < 0.01);
   CHECK(std::abs(s.osc.freq_hz / open.damped_freq_hz - 1.0) > 0.01);
 }
