@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# The aarch64 cross build (issue 9's stretch goal; not in CI: about 30 minutes on 2 cores).
+#   1. installs Debian's crossbuild-essential-arm64, qemu-user and the arm64 -dev packages of the
+#      libraries drivelined links (multiarch: dpkg --add-architecture arm64);
+#   2. builds the arm64 preset (cmake/toolchain-aarch64.cmake: library, daemon, CLI and tests);
+#   3. runs the in-process test folders under qemu-user (the CLI and daemon tests start the built
+#      binaries themselves, which needs binfmt_misc; they are left out rather than half-run);
+#   4. runs the ARM `driveline analyze` on a bundled recording under qemu-user and compares its
+#      events and ROM with the host build's (tools/cross_compare.py), and `drivelined --version`.
+#   tools/cross_arm64.sh [ctest args...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+
+arm_packages=(libspdlog-dev:arm64 libfmt-dev:arm64 libyaml-cpp0.7:arm64 libsystemd-dev:arm64
+              libfftw3-dev:arm64 liblzma-dev:arm64 zlib1g-dev:arm64 libboost-dev:arm64)
+host_packages=(crossbuild-essential-arm64 qemu-user)
+missing=()
+for p in "${host_packages[@]}" "${arm_packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "cross_arm64: installing ${missing[*]}"
+  $SUDO dpkg --add-architecture arm64
+  $SUDO apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+bash tools/setup.sh  # the host's packages and the report's npm modules (the configure embeds uPlot)
+
+cmake --preset arm64
+cmake --build --preset arm64 -j"$(nproc)"
+file build/arm64/bin/drivelined | grep -q 'ARM aarch64' || { echo "cross_arm64: not an aarch64 binary" >&2; exit 1; }
+ctest --preset arm64 -R '^(arch|can|rt|dsp|detect|estimate|pipeline|twin|explain|rom): ' "$@"
+
+run_arm() { qemu-aarch64 -L /usr/aarch64-linux-gnu "$@"; }
+run_arm build/arm64/bin/drivelined --version
+[ -x build/default/bin/driveline ] || { cmake --preset default && cmake --build --preset default -j"$(nproc)" --target driveline_cli; }
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+for rec in road_g4_73 rough_g4_73; do
+  log="data/recordings/$rec.log.xz"
+  build/default/bin/driveline analyze --config config/analyzer.yaml --log "$log" --json "$out/host.json" > /dev/null
+  run_arm build/arm64/bin/driveline analyze --config config/analyzer.yaml --log "$log" --json "$out/arm.json" > /dev/null
+  /usr/bin/python3 tools/cross_compare.py "$out/host.json" "$out/arm.json" "$rec"
+done
+echo "cross_arm64: done"
