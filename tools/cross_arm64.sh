@@ -30,12 +30,15 @@ bash tools/setup.sh  # the host's packages and the report's npm modules (the con
 
 cmake --preset arm64
 cmake --build --preset arm64 -j"$(nproc)"
-file build/arm64/bin/drivelined | grep -q 'ARM aarch64' || { echo "cross_arm64: not an aarch64 binary" >&2; exit 1; }
+readelf -h build/arm64/bin/drivelined | grep -q 'Machine:.*AArch64' ||
+  { echo "cross_arm64: build/arm64/bin/drivelined is not an aarch64 binary" >&2; exit 1; }
 ctest --preset arm64 -R '^(arch|can|rt|dsp|detect|estimate|pipeline|twin|explain|rom): ' "$@"
 
 run_arm() { qemu-aarch64 -L /usr/aarch64-linux-gnu "$@"; }
 run_arm build/arm64/bin/drivelined --version
-[ -x build/default/bin/driveline ] || { cmake --preset default && cmake --build --preset default -j"$(nproc)" --target driveline_cli; }
+# The host's tool from the same sources (does nothing when it is current).
+[ -f build/default/build.ninja ] || cmake --preset default
+cmake --build --preset default -j"$(nproc)" --target driveline_cli
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 for rec in road_g4_73 rough_g4_73; do

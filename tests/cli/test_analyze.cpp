@@ -370,7 +370,7 @@ TEST_CASE("lash per gear within 10 % of the twin's total rear-path lash (2WD)", 
 
 TEST_CASE("mixed drive: every (gear, TI/TO, lock-up state) ROM bucket within 2 % of its own events' truth",
           "[analyze][accuracy]") {
-  // Its tip-ins run at 35-48 km/h and 1240-1900 rpm on the pedal, where the torque map is steep:
+  // Its tip-ins run at 34-44 km/h and 1170-2270 rpm on the pedal, where the torque map is steep:
   // held against the per-gear truth (72 km/h, open-loop engine) 6th-gear TI was 3.3 % low. Each
   // event's truth is its own operating point with the ECU's torque loop closed (modal.hpp).
   const Result& r = analysed("mixed_drive");

@@ -41,7 +41,10 @@ for bin in "$build/bin/drivelined" "$build/bin/driveline"; do
     # The shlibs file may name a virtual package the owner provides (libspdlog1.10 provides
     # libspdlog1.10-fmt9): either satisfies the dependency.
     found=no
-    for name in "$pkg" $(dpkg-query -W -f='${Provides}' "$pkg" 2>/dev/null | tr ',' ' ' | sed 's/([^)]*)//g'); do
+    # "$pkg:arch": with the package also installed for another architecture (multiarch, e.g. the
+    # arm64 cross build's libraries) a bare name matches both, and their fields run together.
+    for name in "$pkg" $(dpkg-query -W -f='${Provides}\n' "$pkg:$(dpkg --print-architecture)" 2>/dev/null |
+                         tr ',' ' ' | sed 's/([^)]*)//g'); do
       case ", $depends, " in *", $name "*|*", $name,"*) found=yes ;; esac
     done
     [ "$found" = yes ] || bad "$(basename "$bin") needs $lib ($pkg), not in Depends"

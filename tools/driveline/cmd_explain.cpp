@@ -421,9 +421,11 @@ int run_explain(const ExplainOptions& o) {
   // A search is a thousand replays, each building and freeing a few MB of buffers. glibc hands
   // blocks that large back to the kernel by default (mmap/munmap, heap trim), so every replay
   // faulted its pages in afresh: 640 000 page faults and about a tenth of the run on road60.
-  // Keeping them in the heap is the same arithmetic without the faults.
-  (void)mallopt(M_MMAP_THRESHOLD, 256 << 20);
-  (void)mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  // Keeping them in the heap is the same arithmetic without the faults. 32 MiB is the largest
+  // mmap threshold glibc takes on 64-bit (a larger one is refused, and a trim threshold alone
+  // would freeze the dynamic one at its 128 KiB start).
+  if (mallopt(M_MMAP_THRESHOLD, 32 << 20) == 0 || mallopt(M_TRIM_THRESHOLD, 512 << 20) == 0)
+    std::fprintf(stderr, "explain: warning: mallopt refused; the search runs, with more page faults\n");
   const auto start = std::chrono::steady_clock::now();
   const explain::Replayer rp = explain::Replayer::from_log(o.log_path, analyzer, replay_options(o, vehicle));
   const explain::Replay r = rp.replay(vehicle);

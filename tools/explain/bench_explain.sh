@@ -16,13 +16,19 @@ trap 'rm -rf "$work"' EXIT
   --out "$work/road60.log" --truth "$work/road60.json"
 sed -E 's/^(  (stiffness_asymmetry|lash|tc_slip|damper_hysteresis|body_coupling|torque_delay|tire_slip)): true/\1: false/' \
   config/vehicle.yaml > "$work/vehicle_none.yaml"
-[[ $(grep -cE '^  [a-z_]+: false' "$work/vehicle_none.yaml") -ge 7 ]] ||
+off='^  (stiffness_asymmetry|lash|tc_slip|damper_hysteresis|body_coupling|torque_delay|tire_slip): false'
+[[ $(grep -cE "$off" "$work/vehicle_none.yaml") -eq 7 ]] ||
   { echo "bench_explain: could not switch the effects off in $work/vehicle_none.yaml" >&2; exit 1; }
+# /usr/bin/time (Debian `time`) also gives the max RSS; bash's own `time` where it is absent.
+timed() {
+  local label=$1; shift
+  if [[ -x /usr/bin/time ]]; then /usr/bin/time -f "$label: %e s wall, %U s CPU, %M KB max RSS" "$@"
+  else TIMEFORMAT="$label: %R s wall, %U s CPU"; time "$@"; fi
+}
 echo "cpu: $(lscpu | sed -n 's/^Model name: *//p' | head -1), $(nproc) cores"
-/usr/bin/time -f "analyze (reference): %e s wall, %U s CPU" "$bin" analyze --config config/analyzer.yaml \
-  --log "$work/road60.log" > /dev/null
-/usr/bin/time -f "explain: %e s wall, %U s CPU, %M KB max RSS" "$bin" explain --vehicle "$work/vehicle_none.yaml" \
-  --analyzer config/analyzer.yaml --log "$work/road60.log" -q --json "$work/explain.json" 2>&1 | grep -v 'replayed in'
+timed "analyze (reference)" "$bin" analyze --config config/analyzer.yaml --log "$work/road60.log" > /dev/null
+timed explain "$bin" explain --vehicle "$work/vehicle_none.yaml" --analyzer config/analyzer.yaml \
+  --log "$work/road60.log" -q --json "$work/explain.json" 2> >(grep -v 'replayed in' >&2)
 /usr/bin/python3 -c '
 import json, sys
 d = json.load(open(sys.argv[1]))
