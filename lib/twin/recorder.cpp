@@ -194,37 +194,42 @@ struct EcuSample {
 // The sample an event's truth is linearised at, where the analyzer's free decay begins: the
 // first ECU task after the event from which the pedal stays still and the ramp limiter stays on
 // the request for settle_s (the delay and the lag pass it on meanwhile), the task at the end of
-// that span (2 s after the event if there is none), and then, if the lock-up clutch slips there, the first task at
-// which it has locked again, within relock_s (else it stays an open-clutch point). Null without samples.
+// that span (2 s after the event if there is none), and then, if the lock-up clutch slips there,
+// the end of the first such span within relock_s in which it is locked throughout (else it stays
+// an open-clutch point). Null without samples.
 const EcuSample* event_sample(const std::vector<EcuSample>& ticks, double event_t_s) {
   constexpr double settle_s = 0.1, give_up_s = 2.0, relock_s = 1.5;
   auto it =
       std::lower_bound(ticks.begin(), ticks.end(), event_t_s, [](const EcuSample& a, double t) { return a.t_s < t; });
   if (it == ticks.end()) return ticks.empty() ? nullptr : &ticks.back();
-  // Settled over the whole settle_s, not only where it starts: a short pulse (SB) settles on its
-  // plateau and is released within settle_s, which would put the point on the release ramp.
-  const auto steady = [&](auto k) {
+  // Settled over the whole settle_s, not only where it starts, and after a relock as well: a
+  // short pulse (SB) settles on its plateau, slips, and relocks on its release ramp.
+  using It = std::vector<EcuSample>::const_iterator;
+  const auto steady = [](It k) {
     return k->pedal == std::prev(k)->pedal && std::abs(k->limited_nm - k->request_nm) <= 1.0;
   };
-  auto at = ticks.end();
-  for (auto k = std::next(it); k != ticks.end() && k->t_s < event_t_s + give_up_s; ++k) {
-    if (!steady(k)) continue;
-    auto j = k;
-    while (j != ticks.end() && j->t_s < k->t_s + settle_s && steady(j)) ++j;
-    if (j == ticks.end() || j->t_s >= k->t_s + settle_s) {
-      at = j;
-      break;
+  // The tick ending the first span of settle_s, begun at or after `from` and before `until_s`,
+  // all of whose ticks are steady (and locked, if `locked`); end() if there is none.
+  const auto settled = [&](It from, double until_s, bool locked) {
+    const auto ok = [&](It j) { return steady(j) && (!locked || j->locked); };
+    for (auto k = from; k != ticks.end() && k->t_s < until_s; ++k) {
+      if (!ok(k)) continue;
+      auto j = k;
+      while (j != ticks.end() && ok(j) && j->t_s < k->t_s + settle_s) ++j;
+      if (j == ticks.end()) return j;
+      if (ok(j)) return j;
+      k = j;  // the span broke at j: look on after it
     }
-    k = j;  // the span broke at j: look on after it
-  }
+    return ticks.end();
+  };
+  auto at = settled(std::next(it), event_t_s + give_up_s, false);
   if (at == ticks.end())
     at = std::lower_bound(it, ticks.end(), event_t_s + give_up_s,
                           [](const EcuSample& a, double t) { return a.t_s < t; });
   if (at == ticks.end()) return &ticks.back();
-  for (auto k = at; !at->locked && k != ticks.end() && k->t_s <= at->t_s + relock_s; ++k) {
-    if (k->locked) return &*k;
-  }
-  return &*at;
+  if (at->locked) return &*at;
+  const auto relocked = settled(at, at->t_s + relock_s, true);
+  return relocked != ticks.end() ? &*relocked : &*at;
 }
 
 }  // namespace
