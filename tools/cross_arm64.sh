@@ -32,7 +32,17 @@ cmake --preset arm64
 cmake --build --preset arm64 -j"$(nproc)"
 readelf -h build/arm64/bin/drivelined | grep -q 'Machine:.*AArch64' ||
   { echo "cross_arm64: build/arm64/bin/drivelined is not an aarch64 binary" >&2; exit 1; }
-ctest --preset arm64 -R '^(arch|can|rt|dsp|detect|estimate|pipeline|twin|explain|rom): ' "$@"
+# Some of those tests start the built tool: the kernel must run an aarch64 ELF itself, by
+# binfmt_misc and qemu-user (as Debian's qemu-user-binfmt sets up on a booted system; the arm64
+# libc of the -dev packages above gives it its loader in /lib).
+if [ ! -e /proc/sys/fs/binfmt_misc/qemu-aarch64 ]; then
+  [ -e /proc/sys/fs/binfmt_misc/register ] || $SUDO mount -t binfmt_misc binfmt_misc /proc/sys/fs/binfmt_misc || true
+  magic='\x7fELF\x02\x01\x01\x00\x00\x00\x00\x00\x00\x00\x00\x00\x02\x00\xb7\x00'
+  mask='\xff\xff\xff\xff\xff\xff\xff\x00\xff\xff\xff\xff\xff\xff\xff\xff\xfe\xff\xff\xff'
+  printf '%s' ":qemu-aarch64:M::$magic:$mask:/usr/bin/qemu-aarch64:" | $SUDO tee /proc/sys/fs/binfmt_misc/register > /dev/null ||
+    echo "cross_arm64: no binfmt_misc here: the tests that start the tool will fail" >&2
+fi
+ctest --preset arm64 -R '^(arch|can|rt|dsp|detect|estimate|pipeline|twin|explain|rom):' "$@"
 
 run_arm() { qemu-aarch64 -L /usr/aarch64-linux-gnu "$@"; }
 run_arm build/arm64/bin/drivelined --version
