@@ -1,14 +1,16 @@
 #!/usr/bin/python3
 """Compares two `driveline analyze --json` documents of one recording, made by two builds (the
 host's and the aarch64 cross build under qemu-user, tools/cross_arm64.sh): the same events (type,
-gear, lock-up state, time to the microsecond) and the same ROM (every number within a relative
-1e-6: the two builds may round differently in libm, not in what they detect or fit).
+gear, lock-up state, time to the microsecond) and the same ROM, every number within 1e-4, relative
+or absolute. Not to the bit: GCC contracts a*b+c into one fused multiply-add where the target has
+it (aarch64 does, x86-64 without -mfma does not), and a shuffle fit carries that last-bit change
+into its figure (seen: 4e-5 relative in a frequency, 6e-5 Hz in the spread of three).
 Exit 1, naming the first difference, when they differ."""
 import json
 import math
 import sys
 
-REL = 1e-6
+REL = 1e-4
 
 
 def numbers_differ(a, b, path, out):
@@ -25,7 +27,7 @@ def numbers_differ(a, b, path, out):
         for i, (x, y) in enumerate(zip(a, b)):
             numbers_differ(x, y, f"{path}[{i}]", out)
     elif isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
-        if not math.isclose(a, b, rel_tol=REL, abs_tol=1e-12):
+        if not math.isclose(a, b, rel_tol=REL, abs_tol=REL):
             out.append(f"{path}: {a!r} vs {b!r}")
     elif a != b:
         out.append(f"{path}: {a!r} vs {b!r}")
@@ -43,8 +45,8 @@ def main():
     numbers_differ(host["rom"], arm["rom"], "rom", diffs)
     numbers_differ(host["events"], arm["events"], "events", diffs)
     if diffs:
-        sys.exit(f"{name}: {len(diffs)} value(s) differ beyond {REL:g} relative, first: {diffs[0]}")
-    print(f"{name}: {len(he)} events and the ROM agree (host vs aarch64, relative {REL:g})")
+        sys.exit(f"{name}: {len(diffs)} value(s) differ beyond {REL:g} (relative or absolute), first: {diffs[0]}")
+    print(f"{name}: {len(he)} events and the ROM agree (host vs aarch64, within {REL:g})")
 
 
 if __name__ == "__main__":
