@@ -11,6 +11,8 @@
 #
 # usage: tools/twin/make_recordings.sh [path/to/driveline] [out-dir]
 #        (default build/default/bin/driveline and data/recordings)
+#        DRIVELINE_NO_XZ=1 leaves the logs uncompressed (tests/twin/bundled_recordings.sh compares
+#        them with the bundled ones)
 set -eu
 here=$(cd "$(dirname "$0")/../.." && pwd)
 tool=${1:-$here/build/default/bin/driveline}
@@ -20,7 +22,7 @@ make() {  # scenario [duration_s] (default: the scenario's own)
   name=$1
   "$tool" sim --config "$here/config/vehicle.yaml" --scenario "$here/config/scenarios/$name.yaml" \
     --dbc "$here/dbc/vehicle.dbc" ${2:+--duration-s "$2"} --out "$out/$name.log" --truth "$out/$name.truth.json"
-  xz -9 -f "$out/$name.log"
+  [ "${DRIVELINE_NO_XZ:-0}" = 1 ] || xz -9 -f "$out/$name.log"
 }
 make road_g3_56 40
 make road_g4_73 40
