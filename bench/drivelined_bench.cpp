@@ -12,10 +12,12 @@
 // keeping the data time in the frame (the pipeline needs it) and the push time in a side array
 // indexed by the ring's push ordinal: the consumer's k-th popped frame is the k-th pushed one,
 // drops or not. The consumer is the daemon's loop (pop_bulk 256, push, poll, pop events, publish
-// tick each publish.period_s of data time, health every log.health_period_s, sleep 1 ms when the
-// ring was empty) and stamps steady_clock after each frame's push: latency = done - push, split
-// into the wait in the ring (pop - push) and the service (done - pop). All side arrays are
-// allocated and touched before the run, so the figures carry no page faults of the bench.
+// tick each publish.period_s of data time, health every log.health_period_s, park on the
+// reader's doorbell when the ring was empty) and stamps steady_clock after each frame's push: latency = done - push,
+// split into the wait in the ring (pop - push) and the service (done - pop). All side arrays are allocated and touched
+// before the run, so the figures carry no page faults of the bench. The first row is the platform's own floor, run the
+// same way with the pipeline left out: a daemon row's max can be no better than it (on a shared VM the guest's vCPU is
+// not always run).
 //
 // At 8000 frames/s the 1671 frames/s recording plays at 4.8x its pace: every frame is a bound
 // one and the grid rows and events come 4.8x as often as on the road, an upper bound on the
@@ -25,7 +27,6 @@
 //   build/release/bin/drivelined_bench 2>/tmp/drivelined_bench.log
 #include <pthread.h>
 #include <sched.h>
-#include <semaphore.h>
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -114,17 +115,20 @@ Recording load_recording(const std::string& path) {
 }
 
 enum class Wake : std::uint8_t {
-  sleep,      // the daemon: an empty ring sleeps daemon::idle_wait_us (idle_us)
-  semaphore,  // what-if: the producer wakes a waiting consumer (timeout 1 ms)
+  doorbell,  // the daemon: an empty ring parks on the reader's doorbell (rt/doorbell.hpp)
+  sleep,     // the loop before: an empty ring sleeps idle_us
 };
 
 struct RunSettings {
   std::size_t deferred_fits = 8;
-  Wake wake = Wake::sleep;
+  Wake wake = Wake::doorbell;
   std::uint64_t frames = 480'000;
-  double rate_hz = 8000.0;                 // 0: as fast as the ring takes them (throughput)
-  int idle_us = dl::daemon::idle_wait_us;  // Wake::sleep: the daemon's
-  bool fifo = false;                       // every thread SCHED_FIFO 10, as a CPUSchedulingPolicy=fifo drop-in would
+  double rate_hz = 8000.0;  // 0: as fast as the ring takes them (throughput)
+  int idle_us = 250;        // Wake::sleep
+  bool fifo = false;        // every thread SCHED_FIFO 10, as a CPUSchedulingPolicy=fifo drop-in would
+  // The platform's floor: the same producer and wake-up, a consumer that only pops and stamps (no
+  // pipeline, no publishing). What it measures is the machine's scheduling latency.
+  bool bare = false;
 };
 
 // SCHED_FIFO for the calling thread; false (and said once) when the system refuses it.
@@ -151,46 +155,10 @@ struct FrameTimes {
   explicit FrameTimes(std::uint64_t n) : push_ns(n, 0), pop_ns(n, 0), done_ns(n, 0), flags(n, 0) {}
 };
 
-// The what-if wake-up: the consumer raises `waiting` and re-checks the ring before it waits (1 ms
-// at most, on CLOCK_MONOTONIC); the producer posts only when it finds the flag up, so a busy
-// consumer costs the producer one atomic exchange per frame and no system call. A POSIX
-// semaphore (a futex in glibc) rather than an eventfd: both threads are in one process.
-class Waker {
- public:
-  Waker() { sem_init(&sem_, 0, 0); }
-  ~Waker() { sem_destroy(&sem_); }
-  Waker(const Waker&) = delete;
-  Waker& operator=(const Waker&) = delete;
-  void notify() noexcept {
-    std::atomic_thread_fence(std::memory_order_seq_cst);
-    if (waiting_.exchange(false)) sem_post(&sem_);
-  }
-  template <class Empty>
-  void wait_1ms(Empty&& empty) noexcept {
-    waiting_.store(true);
-    std::atomic_thread_fence(std::memory_order_seq_cst);
-    if (empty()) {
-      timespec due{};
-      clock_gettime(CLOCK_MONOTONIC, &due);
-      due.tv_nsec += 1'000'000;
-      if (due.tv_nsec >= 1'000'000'000) {
-        due.tv_nsec -= 1'000'000'000;
-        ++due.tv_sec;
-      }
-      (void)sem_clockwait(&sem_, CLOCK_MONOTONIC, &due);  // a post, the timeout or EINTR
-    }
-    waiting_.store(false);
-  }
-
- private:
-  std::atomic<bool> waiting_{false};
-  sem_t sem_{};
-};
-
 // The reader thread: paced (rate_hz > 0, sleeping until each frame is due, drops counted as a
 // bus would) or as fast as the ring has room (nothing dropped).
-void produce(const Recording& rec, const RunSettings& s, dl::daemon::FrameRing& ring, FrameTimes& times, Waker& waker,
-             double& cpu_s) {
+void produce(const Recording& rec, const RunSettings& s, dl::daemon::FrameRing& ring, FrameTimes& times,
+             dl::rt::Doorbell& doorbell, double& cpu_s) {
   const double t0 = thread_cpu_s();
   const std::int64_t start_ns = now_ns();
   std::uint64_t pushed = 0;
@@ -203,7 +171,7 @@ void produce(const Recording& rec, const RunSettings& s, dl::daemon::FrameRing& 
     }
     if (pushed < times.push_ns.size()) times.push_ns[pushed] = now_ns();
     if (ring.try_push(rec.at(k))) ++pushed;
-    if (s.wake == Wake::semaphore) waker.notify();
+    if (s.wake == Wake::doorbell) doorbell.ring();
   }
   cpu_s = thread_cpu_s() - t0;
 }
@@ -235,7 +203,7 @@ class DaemonLoop {
     period_ns_ = static_cast<std::int64_t>(c.publish.period_s * 1e9);
   }
 
-  void run(const std::atomic<bool>& producer_done, Waker& waker) {
+  void run(const std::atomic<bool>& producer_done, dl::rt::Doorbell& doorbell) {
     const double t0 = thread_cpu_s();
     const long f0 = thread_minor_faults();
     double last_health_s = 1e-9 * static_cast<double>(now_ns());
@@ -251,7 +219,7 @@ class DaemonLoop {
       }
       if (n == 0) {
         if (producer_done.load(std::memory_order_acquire) && ring_.read_available() == 0) break;
-        idle(waker);
+        idle(doorbell);
       }
     }
     stats_.cpu_s = thread_cpu_s() - t0;
@@ -284,6 +252,10 @@ class DaemonLoop {
     std::uint8_t flags = first ? first_in_batch : 0;
     if (first && health_ran_) flags |= health_batch;
     health_ran_ = false;
+    if (settings_.bare) {
+      stamp(pop_ns, flags);
+      return;
+    }
     pipeline_.push(f);
     data_ns_ = f.timestamp_ns;
     if (drain()) flags |= ended_event;
@@ -292,6 +264,10 @@ class DaemonLoop {
       last_publish_ns_ = data_ns_;
       flags |= publish_tick;
     }
+    stamp(pop_ns, flags);
+  }
+
+  void stamp(std::int64_t pop_ns, std::uint8_t flags) noexcept {
     const std::uint64_t k = stats_.frames++;
     if (k < times_.done_ns.size()) {
       times_.done_ns[k] = now_ns();
@@ -331,12 +307,12 @@ class DaemonLoop {
     health_ran_ = true;
   }
 
-  void idle(Waker& waker) noexcept {
+  void idle(dl::rt::Doorbell& doorbell) noexcept {
     const std::int64_t t = now_ns();
     if (settings_.wake == Wake::sleep) {
       std::this_thread::sleep_for(std::chrono::microseconds(settings_.idle_us));
     } else {
-      waker.wait_1ms([this] { return ring_.read_available() == 0; });
+      doorbell.wait_for(dl::daemon::idle_timeout_ns, [this] { return ring_.read_available() == 0; });
     }
     const std::int64_t slept = now_ns() - t;
     ++stats_.sleeps;
@@ -390,18 +366,18 @@ RunResult run_once(const dl::daemon::DaemonConfig& c, const Recording& rec, cons
       r.fit_cpu_s = thread_cpu_s() - t0;
     });
   }
-  Waker waker;
+  dl::rt::Doorbell doorbell;
   std::atomic<bool> producer_done{false};
   const ProcessUsage u0 = process_usage();
   const std::int64_t t0 = now_ns();
   std::thread producer([&] {
     if (s.fifo) go_fifo();
-    produce(rec, s, ring, times, waker, r.producer_cpu_s);
+    produce(rec, s, ring, times, doorbell, r.producer_cpu_s);
     producer_done.store(true, std::memory_order_release);
-    waker.notify();
+    doorbell.ring();
   });
   if (s.fifo) go_fifo();
-  loop.run(producer_done, waker);
+  loop.run(producer_done, doorbell);
   r.wall_s = 1e-9 * static_cast<double>(now_ns() - t0);
   producer.join();
   if (s.fifo) {
@@ -494,7 +470,7 @@ void report_latency(const char* name, const RunSettings& s, const RunResult& r, 
     wait[k] = t.pop_ns[k] - t.push_ns[k];
     service[k] = t.done_ns[k] - t.pop_ns[k];
   }
-  const std::string idle = s.wake == Wake::sleep ? fmt::format("sleep {} us", s.idle_us) : "semaphore wake";
+  const std::string idle = s.wake == Wake::sleep ? fmt::format("sleep {} us", s.idle_us) : "doorbell wake";
   fmt::print("\n### {}: deferred_fits {}, {} when idle, {}, {} frames at {:.0f} frames/s, {:.1f} s\n", name,
              s.deferred_fits, idle, s.fifo ? "SCHED_FIFO" : "SCHED_OTHER", n, s.rate_hz, r.wall_s);
   fmt::print("| latency (us) | p50 | p99 | p99.9 | max | > 1 ms | > 2 ms |\n|---|---|---|---|---|---|---|\n");
@@ -631,6 +607,7 @@ struct Options {
   double rate_hz = 8000.0;
   std::uint64_t throughput_frames = 3'000'000;
   bool no_latency = false, no_throughput = false, no_references = false, no_what_if = false;
+  int daemon_runs = 0;  // > 0: only the daemon's own latency row, this many times
 };
 
 void latency_run(const char* name, const dl::daemon::DaemonConfig& c, const Recording& rec, const Options& o,
@@ -652,14 +629,20 @@ int run(const Options& o) {
   fmt::print("## drivelined_bench\ncpu: {} ({} threads)\nrecording: {} ({} frames, {:.1f} s)\n", cpu_model(),
              std::thread::hardware_concurrency(), o.recording, rec.frames.size(),
              1e-9 * static_cast<double>(rec.loop_ns));
+  if (o.daemon_runs > 0) {
+    for (int k = 0; k < o.daemon_runs; ++k) latency_run("latency, the daemon as it is", c, rec, o, {});
+    dl::daemon::flush_log();
+    return 0;
+  }
   if (!o.no_references) references(c, rec, o.throughput_frames);
   if (!o.no_latency) {
+    latency_run("reference, the platform: the same wake-up, no pipeline", c, rec, o, {.bare = true});
     latency_run("latency, the daemon as it is", c, rec, o, {});
     latency_run("latency, fits inline", c, rec, o, {.deferred_fits = 0});
     if (!o.no_what_if) {
       latency_run("what-if: SCHED_FIFO (a systemd drop-in)", c, rec, o, {.fifo = true});
-      latency_run("what-if: idle sleep 1 ms (the daemon before)", c, rec, o, {.idle_us = 1000});
-      latency_run("what-if: the producer wakes the consumer", c, rec, o, {.wake = Wake::semaphore});
+      latency_run("reference, the platform under SCHED_FIFO", c, rec, o, {.fifo = true, .bare = true});
+      latency_run("what-if: idle sleep 250 us (the daemon before)", c, rec, o, {.wake = Wake::sleep});
     }
   }
   if (!o.no_throughput) {
@@ -686,6 +669,8 @@ int main(int argc, char** argv) {
   app.add_flag("--no-throughput", o.no_throughput, "skip the throughput run");
   app.add_flag("--no-references", o.no_references, "skip the references");
   app.add_flag("--no-what-if", o.no_what_if, "skip the what-if latency run");
+  app.add_option("--daemon-runs", o.daemon_runs, "only the daemon's latency row, this many times in a row")
+      ->check(CLI::Range(1, 100));
   CLI11_PARSE(app, argc, argv);
   try {
     return run(o);

@@ -26,6 +26,7 @@
 #include "pipeline/pipeline.hpp"
 #include "pipeline/pipeline_json.hpp"
 #include "pipeline/pipeline_warnings.hpp"
+#include "rt/doorbell.hpp"
 #include "run_observers.hpp"
 #include "run_report.hpp"
 
@@ -152,7 +153,7 @@ class Processor {
     }
     period_ns_ = static_cast<std::int64_t>(config.publish.period_s * 1e9);
     if (!options.replay.empty()) {
-      replay_ = std::make_unique<ReplayReader>(options.replay, options.rate_x, ring_);
+      replay_ = std::make_unique<ReplayReader>(options.replay, options.rate_x, ring_, doorbell_);
       spdlog::info("replaying {} at {}", fmt::join(options.replay, ", "),
                    options.rate_x > 0 ? fmt::format("{}x recorded pace", options.rate_x) : "full speed (lossless)");
     } else {
@@ -160,7 +161,7 @@ class Processor {
       o.interface = config.input.interface;
       o.batch = config.input.batch;
       o.receive_buffer_bytes = config.input.receive_buffer_bytes;
-      bus_ = std::make_unique<SocketCanReader>(std::move(o), ring_);
+      bus_ = std::make_unique<SocketCanReader>(std::move(o), ring_, doorbell_);
       spdlog::info("reading {}", config.input.interface);
     }
   }
@@ -194,7 +195,7 @@ class Processor {
       if (reload_flag.exchange(false, std::memory_order_relaxed)) reload();
       if (n == 0) {
         if (replay_ != nullptr && replay_->done() && ring_.read_available() == 0) break;
-        std::this_thread::sleep_for(std::chrono::microseconds(idle_wait_us));
+        doorbell_.wait_for(idle_timeout_ns, [this] { return ring_.read_available() == 0; });
       }
     }
     if (options_.loop_ended) options_.loop_ended();
@@ -445,6 +446,7 @@ class Processor {
   can::Codec codec_;
   pipeline::Pipeline pipeline_;
   FrameRing ring_;
+  rt::Doorbell doorbell_;  // rung by the reader after each push: wakes this thread from an empty ring
   std::unique_ptr<FrameOutput> output_;
   std::unique_ptr<RomPublisher> publisher_;  // after output_: it pushes into it
   std::int64_t period_ns_ = 0;

@@ -4,7 +4,8 @@
 // Design note. Three threads and one owner of the analysis. The input thread (SocketCanReader
 // on a bus, ReplayReader on a log) only fills the frame ring; the processing thread (the one
 // calling run()) owns the very Pipeline `driveline analyze` uses, the ROM journal and the
-// publish gate, and never blocks: it pops frames in batches, pushes them, drains the events
+// publish gate, and waits on nothing but an empty ring (parked on the reader's doorbell, woken by
+// the next push): it pops frames in batches, pushes them, drains the events
 // (one log line each), and every publish.period_s of *data* time looks at the ROM snapshot and
 // queues the frames the gate lets through into the output thread's ring (FrameOutput), which
 // does the writing. Data time, not wall time, drives publishing so a replay as fast as possible
@@ -41,10 +42,12 @@ struct RunOptions {
   int slow_consumer_us = 0;  // test aid: the processing thread sleeps this long per batch (forces drops)
 };
 
-// How long the processing thread sleeps when the ring is empty: the floor of frame-to-processed
-// latency (a sleep of 1 ms measured 1.05-1.10 ms, p99 1.1 ms: drivelined_bench) against the CPU a
-// wake-up costs (250 us: about 3-4 % of a core at 8000 frames/s).
-inline constexpr int idle_wait_us = 250;
+// When the ring is empty the processing thread parks on the input's doorbell (rt/doorbell.hpp):
+// the reader rings it after each push, so a frame waits for a wake-up, not for a fixed sleep to
+// end (a 250 us sleep, the loop before: p99.9 0.9-1.3 ms for 4.9 % of a core at 8000 frames/s;
+// woken: 0.1 ms for 3.1-3.4 %, drivelined_bench). The wait is bounded so the loop's clock work (watchdog,
+// health line, state file, stop and reload flags) runs when the bus is silent.
+inline constexpr std::int64_t idle_timeout_ns = 10'000'000;
 
 // Set from signal handlers (async-signal-safe: lock-free atomics only).
 void request_stop() noexcept;

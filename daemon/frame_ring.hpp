@@ -2,6 +2,7 @@
 #pragma once
 
 #include "can/can_frame.hpp"
+#include "rt/doorbell.hpp"
 #include "rt/spsc_ring.hpp"
 
 namespace dl::daemon {

@@ -16,8 +16,8 @@ namespace {
 constexpr std::uint64_t malformed_shown = 20;
 }
 
-ReplayReader::ReplayReader(std::vector<std::string> paths, double rate_x, FrameRing& ring)
-    : paths_(std::move(paths)), rate_x_(rate_x), ring_(ring) {
+ReplayReader::ReplayReader(std::vector<std::string> paths, double rate_x, FrameRing& ring, rt::Doorbell& doorbell)
+    : paths_(std::move(paths)), rate_x_(rate_x), ring_(ring), doorbell_(doorbell) {
   for (const auto& p : paths_) {
     if (!std::ifstream(p).good()) throw std::runtime_error(p + ": cannot open the replay log");
   }
@@ -66,10 +66,12 @@ bool ReplayReader::play(const std::string& path, const std::stop_token& stop, st
         while (!stop.stop_requested() && clock::now() < due)
           std::this_thread::sleep_until(std::min(due, clock::now() + std::chrono::milliseconds(50)));
         ring_.try_push(frame);  // a full ring drops, as a bus would
+        doorbell_.ring();
       } else {
         while (!stop.stop_requested() && ring_.write_available() == 0)
           std::this_thread::sleep_for(std::chrono::microseconds(50));
         ring_.try_push(frame);
+        doorbell_.ring();
       }
     }
   } catch (const std::exception& e) {
@@ -85,6 +87,7 @@ void ReplayReader::run(const std::stop_token& stop) noexcept {
     if (!play(p, stop, shift_ns)) break;
   }
   done_.store(true, std::memory_order_release);
+  doorbell_.ring();  // a consumer parked on an empty ring sees done() now, not at its timeout
 }
 
 ReplayStats ReplayReader::stats() const noexcept {

@@ -34,7 +34,8 @@ struct ReplayStats {
 class ReplayReader {
  public:
   // Opens the log (throws std::runtime_error naming it when it cannot) and starts the thread.
-  ReplayReader(std::vector<std::string> paths, double rate_x, FrameRing& ring);
+  // The doorbell is rung after each push and once at the end (done()).
+  ReplayReader(std::vector<std::string> paths, double rate_x, FrameRing& ring, rt::Doorbell& doorbell);
   ~ReplayReader();  // stops and joins
   ReplayReader(const ReplayReader&) = delete;
   ReplayReader& operator=(const ReplayReader&) = delete;
@@ -57,6 +58,7 @@ class ReplayReader {
   std::int64_t last_end_ns_ = 0;
   double rate_x_;
   FrameRing& ring_;
+  rt::Doorbell& doorbell_;
   std::atomic<std::uint64_t> frames_read_{0}, malformed_{0}, lines_{0};
   std::atomic<bool> done_{false};
   std::jthread thread_;

@@ -7,9 +7,11 @@ namespace dl::daemon {
 
 using namespace can;
 
-SocketCanReader::SocketCanReader(SocketCanOptions options, FrameRing& ring, LinkBackoff backoff, int poll_timeout_ms)
+SocketCanReader::SocketCanReader(SocketCanOptions options, FrameRing& ring, rt::Doorbell& doorbell, LinkBackoff backoff,
+                                 int poll_timeout_ms)
     : link_(std::move(options), backoff),
       ring_(ring),
+      doorbell_(doorbell),
       poll_timeout_ms_(poll_timeout_ms),
       batch_(link_.options().batch) {
   published_.link_up.store(link_.up(), std::memory_order_relaxed);
@@ -28,7 +30,10 @@ void SocketCanReader::stop() noexcept {
 void SocketCanReader::run(const std::stop_token& stop) noexcept {
   while (!stop.stop_requested()) {
     const LinkResult r = link_.poll(batch_, poll_timeout_ms_);
-    if (r.frames > 0) ring_.push_bulk(std::span<const CanFrame>(batch_.data(), r.frames));
+    if (r.frames > 0) {
+      ring_.push_bulk(std::span<const CanFrame>(batch_.data(), r.frames));
+      doorbell_.ring();
+    }
     publish();
   }
 }

@@ -34,8 +34,9 @@ struct ReaderStats {
 class SocketCanReader {
  public:
   // Opens the link (throws SocketCanError on a setup failure) and starts the thread. The ring
-  // must outlive the reader; the reader is its only producer.
-  SocketCanReader(can::SocketCanOptions options, FrameRing& ring, can::LinkBackoff backoff = {},
+  // must outlive the reader; the reader is its only producer. The doorbell is rung after each
+  // received batch.
+  SocketCanReader(can::SocketCanOptions options, FrameRing& ring, rt::Doorbell& doorbell, can::LinkBackoff backoff = {},
                   int poll_timeout_ms = 50);
   ~SocketCanReader();  // stops and joins
   SocketCanReader(const SocketCanReader&) = delete;
@@ -58,6 +59,7 @@ class SocketCanReader {
 
   can::CanLink link_;
   FrameRing& ring_;
+  rt::Doorbell& doorbell_;
   int poll_timeout_ms_;
   std::vector<can::CanFrame> batch_;
   Published published_;

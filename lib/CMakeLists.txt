@@ -5,7 +5,8 @@
 #   config/   configuration plumbing shared by the analyzer and the twin: the parameter table,
 #             ConfigError, YAML and file helpers
 #   can/      CAN frames, candump logs, DBC parser and codec, SocketCAN
-#   rt/       real-time plumbing: the SPSC ring (generic, knows nothing of CAN)
+#   rt/       real-time plumbing: the SPSC ring and the doorbell that wakes its consumer (generic,
+#             knows nothing of CAN)
 #   dsp/      resampling, IIR filters, ISO 2631-1 weightings, VDV
 #   detect/   tip-in / tip-out / stab event detector
 #   estimate/ shuffle, lash and FRF estimators, incremental statistics

@@ -184,7 +184,8 @@ int cmd_recv_seq(const std::string& iface, std::uint32_t id, std::uint64_t count
   SocketCanOptions o = options_for(iface, false);
   o.ids = {CanId{id, false}};
   o.receive_buffer_bytes = 32 << 20;  // ~35 000 frames of slack, as a logger would configure
-  SocketCanReader reader(o, ring);
+  dl::rt::Doorbell doorbell;
+  SocketCanReader reader(o, ring, doorbell);
   touch(ready);
 
   std::vector<CanFrame> batch(256);
@@ -195,7 +196,7 @@ int cmd_recv_seq(const std::string& iface, std::uint32_t id, std::uint64_t count
   while (received < count && Clock::now() < deadline) {
     const std::size_t n = ring.pop_bulk(batch);
     if (n == 0) {
-      std::this_thread::sleep_for(std::chrono::microseconds(200));
+      doorbell.wait_for(200'000'000, [&] { return ring.read_available() == 0; });  // as the daemon waits
       continue;
     }
     for (std::size_t i = 0; i < n; ++i) {
@@ -481,7 +482,8 @@ int cmd_link_watch(const std::string& iface, const std::string& stop_file, std::
   dl::daemon::FrameRing ring(1 << 16);
   SocketCanOptions o = options_for(iface, false);
   o.ids = {CanId{0x42, false}};
-  SocketCanReader reader(o, ring, LinkBackoff{5'000'000, 200'000'000}, 20);
+  dl::rt::Doorbell doorbell;
+  SocketCanReader reader(o, ring, doorbell, LinkBackoff{5'000'000, 200'000'000}, 20);
   touch(ready);
   std::vector<CanFrame> batch(256);
   std::uint64_t received = 0, reordered = 0, after_last_up = 0, last_seq = 0, seen_downs = 0, seen_ups = 0;
