@@ -13,11 +13,12 @@
 // indexed by the ring's push ordinal: the consumer's k-th popped frame is the k-th pushed one,
 // drops or not. The consumer is the daemon's loop (pop_bulk 256, push, poll, pop events, publish
 // tick each publish.period_s of data time, health every log.health_period_s, park on the
-// reader's doorbell when the ring was empty) and stamps steady_clock after each frame's push: latency = done - push,
-// split into the wait in the ring (pop - push) and the service (done - pop). All side arrays are allocated and touched
-// before the run, so the figures carry no page faults of the bench. The first row is the platform's own floor, run the
-// same way with the pipeline left out: a daemon row's max can be no better than it (on a shared VM the guest's vCPU is
-// not always run).
+// reader's doorbell when the ring was empty) and stamps steady_clock after each frame's push:
+// latency = done - push, split into the wait in the ring (pop - push) and the service (done -
+// pop). All side arrays are allocated and touched before the run, so the figures carry no page
+// faults of the bench. The first row is the platform's own floor, run the same way with the
+// pipeline left out: the wake-up latency every row carries (on a shared VM the guest's vCPU is
+// not always run), sampled in a run of its own.
 //
 // At 8000 frames/s the 1671 frames/s recording plays at 4.8x its pace: every frame is a bound
 // one and the grid rows and events come 4.8x as often as on the road, an upper bound on the
@@ -219,7 +220,7 @@ class DaemonLoop {
       }
       if (n == 0) {
         if (producer_done.load(std::memory_order_acquire) && ring_.read_available() == 0) break;
-        idle(doorbell);
+        idle(doorbell, producer_done);
       }
     }
     stats_.cpu_s = thread_cpu_s() - t0;
@@ -307,12 +308,13 @@ class DaemonLoop {
     health_ran_ = true;
   }
 
-  void idle(dl::rt::Doorbell& doorbell) noexcept {
+  void idle(dl::rt::Doorbell& doorbell, const std::atomic<bool>& producer_done) noexcept {
     const std::int64_t t = now_ns();
     if (settings_.wake == Wake::sleep) {
       std::this_thread::sleep_for(std::chrono::microseconds(settings_.idle_us));
     } else {
-      doorbell.wait_for(dl::daemon::idle_timeout_ns, [this] { return ring_.read_available() == 0; });
+      doorbell.wait_for(dl::daemon::idle_timeout_ns,
+                        [&] { return ring_.read_available() == 0 && !producer_done.load(std::memory_order_acquire); });
     }
     const std::int64_t slept = now_ns() - t;
     ++stats_.sleeps;

@@ -195,7 +195,9 @@ class Processor {
       if (reload_flag.exchange(false, std::memory_order_relaxed)) reload();
       if (n == 0) {
         if (replay_ != nullptr && replay_->done() && ring_.read_available() == 0) break;
-        doorbell_.wait_for(idle_timeout_ns, [this] { return ring_.read_available() == 0; });
+        // done() too: the reader may end (and ring) between the check above and the park.
+        doorbell_.wait_for(idle_timeout_ns,
+                           [this] { return ring_.read_available() == 0 && (replay_ == nullptr || !replay_->done()); });
       }
     }
     if (options_.loop_ended) options_.loop_ended();
@@ -354,7 +356,8 @@ class Processor {
     if (recorder_ != nullptr && !write_report(analysis)) rc = 1;
     health(wall_s());
     log_rom(pipeline_.rom());
-    spdlog::info("stopped after {} frames, {} events", pipeline_.diagnostics().frames, events_seen_);
+    spdlog::info("stopped after {} frames, {} events; the processing thread parked on an empty ring {} times",
+                 pipeline_.diagnostics().frames, events_seen_, doorbell_.parks());
     return rc;
   }
 

@@ -39,11 +39,12 @@ driveline_test(estimate)
 driveline_test(pipeline driveline_counting_new)
 driveline_test(twin driveline_counting_new)
 # The bundled recordings and truth files are what the twin makes now (a shell test: the sim CLI).
+# Label bitexact: byte for byte, so only where they were made (x86-64, GCC); the arm64 run skips it.
 add_test(NAME "twin: the bundled recordings and truths are what tools/twin/make_recordings.sh makes"
          COMMAND sh "${CMAKE_CURRENT_SOURCE_DIR}/twin/bundled_recordings.sh" $<TARGET_FILE:driveline_cli>
                  "${CMAKE_SOURCE_DIR}")
 set_tests_properties("twin: the bundled recordings and truths are what tools/twin/make_recordings.sh makes"
-                     PROPERTIES TIMEOUT 600)
+                     PROPERTIES TIMEOUT 600 LABELS bitexact)
 driveline_test(explain)
 # The explainer's proof on concealed effects: minutes of twin replays, so not under ASan (its preset
 # turns DRIVELINE_PROOF_TESTS off; the explain library's own tests still run there).

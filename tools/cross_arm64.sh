@@ -42,7 +42,9 @@ if [ ! -e /proc/sys/fs/binfmt_misc/qemu-aarch64 ]; then
   printf '%s' ":qemu-aarch64:M::$magic:$mask:/usr/bin/qemu-aarch64:" | $SUDO tee /proc/sys/fs/binfmt_misc/register > /dev/null ||
     echo "cross_arm64: no binfmt_misc here: the tests that start the tool will fail" >&2
 fi
-ctest --preset arm64 -R '^(arch|can|rt|dsp|detect|estimate|pipeline|twin|explain|rom):' "$@"
+# -LE bitexact: the bundled recordings are byte for byte what an x86-64 build makes; aarch64 fuses
+# multiply-adds, so its recordings differ in the last digits (its analysis is compared below).
+ctest --preset arm64 -R '^(arch|can|rt|dsp|detect|estimate|pipeline|twin|explain|rom):' -LE bitexact "$@"
 
 run_arm() { qemu-aarch64 -L /usr/aarch64-linux-gnu "$@"; }
 run_arm build/arm64/bin/drivelined --version

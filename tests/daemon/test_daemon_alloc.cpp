@@ -94,6 +94,11 @@ TEST_CASE("the processing thread allocates nothing while it parks on an empty ri
   const std::string lines = run_tool::read_file(r.dir + "/log.jsonl");
   CHECK(lines.find("event #3 ") != std::string::npos);
   CHECK(lines.find("publish gear") != std::string::npos);
+  // It did park (the path this case is about): the count from the daemon's stop line.
+  const std::string key = "parked on an empty ring ";
+  const std::size_t at = lines.find(key);
+  REQUIRE(at != std::string::npos);
+  CHECK(std::stoull(lines.substr(at + key.size())) >= 1000);
   CHECK(r.allocations == 0);
   std::filesystem::remove_all(r.dir);
 }

@@ -37,10 +37,45 @@ TEST_CASE("a doorbell does not park when the ring is not empty after the flag is
   CHECK(bell.rings() == 0);
 }
 
-TEST_CASE("a doorbell wakes a parked consumer: every item arrives, in order, none slept through", "[rt][doorbell]") {
-  // The producer pushes in bursts with pauses, so the consumer parks often and the flag races
-  // the push both ways. A lost ring would leave an item in the ring for the whole 2 s timeout:
-  // counted below as a wait that timed out with an item waiting.
+TEST_CASE("a doorbell wakes a parked consumer: ping-pong, every ring heard, none slept through", "[rt][doorbell]") {
+  // One item at a time: the producer pushes the next only when the consumer has taken the last,
+  // so nothing but the ring can wake a parked consumer. A lost ring leaves the item waiting out
+  // the whole 5 s timeout, counted below. The producer's varying pause before each push makes the
+  // push land before, during and after the consumer raises its flag and parks.
+  constexpr std::uint32_t n = 20'000;
+  dl::rt::SpscRing<std::uint32_t> ring(4);
+  Doorbell bell;
+  std::atomic<std::uint32_t> taken{0};
+  std::thread producer([&] {
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const std::uint32_t pause_us = (i * 7919U) % 5U;  // 0-4 us
+      if (pause_us > 0) std::this_thread::sleep_for(std::chrono::microseconds(pause_us * 5));
+      while (!ring.try_push(i)) std::this_thread::yield();  // never: one item in flight
+      bell.ring();
+      while (taken.load(std::memory_order_acquire) <= i) std::this_thread::yield();
+    }
+  });
+  std::uint32_t expected = 0;
+  std::uint64_t slept_through = 0;
+  bool in_order = true;
+  while (expected < n) {
+    std::uint32_t v = 0;
+    if (ring.try_pop(v)) {
+      in_order = in_order && v == expected;
+      taken.store(++expected, std::memory_order_release);
+      continue;
+    }
+    const bool woken = bell.wait_for(5'000'000'000, [&] { return ring.read_available() == 0; });
+    if (!woken && ring.read_available() > 0) ++slept_through;
+  }
+  producer.join();
+  CHECK(in_order);
+  CHECK(slept_through == 0);
+  CHECK(bell.parks() > 0);  // the consumer did park, so the rings were what woke it
+  CHECK(bell.rings() > 0);
+}
+
+TEST_CASE("a doorbell under bursts: every item arrives once, in order", "[rt][doorbell]") {
   constexpr std::uint32_t n = 200'000;
   dl::rt::SpscRing<std::uint32_t> ring(64);
   Doorbell bell;
@@ -55,7 +90,6 @@ TEST_CASE("a doorbell wakes a parked consumer: every item arrives, in order, non
     bell.ring();
   });
   std::uint32_t expected = 0;
-  std::uint64_t parks = 0, slept_through = 0;
   bool in_order = true;
   while (true) {
     std::uint32_t v = 0;
@@ -65,15 +99,9 @@ TEST_CASE("a doorbell wakes a parked consumer: every item arrives, in order, non
       continue;
     }
     if (done.load(std::memory_order_acquire) && ring.read_available() == 0) break;
-    ++parks;
-    const bool woken = bell.wait_for(2'000'000'000, [&] { return ring.read_available() == 0; });
-    if (!woken && ring.read_available() > 0) ++slept_through;
+    bell.wait_for(2'000'000'000, [&] { return ring.read_available() == 0 && !done.load(std::memory_order_acquire); });
   }
   producer.join();
   CHECK(in_order);
   CHECK(expected == n);
-  CHECK(slept_through == 0);
-  CHECK(parks > 0);
-  CHECK(bell.rings() > 0);
-  CHECK(bell.rings() <= parks);  // a post only for a consumer that parked
 }

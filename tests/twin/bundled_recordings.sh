@@ -7,8 +7,10 @@
 set -eu
 tool=$1
 src=$2
+command -v xz > /dev/null || { echo "FAIL: xz is not installed (Debian xz-utils)"; exit 1; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+trap 'exit 1' INT TERM HUP  # dash runs the EXIT trap on exit, not when a signal kills it
 DRIVELINE_NO_XZ=1 sh "$src/tools/twin/make_recordings.sh" "$tool" "$work" > "$work/make.out" 2>&1 || {
   cat "$work/make.out"
   echo "FAIL: make_recordings.sh failed"
@@ -17,6 +19,7 @@ DRIVELINE_NO_XZ=1 sh "$src/tools/twin/make_recordings.sh" "$tool" "$work" > "$wo
 bad=0
 n=0
 for truth in "$src"/data/recordings/*.truth.json; do
+  [ -f "$truth" ] || continue  # the pattern itself: no truth files
   name=$(basename "$truth" .truth.json)
   n=$((n + 1))
   if ! cmp -s "$truth" "$work/$name.truth.json"; then
@@ -30,9 +33,16 @@ for truth in "$src"/data/recordings/*.truth.json; do
     bad=1
   fi
 done
-made=$(ls "$work"/*.truth.json | wc -l)
-if [ "$made" -ne "$n" ]; then
-  echo "FAIL: make_recordings.sh makes $made truths, data/recordings holds $n"
+for made in "$work"/*.truth.json; do
+  [ -f "$made" ] || continue
+  name=$(basename "$made" .truth.json)
+  if [ ! -f "$src/data/recordings/$name.truth.json" ]; then
+    echo "FAIL: make_recordings.sh makes $name, which data/recordings does not hold"
+    bad=1
+  fi
+done
+if [ "$n" -eq 0 ]; then
+  echo "FAIL: no truth files in $src/data/recordings"
   bad=1
 fi
 [ "$bad" -eq 0 ] && echo "ok: $n recordings and truths identical to a fresh make_recordings.sh"
