@@ -58,6 +58,7 @@
 #include "daemon/frame_ring.hpp"
 #include "daemon/rom_publisher.hpp"
 #include "pipeline/pipeline.hpp"
+#include "rt/doorbell.hpp"
 
 namespace {
 

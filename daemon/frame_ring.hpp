@@ -2,7 +2,6 @@
 #pragma once
 
 #include "can/can_frame.hpp"
-#include "rt/doorbell.hpp"
 #include "rt/spsc_ring.hpp"
 
 namespace dl::daemon {

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "daemon/frame_ring.hpp"
+#include "rt/doorbell.hpp"
 
 namespace dl::daemon {
 

@@ -16,6 +16,7 @@
 
 #include "can/socketcan.hpp"
 #include "daemon/frame_ring.hpp"
+#include "rt/doorbell.hpp"
 
 namespace dl::daemon {
 

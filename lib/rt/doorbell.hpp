@@ -31,19 +31,6 @@
 
 namespace dl::rt {
 
-// The Dekker pair needs the fences; ThreadSanitizer does not model them (GCC says so, -Wtsan). No
-// plain data is published through them, only through the ring's own atomics, which it does see.
-inline void full_fence() noexcept {
-#if defined(__SANITIZE_THREAD__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wtsan"
-#endif
-  std::atomic_thread_fence(std::memory_order_seq_cst);
-#if defined(__SANITIZE_THREAD__)
-#pragma GCC diagnostic pop
-#endif
-}
-
 class Doorbell {
  public:
   Doorbell() noexcept {
@@ -93,6 +80,19 @@ class Doorbell {
   [[nodiscard]] std::uint64_t parks() const noexcept { return parks_.load(std::memory_order_relaxed); }
 
  private:
+  // The Dekker pair needs the fences; ThreadSanitizer does not model them (GCC says so, -Wtsan). No
+  // plain data is published through them, only through the ring's own atomics, which it does see.
+  static void full_fence() noexcept {
+#if defined(__SANITIZE_THREAD__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wtsan"
+#endif
+    std::atomic_thread_fence(std::memory_order_seq_cst);
+#if defined(__SANITIZE_THREAD__)
+#pragma GCC diagnostic pop
+#endif
+  }
+
   static timespec deadline(std::int64_t timeout_ns) noexcept {
     timespec t{};
     clock_gettime(CLOCK_MONOTONIC, &t);

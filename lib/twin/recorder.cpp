@@ -216,8 +216,7 @@ const EcuSample* event_sample(const std::vector<EcuSample>& ticks, double event_
       if (!ok(k)) continue;
       auto j = k;
       while (j != ticks.end() && ok(j) && j->t_s < k->t_s + settle_s) ++j;
-      if (j == ticks.end()) return j;
-      if (ok(j)) return j;
+      if (j == ticks.end() || ok(j)) return j;
       k = j;  // the span broke at j: look on after it
     }
     return ticks.end();

@@ -21,6 +21,7 @@
 #include "can/socketcan.hpp"
 #include "daemon/frame_ring.hpp"
 #include "daemon/socketcan_reader.hpp"
+#include "rt/doorbell.hpp"
 
 using namespace dl::can;
 using dl::daemon::ReaderStats;
